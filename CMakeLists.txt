@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(tf_node)
+
+# Only what message generation needs at build time; the other message packages are run-time (Python) deps.
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
+
+catkin_python_setup()
+
+add_message_files(FILES
+  ActorTiming.msg
+  LearnerStats.msg
+  NodeStatus.msg
+  TFError.msg
+)
+
+add_service_files(FILES
+  Checkpoint.srv
+  GetStatus.srv
+  SetModelState.srv
+  GetModelState.srv
+  SpawnModel.srv
+  DeleteModel.srv
+  StepWorld.srv
+)
+
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
+
+catkin_install_python(PROGRAMS
+  scripts/tf_node
+  scripts/demo_world
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(DIRECTORY launch config transfer_functions DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  # add_rostest(test/rostest/NAME.test) for each integration scenario, one line each.
+endif()

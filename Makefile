@@ -1,0 +1,37 @@
+# The two commands: `make demo` and `make test`. Each runs the idempotent set-up first.
+SHELL := /bin/bash
+RUN := tools/run.sh
+ROSTESTS := $(sort $(wildcard test/rostest/*.test))
+
+.PHONY: setup demo test unit rostest vdp reach bench clean
+
+setup:
+	@bash tools/setup.sh
+
+demo: setup
+	$(RUN) python -m tf_node.demo
+
+test: setup unit rostest
+
+unit: setup
+	$(RUN) python -m pytest -q test/unit
+
+# One rostest at a time: each starts its own master on rostest's port.
+rostest: setup
+	@set -e; fails=0; for t in $(ROSTESTS); do \
+	  echo "== rostest $$t"; \
+	  $(RUN) rostest --text tf_node $$(basename $$t) || fails=$$((fails+1)); \
+	done; \
+	echo "rostest: $(words $(ROSTESTS)) files, $$fails failed"; test $$fails -eq 0
+
+vdp: setup
+	$(RUN) python -m tf_node.studies.vdp.run_all --config config/vdp_full.yaml
+
+reach: setup
+	$(RUN) python -m tf_node.studies.reach.run_all --config config/reach_full.yaml
+
+bench: setup
+	$(RUN) python -m tf_node.bench.run --out results/bench
+
+clean:
+	rm -rf .catkin_ws .pytest_cache

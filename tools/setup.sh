@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Idempotent set-up for a fresh Debian 12 machine: Debian's ROS 1 packages, the venv, the catkin workspace.
+# Every step checks first and does nothing when it is already done, so a second run takes seconds.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+VENV=$ROOT/.venv
+WS=$ROOT/.catkin_ws
+
+APT_PACKAGES=(
+  ros-core catkin ros-message-generation python3-genpy python3-nose
+  python3-rospy python3-roslaunch python3-rostopic python3-rostest python3-rosbag python3-rosservice
+  python3-tf2-ros python3-tf2-msgs ros-tf2-msgs python3-tf2-geometry-msgs python3-message-filters
+  ros-std-msgs ros-std-srvs ros-sensor-msgs ros-geometry-msgs ros-nav-msgs ros-trajectory-msgs ros-rosgraph-msgs
+  python3-std-msgs python3-std-srvs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
+  python3-trajectory-msgs python3-rosgraph-msgs python3-cv-bridge librostest-dev
+  python3-venv python3-dev
+)
+
+# 1. Debian packages: install only what dpkg does not report as installed.
+missing=()
+for p in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "[setup] apt: installing ${missing[*]}"
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# 2. The venv, from Debian's interpreter so that rospy and friends are visible.
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "[setup] venv: creating $VENV"
+  /usr/bin/python3 -m venv --system-site-packages "$VENV"
+fi
+REQ_HASH=$(sha256sum requirements.txt | cut -d' ' -f1)
+if [ "$(cat "$VENV/.requirements.sha256" 2>/dev/null)" != "$REQ_HASH" ]; then
+  echo "[setup] venv: installing requirements.txt"
+  "$VENV/bin/pip" install -q --disable-pip-version-check -r requirements.txt 2>&1 | grep -v "is ignored: it is neither" || true
+  "$VENV/bin/python" -c "import torch, pybullet, cv2, yaml, rospy, tf2_ros" \
+    || { echo "[setup] venv: imports failed after install" >&2; exit 1; }
+  echo "$REQ_HASH" > "$VENV/.requirements.sha256"
+fi
+
+# 3. The catkin workspace, with this repo linked into its src/. catkin_make is incremental;
+#    it runs only when a build input is newer than the last build.
+mkdir -p "$WS/src"
+[ -L "$WS/src/tf_node" ] || ln -sfn "$ROOT" "$WS/src/tf_node"
+STAMP=$WS/.built
+if [ ! -f "$STAMP" ] || [ -n "$(find package.xml CMakeLists.txt setup.py msg srv scripts -newer "$STAMP" 2>/dev/null | head -1)" ]; then
+  echo "[setup] catkin_make in $WS"
+  # catkin_make must see the venv's python (catkin_pkg comes from Debian through system-site-packages).
+  ( export PATH="$VENV/bin:$PATH"; cd "$WS" && catkin_make -DPYTHON_EXECUTABLE="$VENV/bin/python" >"$WS/build.log" 2>&1 ) \
+    || { tail -40 "$WS/build.log" >&2; echo "[setup] catkin_make failed (log: $WS/build.log)" >&2; exit 1; }
+  touch "$STAMP"
+fi
+echo "[setup] ready: source tools/env.sh"
