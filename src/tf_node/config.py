@@ -1,0 +1,283 @@
+"""Typed configuration of tf_node, loaded from the YAML file the launch file puts into ``~`` parameters.
+
+Every field has a docstring: this file is the reference for the config keys. :func:`load_config` turns a
+nested mapping into :class:`NodeConfig`, and names the culprit for an unknown key, a missing file or a
+value of the wrong type. The one seed of an experiment is ``NodeConfig.seed``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import typing
+from typing import Any, Dict, List, Mapping, Optional
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A config that cannot be used; the message names the key or file at fault."""
+
+
+@dataclasses.dataclass
+class ModelConfig:
+    kind: str = "mlp"
+    """``mlp`` (the built-in :class:`tf_node.models.mlp.MLP`), ``reach_cnn``, or a user class as
+    ``package.module:ClassName``, constructed as ``Class(input_shapes, output_shape, **kwargs)``."""
+    input_shapes: List[List[int]] = dataclasses.field(default_factory=lambda: [[2]])
+    """Shape of each model input without the batch dimension, in the order the world-state TF returns them."""
+    output_shape: List[int] = dataclasses.field(default_factory=lambda: [2])
+    """Shape of the model output (and of the supervising target) without the batch dimension."""
+    hidden: List[int] = dataclasses.field(default_factory=lambda: [50, 50, 50])
+    """Hidden layer widths of the MLP (the thesis's VDP network: three layers of 50)."""
+    activation: str = "relu"
+    """Hidden activation of the MLP: relu, tanh, elu or sigmoid; the output layer is linear."""
+    kwargs: Dict[str, Any] = dataclasses.field(default_factory=dict)
+    """Extra keyword arguments for the model class."""
+    device: str = "cpu"
+    """Torch device of the actors' and learners' model copies: ``cpu`` or ``cuda`` (``cuda:N``)."""
+    threads: int = 1
+    """torch intra-op threads per process; 1 keeps the actor's latency flat on a small machine."""
+
+
+@dataclasses.dataclass
+class LearnerConfig:
+    count: int = 1
+    """Number of learners n; each draws its own mini-batches and updates the shared parameters."""
+    mode: str = "process"
+    """``process`` (own interpreter, no lock shared with the actors: the default, see README's benchmark),
+    ``thread`` (the thesis's design) or ``serial`` (stepped by the actor itself: deterministic, for tests)."""
+    optimizer: str = "adam"
+    """adam, sgd or rmsprop (torch.optim), each learner with its own optimizer state."""
+    learning_rate: float = 1e-3
+    """Optimizer step size (the thesis: Adam, 1e-3)."""
+    loss: str = "mse"
+    """mse, l1 or huber."""
+    batch_size: int = 5
+    """Mini-batch size drawn from the replay memory (the thesis's VDP: 5)."""
+    publish_every: int = 1
+    """Publish a new parameter version for the actors every this many updates."""
+    max_updates_per_s: float = 0.0
+    """Cap on each learner's update rate; 0 = as fast as it can."""
+    updates_per_step: int = 1
+    """Serial mode only: learner updates run after each actor step."""
+    start_learning: bool = True
+    """Learning is on when the actors start; ``~stop_learning`` and ``~start_learning`` toggle it."""
+
+
+@dataclasses.dataclass
+class ReplayConfig:
+    capacity: int = 500
+    """Most samples held; the oldest is dropped when full (the thesis's VDP: 500)."""
+    min_size: int = 250
+    """Learning starts once this many samples are stored (the thesis's VDP: 250)."""
+
+
+@dataclasses.dataclass
+class ActorConfig:
+    namespaces: List[str] = dataclasses.field(default_factory=lambda: [""])
+    """One entry per actor (m = the list's length): relative TF topics resolve inside that namespace,
+    so actor i talks to world i. ``""`` means tf_node's own namespace."""
+    update_period_steps: int = 1
+    """An actor refreshes its parameter snapshot when a new version exists, at most every this many steps."""
+    pairing_window_s: float = 1.0
+    """A supervising signal without a header pairs with the latest world state at most this old."""
+    pairing_slop_s: float = 0.0
+    """Stamped pairing: world state and supervisor stamps may differ by at most this much."""
+    timing_log_size: int = 200000
+    """Per-step stage timings kept for ``~timing_log`` (the benchmark reads them)."""
+
+
+@dataclasses.dataclass
+class OfflineConfig:
+    enabled: bool = False
+    """Run the offline training stage before the actors start."""
+    dataset: str = ""
+    """``.npz`` file with arrays ``input_0`` (``input_1``...) and ``target``; relative to the config file."""
+    test_dataset: str = ""
+    """Optional separate test set in the same format; otherwise ``test_fraction`` is split off."""
+    test_fraction: float = 0.3
+    """Share of ``dataset`` held out for testing when no ``test_dataset`` is given."""
+    test_batch: int = 100
+    """Test samples drawn at random for each logged evaluation (the thesis: 100)."""
+    batch_size: int = 5
+    """Mini-batch size of offline updates."""
+    max_epochs: float = 10.0
+    """Stop after this many passes over the training data (fractions allowed)."""
+    max_updates: int = 0
+    """Stop after this many updates in total (0 = no limit)."""
+    max_seconds: float = 0.0
+    """Stop after this much wall time (0 = no limit)."""
+    loss_threshold: float = 0.0
+    """Stop once the test loss falls below this (0 = never)."""
+    early_stopping_patience: int = 0
+    """Stop when the test loss has not improved for this many evaluations (0 = off); the best parameters
+    are restored."""
+    eval_every: int = 100
+    """Evaluate (and log a CSV row) every this many updates."""
+    log_csv: str = ""
+    """CSV of update, epoch, seconds, train_loss, test_loss; empty = no file."""
+
+
+@dataclasses.dataclass
+class EvaluationConfig:
+    dataset: str = ""
+    """``.npz`` test set (same format as ``offline.dataset``) evaluated while learning online; empty = off."""
+    every_updates: int = 100
+    """Evaluate after every this many updates of learner 0."""
+    batch: int = 100
+    """Test samples drawn at random per evaluation (the thesis: 100)."""
+    log_csv: str = ""
+    """CSV of update, seconds, test_loss for the online stage; empty = no file."""
+
+
+@dataclasses.dataclass
+class TransferConfig:
+    files: List[str] = dataclasses.field(default_factory=list)
+    """Transfer-function files to load, relative to the package's transfer_functions/ or absolute."""
+    watch: bool = True
+    """Reload a file when it changes on disk."""
+    watch_period_s: float = 0.5
+    """How often file modification times are checked."""
+    params: Dict[str, Any] = dataclasses.field(default_factory=dict)
+    """Handed to every TF that has a ``params`` argument: the experiment's constants."""
+
+
+@dataclasses.dataclass
+class NodeConfig:
+    seed: int = 0
+    """The experiment's one seed: model initialisation, replay sampling, offline splits."""
+    model: ModelConfig = dataclasses.field(default_factory=ModelConfig)
+    learners: LearnerConfig = dataclasses.field(default_factory=LearnerConfig)
+    replay: ReplayConfig = dataclasses.field(default_factory=ReplayConfig)
+    actors: ActorConfig = dataclasses.field(default_factory=ActorConfig)
+    offline: OfflineConfig = dataclasses.field(default_factory=OfflineConfig)
+    transfer: TransferConfig = dataclasses.field(default_factory=TransferConfig)
+    evaluation: EvaluationConfig = dataclasses.field(default_factory=EvaluationConfig)
+    checkpoint_path: str = "tf_node_checkpoint.pt"
+    """Default file for the save/load services (relative to the ROS home / working directory)."""
+    load_checkpoint: str = ""
+    """Checkpoint loaded at start-up, after the offline stage; empty = none."""
+    stats_rate_hz: float = 2.0
+    """Rate of the ~loss, ~learner_stats, ~actor_timing and ~status topics."""
+    timing_log: str = ""
+    """At shutdown, write every actor step's stage timings to this ``.npz`` (for the benchmark)."""
+    config_dir: str = ""
+    """Directory relative paths in the config resolve against (set by the loader, not by users)."""
+
+    def resolve(self, path: str) -> str:
+        """``path`` made absolute against the config file's directory."""
+        if not path or os.path.isabs(path):
+            return path
+        return os.path.normpath(os.path.join(self.config_dir or os.getcwd(), os.path.expanduser(path)))
+
+
+def _build(cls: type, values: Mapping[str, Any], where: str) -> Any:
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"{where or 'config'}: expected a mapping, got {type(values).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise ConfigError(f"{where or 'config'}: unknown key(s) {', '.join(unknown)}; "
+                          f"known: {', '.join(sorted(fields))}")
+    kwargs = {}
+    for name, value in values.items():
+        key = f"{where}.{name}" if where else name
+        hint = hints[name]
+        if dataclasses.is_dataclass(hint):
+            kwargs[name] = _build(hint, value or {}, key)
+        else:
+            kwargs[name] = _coerce(hint, value, key)
+    return cls(**kwargs)
+
+
+def _coerce(hint: Any, value: Any, key: str) -> Any:
+    origin = typing.get_origin(hint)
+    if origin is typing.Union:  # Optional[X]
+        if value is None:
+            return None
+        hint = [a for a in typing.get_args(hint) if a is not type(None)][0]
+        origin = typing.get_origin(hint)
+    if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if hint in (int, str, bool):
+        if isinstance(value, hint) and not (hint is int and isinstance(value, bool)):
+            return value
+        raise ConfigError(f"{key}: expected {hint.__name__}, got {value!r}")
+    if origin in (list, List):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}: expected a list, got {value!r}")
+        (item,) = typing.get_args(hint) or (Any,)
+        return [_coerce(item, v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if origin in (dict, Dict):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{key}: expected a mapping, got {value!r}")
+        return dict(value)
+    if hint is Any:
+        return value
+    raise ConfigError(f"{key}: cannot read a {hint} from {value!r}")  # pragma: no cover
+
+
+def validate(config: NodeConfig) -> NodeConfig:
+    """Cross-field checks; raises :class:`ConfigError` naming the key."""
+    if not config.actors.namespaces:
+        raise ConfigError("actors.namespaces: at least one actor is needed")
+    if config.learners.count < 0:
+        raise ConfigError(f"learners.count: must be >= 0, got {config.learners.count}")
+    if config.learners.mode not in ("process", "thread", "serial"):
+        raise ConfigError(f"learners.mode: process, thread or serial, got {config.learners.mode!r}")
+    if config.replay.capacity < 1 or not 0 <= config.replay.min_size <= config.replay.capacity:
+        raise ConfigError(f"replay: need capacity >= 1 and 0 <= min_size <= capacity, got "
+                          f"capacity={config.replay.capacity}, min_size={config.replay.min_size}")
+    if config.learners.batch_size < 1:
+        raise ConfigError(f"learners.batch_size: must be >= 1, got {config.learners.batch_size}")
+    for i, shape in enumerate(config.model.input_shapes):
+        if not shape or any(d < 1 for d in shape):
+            raise ConfigError(f"model.input_shapes[{i}]: dimensions must be >= 1, got {shape}")
+    if not config.model.input_shapes:
+        raise ConfigError("model.input_shapes: the model needs at least one input")
+    if config.offline.enabled:
+        if not config.offline.dataset:
+            raise ConfigError("offline.dataset: offline.enabled is true but no dataset is named")
+        for key in ("dataset", "test_dataset"):
+            path = config.resolve(getattr(config.offline, key))
+            if path and not os.path.isfile(path):
+                raise ConfigError(f"offline.{key}: file not found: {path}")
+    if config.evaluation.dataset and not os.path.isfile(config.resolve(config.evaluation.dataset)):
+        raise ConfigError(f"evaluation.dataset: file not found: {config.resolve(config.evaluation.dataset)}")
+    if config.load_checkpoint and not os.path.isfile(config.resolve(config.load_checkpoint)):
+        raise ConfigError(f"load_checkpoint: file not found: {config.resolve(config.load_checkpoint)}")
+    return config
+
+
+def load_config(values: Optional[Mapping[str, Any]] = None, config_dir: str = "") -> NodeConfig:
+    """Build and validate a :class:`NodeConfig` from a mapping (the node's private parameters)."""
+    values = dict(values or {})
+    values.pop("config_dir", None)
+    config = _build(NodeConfig, values, "")
+    config.config_dir = config_dir
+    return validate(config)
+
+
+def load_config_file(path: str, overrides: Optional[Mapping[str, Any]] = None) -> NodeConfig:
+    """Read a YAML config file; ``overrides`` (nested mapping) wins over its values."""
+    if not os.path.isfile(path):
+        raise ConfigError(f"config file not found: {path}")
+    with open(path) as stream:
+        try:
+            values = yaml.safe_load(stream) or {}
+        except yaml.YAMLError as error:
+            raise ConfigError(f"{path}: not valid YAML: {error}") from error
+    values = merge(values, overrides or {})
+    return load_config(values, config_dir=os.path.dirname(os.path.abspath(path)))
+
+
+def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> Dict[str, Any]:
+    """Nested merge of two mappings, ``overrides`` winning."""
+    merged = dict(base)
+    for key, value in overrides.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged

@@ -1,0 +1,176 @@
+"""The actor (thesis figure 6.c): world state in, action out, experience saved.
+
+One :meth:`Actor.on_world_state` call is one control step, run in the thread that received the message
+(in ROS, the topic's subscriber thread, so there is no hand-off between threads on the hot path):
+
+    receive  the world-state transfer function turns the message into model inputs (checked)
+    compute  refresh the parameter snapshot if a new version exists; forward pass without gradients
+    publish  the action transfer functions turn the output into messages, which are published
+    save     the inputs wait for their supervising signal; a complete pair goes into the replay memory
+    others   from the end of one step to the start of the next (idle, interpreter lock, interrupts)
+
+The actor knows nothing of ROS: the transfer layer hands it :class:`StepFunctions`.
+"""
+from __future__ import annotations
+
+import collections
+import threading
+import time
+from typing import Any, Callable, Dict, Optional, Protocol, Sequence, Tuple
+
+import torch
+
+from tf_node.core.pairing import Pairer
+from tf_node.core.parameters import ParameterClient
+from tf_node.core.replay import ReplayMemory
+from tf_node.core.timing import TimingLog
+
+
+class SampleRejected(Exception):
+    """A message or tensor that cannot be used; ``reason`` is a short key for the status counters."""
+
+    def __init__(self, reason: str, detail: str):
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail
+
+
+class StepFunctions(Protocol):
+    """What the actor needs from the transfer layer for one step (the active transfer functions)."""
+
+    same_topic_supervisor: bool
+    """True when the supervisor reads the world-state message itself (no pairing needed)."""
+
+    def to_input(self, msg: Any) -> Optional[Tuple[torch.Tensor, ...]]: ...
+    def to_target(self, msg: Any) -> Optional[torch.Tensor]: ...
+    def publish_actions(self, output: torch.Tensor, msg: Any) -> None: ...
+
+
+class RejectCounter:
+    """Counts dropped samples by reason; shared by all actors of a node."""
+
+    def __init__(self):
+        self._counts: Dict[str, int] = collections.Counter()
+        self._lock = threading.Lock()
+
+    def add(self, reason: str) -> int:
+        with self._lock:
+            self._counts[reason] += 1
+            return self._counts[reason]
+
+    def counts(self) -> Dict[str, int]:
+        with self._lock:
+            return dict(self._counts)
+
+    @property
+    def total(self) -> int:
+        with self._lock:
+            return sum(self._counts.values())
+
+
+def stamp_of(msg: Any) -> Optional[float]:
+    """The header stamp in seconds, or None for a message without a header (or an unset stamp)."""
+    header = getattr(msg, "header", None)
+    stamp = getattr(header, "stamp", None)
+    if stamp is None:
+        return None
+    seconds = stamp.to_sec() if hasattr(stamp, "to_sec") else float(stamp)
+    return seconds if seconds > 0 else None
+
+
+class Actor:
+    """One actor-world pair's control loop (m of them per node)."""
+
+    def __init__(self, index: int, functions: Callable[[], StepFunctions], parameters: ParameterClient,
+                 replay: ReplayMemory, rejects: RejectCounter, pairer: Optional[Pairer] = None,
+                 timing: Optional[TimingLog] = None, on_reject: Optional[Callable[[SampleRejected], None]] = None,
+                 after_step: Optional[Callable[[], None]] = None, device: str = "cpu"):
+        self.index = index
+        self.functions = functions
+        self.parameters = parameters
+        self.replay = replay
+        self.rejects = rejects
+        self.pairer = pairer or Pairer()
+        self.timing = timing or TimingLog()
+        self.on_reject = on_reject
+        self.after_step = after_step
+        self.device = torch.device(device)
+        self.stored = 0
+        self._last_end: Optional[float] = None
+        # One step at a time per actor: a world may publish faster than we compute.
+        self._lock = threading.Lock()
+
+    def _reject(self, error: SampleRejected) -> None:
+        self.rejects.add(error.reason)
+        if self.on_reject is not None:
+            self.on_reject(error)
+
+    def on_world_state(self, msg: Any, received: Optional[float] = None) -> Optional[torch.Tensor]:
+        """One control step; returns the model output (None when the sample was skipped or rejected)."""
+        with self._lock:
+            start = received if received is not None else time.perf_counter()
+            others = start - self._last_end if self._last_end is not None else 0.0
+            functions = self.functions()
+            try:
+                inputs = functions.to_input(msg)
+            except SampleRejected as error:
+                self._reject(error)
+                self._last_end = time.perf_counter()
+                return None
+            if inputs is None:
+                self._last_end = time.perf_counter()
+                return None
+            t_received = time.perf_counter()
+
+            self.parameters.maybe_refresh()
+            with torch.inference_mode():
+                if self.device.type == "cpu":
+                    output = self.parameters.model(*[x.unsqueeze(0) for x in inputs])[0]
+                else:
+                    output = self.parameters.model(*[x.to(self.device).unsqueeze(0) for x in inputs])[0].cpu()
+            t_computed = time.perf_counter()
+
+            try:
+                functions.publish_actions(output, msg)
+            except SampleRejected as error:
+                self._reject(error)
+            t_published = time.perf_counter()
+
+            self._save(functions, msg, inputs)
+            end = time.perf_counter()
+            self.timing.record(t_received - start, t_computed - t_received, t_published - t_computed,
+                               end - t_published, others)
+            self._last_end = end
+        if self.after_step is not None:
+            self.after_step()  # serial mode: the learner steps here, outside the timed stages
+        return output
+
+    def _save(self, functions: StepFunctions, msg: Any, inputs: Sequence[torch.Tensor]) -> None:
+        if functions.same_topic_supervisor:
+            try:
+                target = functions.to_target(msg)
+            except SampleRejected as error:
+                self._reject(error)
+                return
+            if target is not None:
+                self.replay.add(inputs, target)
+                self.stored += 1
+            return
+        pair = self.pairer.add_state(stamp_of(msg), tuple(inputs))
+        if pair is not None:
+            self.replay.add(*pair)
+            self.stored += 1
+
+    def on_supervisor(self, msg: Any) -> None:
+        """A supervising signal on its own topic: pair it with its world state, store the pair."""
+        try:
+            target = self.functions().to_target(msg)
+        except SampleRejected as error:
+            self._reject(error)
+            return
+        if target is None:
+            return
+        pair = self.pairer.add_target(stamp_of(msg), target)
+        if pair is not None:
+            self.replay.add(*pair)
+            self.stored += 1

@@ -1,0 +1,215 @@
+"""The learner (thesis figure 6.b): mini-batches from the replay memory, loss, optimizer step, publish.
+
+:class:`Learner` is one optimizer over the shared working model. ``step()`` is a single update and is all
+the serial mode calls; :func:`learner_loop` is the loop a learner thread or process runs, serving commands
+(hold, resume, get/set optimizer state) between updates so checkpoints see a consistent state.
+"""
+from __future__ import annotations
+
+import csv
+import os
+import time
+from typing import Any, Callable, Dict, Optional, Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+from tf_node.config import LearnerConfig
+from tf_node.core.parameters import ParameterStore
+from tf_node.core.replay import ReplayMemory
+
+LOSSES: Dict[str, Callable[[], nn.Module]] = {"mse": nn.MSELoss, "l1": nn.L1Loss, "huber": nn.HuberLoss}
+OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD, "rmsprop": torch.optim.RMSprop}
+
+# Columns of the shared stats tensor, one row per learner (shared memory in process mode).
+UPDATES, LOSS, LOSS_EMA, TEST_LOSS, VERSION, EVALS = range(6)
+STATS_COLUMNS = 6
+# Control flags, one shared int tensor for all learners.
+STOP, LEARNING = range(2)
+
+
+def make_loss(name: str) -> nn.Module:
+    if name not in LOSSES:
+        raise ValueError(f"learners.loss: unknown {name!r}; choose from {sorted(LOSSES)}")
+    return LOSSES[name]()
+
+
+def make_optimizer(name: str, parameters, learning_rate: float) -> torch.optim.Optimizer:
+    if name not in OPTIMIZERS:
+        raise ValueError(f"learners.optimizer: unknown {name!r}; choose from {sorted(OPTIMIZERS)}")
+    return OPTIMIZERS[name](parameters, lr=learning_rate)
+
+
+def load_dataset(path: str) -> Dict[str, np.ndarray]:
+    """An ``.npz`` data set: ``input_0`` (``input_1``, ...) and ``target``, equal first dimensions."""
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"data set not found: {path}")
+    with np.load(path) as archive:
+        arrays = {key: archive[key] for key in archive.files}
+    inputs = sorted(k for k in arrays if k.startswith("input_"))
+    if not inputs or "target" not in arrays:
+        raise ValueError(f"{path}: needs arrays input_0.. and target, has {sorted(arrays)}")
+    lengths = {k: len(arrays[k]) for k in inputs + ["target"]}
+    if len(set(lengths.values())) != 1:
+        raise ValueError(f"{path}: arrays differ in length: {lengths}")
+    return arrays
+
+
+def dataset_tensors(arrays: Dict[str, np.ndarray], input_shapes: Sequence[Sequence[int]],
+                    output_shape: Sequence[int], path: str = "data set"):
+    """(list of input tensors, target tensor) checked against the model's declared shapes."""
+    inputs = []
+    for i, shape in enumerate(input_shapes):
+        key = f"input_{i}"
+        if key not in arrays:
+            raise ValueError(f"{path}: missing {key} for model input {i}")
+        if tuple(arrays[key].shape[1:]) != tuple(shape):
+            raise ValueError(f"{path}: {key} has shape {arrays[key].shape[1:]}, model.input_shapes[{i}] is {shape}")
+        inputs.append(torch.as_tensor(arrays[key], dtype=torch.float32))
+    if tuple(arrays["target"].shape[1:]) != tuple(output_shape):
+        raise ValueError(f"{path}: target has shape {arrays['target'].shape[1:]}, model.output_shape is {output_shape}")
+    target = torch.as_tensor(arrays["target"], dtype=torch.float32)
+    for name, tensor in [("target", target)] + [(f"input_{i}", x) for i, x in enumerate(inputs)]:
+        if not torch.isfinite(tensor).all():
+            raise ValueError(f"{path}: {name} holds NaN or inf values")
+    return inputs, target
+
+
+class Evaluator:
+    """Test loss on ``batch`` random samples of a fixed test set (the thesis: 100 of 2,000)."""
+
+    def __init__(self, inputs: Sequence[torch.Tensor], target: torch.Tensor, loss: str = "mse",
+                 batch: int = 100, seed: int = 0, log_csv: str = "", columns=("update", "seconds", "test_loss")):
+        self.inputs = list(inputs)
+        self.target = target
+        self.loss = make_loss(loss)
+        self.batch = batch
+        self.generator = torch.Generator().manual_seed(seed)
+        self.log_csv = log_csv
+        self.columns = columns
+        if log_csv:
+            os.makedirs(os.path.dirname(os.path.abspath(log_csv)), exist_ok=True)
+            with open(log_csv, "w", newline="") as stream:
+                csv.writer(stream).writerow(columns)
+
+    def evaluate(self, model: nn.Module) -> float:
+        count = len(self.target)
+        index = torch.randint(count, (min(self.batch, count),), generator=self.generator) \
+            if self.batch < count else torch.arange(count)
+        device = next(model.parameters()).device
+        was_training = model.training
+        model.eval()
+        with torch.no_grad():
+            output = model(*[x.index_select(0, index).to(device) for x in self.inputs])
+            value = float(self.loss(output, self.target.index_select(0, index).to(device)))
+        model.train(was_training)
+        return value
+
+    def log(self, *row: Any) -> None:
+        if self.log_csv:
+            with open(self.log_csv, "a", newline="") as stream:
+                csv.writer(stream).writerow(row)
+
+
+class Learner:
+    """One asynchronous learner: its own optimizer over the shared working model."""
+
+    def __init__(self, index: int, model: nn.Module, replay: ReplayMemory, store: ParameterStore,
+                 config: LearnerConfig, seed: int, stats: Optional[torch.Tensor] = None,
+                 evaluator: Optional[Evaluator] = None, evaluate_every: int = 100):
+        self.index = index
+        self.model = model
+        self.replay = replay
+        self.store = store
+        self.config = config
+        self.loss = make_loss(config.loss)
+        self.optimizer = make_optimizer(config.optimizer, model.parameters(), config.learning_rate)
+        self.generator = torch.Generator().manual_seed(seed + 7919 * (index + 1))
+        self.stats = stats if stats is not None else torch.zeros(1, STATS_COLUMNS, dtype=torch.float64)
+        self.row = index if stats is not None else 0
+        self.evaluator = evaluator
+        self.evaluate_every = max(1, evaluate_every)
+        self.updates = int(self.stats[self.row, UPDATES])
+        self.device = next(model.parameters()).device
+        self._started = time.monotonic()
+
+    def step(self) -> Optional[float]:
+        """One update; None (and nothing changes) while the replay memory is below ``min_size``."""
+        if not self.replay.ready:
+            return None
+        inputs, target = self.replay.sample(self.config.batch_size, self.generator)
+        if self.device.type != "cpu":
+            inputs, target = [x.to(self.device) for x in inputs], target.to(self.device)
+        self.model.train()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss = self.loss(self.model(*inputs), target)
+        loss.backward()
+        self.optimizer.step()
+        value = float(loss.detach())
+        self.updates += 1
+        row = self.stats[self.row]
+        row[UPDATES] = self.updates
+        row[LOSS] = value
+        row[LOSS_EMA] = value if self.updates == 1 else 0.95 * float(row[LOSS_EMA]) + 0.05 * value
+        if self.updates % max(1, self.config.publish_every) == 0:
+            row[VERSION] = self.store.publish(self.model)
+        if self.evaluator is not None and self.updates % self.evaluate_every == 0:
+            test_loss = self.evaluator.evaluate(self.model)
+            row[TEST_LOSS] = test_loss
+            row[EVALS] += 1
+            self.evaluator.log(self.updates, round(time.monotonic() - self._started, 4), test_loss)
+        return value
+
+    def state_dict(self) -> Dict[str, Any]:
+        return {"optimizer": self.optimizer.state_dict(), "updates": self.updates}
+
+    def load_state_dict(self, state: Dict[str, Any]) -> None:
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.updates = int(state["updates"])
+        self.stats[self.row, UPDATES] = self.updates
+
+
+def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: ParameterStore,
+                 config: LearnerConfig, seed: int, stats: torch.Tensor, control: torch.Tensor, connection,
+                 evaluation: Optional[Dict[str, Any]] = None, threads: int = 1, in_process: bool = False) -> None:
+    """Body of a learner thread or process: update until STOP, serving commands on ``connection``."""
+    if in_process:
+        torch.set_num_threads(max(1, threads))
+    evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
+    learner = Learner(index, model, replay, store, config, seed, stats, evaluator,
+                      evaluation["every"] if evaluation else 100)
+    connection.send(("ready", None))
+    min_interval = 1.0 / config.max_updates_per_s if config.max_updates_per_s > 0 else 0.0
+    held = False
+    next_time = time.monotonic()
+    while not int(control[STOP]):
+        if connection.poll():
+            command, argument = connection.recv()
+            if command == "hold":
+                held = True
+                connection.send(("ok", None))
+            elif command == "resume":
+                held = False
+                connection.send(("ok", None))
+            elif command == "get_state":
+                connection.send(("ok", learner.state_dict()))
+            elif command == "set_state":
+                learner.load_state_dict(argument)
+                connection.send(("ok", None))
+            elif command == "stop":
+                connection.send(("ok", None))
+                break
+            else:
+                connection.send(("error", f"unknown learner command {command!r}"))
+            continue
+        if held or not int(control[LEARNING]) or not replay.ready:
+            connection.poll(0.002)  # idle without spinning, but wake at once for a command
+            continue
+        if min_interval:
+            now = time.monotonic()
+            if now < next_time:
+                connection.poll(next_time - now)
+                continue
+            next_time = max(next_time + min_interval, now - min_interval)
+        learner.step()

@@ -1,0 +1,149 @@
+"""Offline training (thesis figure 6.a): a stored data set, before any actor runs.
+
+The training data is sliced over the n learners; each learner runs mini-batch epochs over its own slice
+with its own optimizer on the shared model (threads when n > 1; one loop when n = 1, which is seeded and
+deterministic). The coordinator evaluates on ``test_batch`` random test samples every ``eval_every``
+updates, logs a CSV row, and stops at the first stop condition: loss threshold, epochs, updates, time, or
+early stopping (no improvement for ``early_stopping_patience`` evaluations; the best parameters return).
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import threading
+import time
+from typing import Callable, List, Optional, Sequence
+
+import torch
+from torch import nn
+
+from tf_node.config import LearnerConfig, OfflineConfig
+from tf_node.core.learner import Evaluator, make_loss, make_optimizer
+
+
+@dataclasses.dataclass
+class OfflineReport:
+    updates: int
+    epochs: float
+    seconds: float
+    stop_reason: str
+    final_test_loss: float
+    best_test_loss: float
+    history: List[tuple]
+    """(update, epoch, seconds, train_loss, test_loss) per evaluation."""
+
+
+class OfflineTrainer:
+    def __init__(self, model: nn.Module, config: OfflineConfig, learner_config: LearnerConfig,
+                 train: tuple, test: tuple, seed: int, learners: int = 1):
+        self.model = model
+        self.config = config
+        self.learner_config = learner_config
+        self.train_inputs, self.train_target = train
+        self.evaluator = Evaluator(*test, loss=learner_config.loss, batch=config.test_batch, seed=seed + 1,
+                                   log_csv=config.log_csv,
+                                   columns=("update", "epoch", "seconds", "train_loss", "test_loss"))
+        self.seed = seed
+        self.learners = max(1, learners)
+        self.updates = 0
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+
+    def _slices(self) -> List[torch.Tensor]:
+        order = torch.randperm(len(self.train_target), generator=torch.Generator().manual_seed(self.seed))
+        return list(torch.chunk(order, self.learners))
+
+    def run(self, progress: Optional[Callable[[int, float, float], None]] = None) -> OfflineReport:
+        """Train until a stop condition; ``progress(update, train_loss, test_loss)`` after each evaluation."""
+        config = self.config
+        batch = config.batch_size
+        samples = len(self.train_target)
+        updates_per_epoch = max(1, samples // batch)
+        limit = int(config.max_epochs * updates_per_epoch) if config.max_epochs > 0 else 0
+        if config.max_updates > 0:
+            limit = min(limit, config.max_updates) if limit else config.max_updates
+        if not limit and config.max_seconds <= 0 and config.loss_threshold <= 0 and config.early_stopping_patience <= 0:
+            raise ValueError("offline: no stop condition (set max_epochs, max_updates, max_seconds, "
+                             "loss_threshold or early_stopping_patience)")
+        history: List[tuple] = []
+        best = (float("inf"), None)
+        since_best = 0
+        started = time.monotonic()
+        train_losses: List[float] = []
+        reason = "max_epochs" if config.max_epochs > 0 and (not config.max_updates or limit < config.max_updates) \
+            else "max_updates"
+        state = {"reason": None}
+
+        def evaluate() -> bool:
+            """Log one row; True when a stop condition is met."""
+            nonlocal best, since_best
+            test_loss = self.evaluator.evaluate(self.model)
+            with self._lock:
+                train_loss = sum(train_losses) / len(train_losses) if train_losses else float("nan")
+                train_losses.clear()
+            seconds = time.monotonic() - started
+            row = (self.updates, round(self.updates * batch / samples, 4), round(seconds, 4), train_loss, test_loss)
+            history.append(row)
+            self.evaluator.log(*row)
+            if progress is not None:
+                progress(self.updates, train_loss, test_loss)
+            if test_loss < best[0]:
+                best = (test_loss, copy.deepcopy(self.model.state_dict()) if config.early_stopping_patience else None)
+                since_best = 0
+            else:
+                since_best += 1
+            if config.loss_threshold > 0 and test_loss < config.loss_threshold:
+                state["reason"] = "loss_threshold"
+            elif config.early_stopping_patience and since_best >= config.early_stopping_patience:
+                state["reason"] = "early_stopping"
+            elif config.max_seconds > 0 and seconds >= config.max_seconds:
+                state["reason"] = "max_seconds"
+            elif limit and self.updates >= limit:
+                state["reason"] = reason
+            return state["reason"] is not None
+
+        def work(index: int, rows: torch.Tensor) -> None:
+            optimizer = make_optimizer(self.learner_config.optimizer, self.model.parameters(),
+                                       self.learner_config.learning_rate)
+            loss_fn = make_loss(self.learner_config.loss)
+            generator = torch.Generator().manual_seed(self.seed + 104729 * (index + 1))
+            self.model.train()
+            while not self._stop.is_set():
+                for chunk in rows[torch.randperm(len(rows), generator=generator)].split(batch):
+                    if self._stop.is_set():
+                        return
+                    optimizer.zero_grad(set_to_none=True)
+                    loss = loss_fn(self.model(*[x.index_select(0, chunk) for x in self.train_inputs]),
+                                   self.train_target.index_select(0, chunk))
+                    loss.backward()
+                    optimizer.step()
+                    with self._lock:
+                        self.updates += 1
+                        train_losses.append(float(loss.detach()))
+                        due = self.updates % config.eval_every == 0 or (limit and self.updates >= limit)
+                    if due and self.learners == 1 and evaluate():
+                        return
+
+        slices = self._slices()
+        if self.learners == 1:
+            work(0, slices[0])
+        else:
+            workers = [threading.Thread(target=work, args=(i, rows), daemon=True) for i, rows in enumerate(slices)]
+            for worker in workers:
+                worker.start()
+            last = 0
+            while any(w.is_alive() for w in workers):
+                time.sleep(0.005)
+                if self.updates - last >= config.eval_every or (limit and self.updates >= limit):
+                    last = self.updates
+                    if evaluate():
+                        self._stop.set()
+            self._stop.set()
+            for worker in workers:
+                worker.join()
+        self._stop.set()
+        if config.early_stopping_patience and best[1] is not None:
+            self.model.load_state_dict(best[1])
+        final = history[-1][-1] if history else self.evaluator.evaluate(self.model)
+        return OfflineReport(self.updates, round(self.updates * batch / samples, 4), time.monotonic() - started,
+                             state["reason"] or reason, final, min(best[0], final), history)

@@ -1,0 +1,277 @@
+"""Typed configuration of a bullet world, loaded from a YAML mapping (or a node's private parameters).
+
+ROS-free. ``WorldConfig.from_dict(data)`` checks every key: an unknown key, a missing required key or a value
+of the wrong type raises :class:`ConfigError` naming the key by its dotted path (``ur10.camera.width``).
+The one seed of a world is ``WorldConfig.seed``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+WORLD_KINDS = ("husky", "ur10")
+MODES = ("realtime", "lockstep")
+
+
+class ConfigError(ValueError):
+    """A configuration mapping does not match the dataclasses (the message names the key)."""
+
+
+@dataclass
+class ModelConfig:
+    """One model of the world, loaded from a URDF at the start and on every reset."""
+
+    name: str
+    """Unique model name used by the services (``husky``, ``ur10``, ``sphere``, ``ground_plane``)."""
+    urdf: str
+    """URDF file: absolute, or relative to this package's ``sim/urdf`` folder, or to pybullet_data."""
+    position: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """Start position of the model's base in the world frame, metres."""
+    rpy: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """Start orientation of the base as roll, pitch, yaw in radians (fixed axes, like URDF)."""
+    fixed_base: bool = False
+    """Weld the base to the world (tables, stands, the arm, floating target markers)."""
+
+
+@dataclass
+class HuskyConfig:
+    """Differential (skid-steer) drive of the Husky, like husky_control's diff_drive_controller."""
+
+    wheel_radius: float = 0.17775
+    """Wheel radius in metres (husky.urdf)."""
+    wheel_separation: float = 0.5708
+    """Distance between the left and right wheel centres in metres (husky.urdf)."""
+    wheel_separation_multiplier: float = 1.875
+    """Skid-steer slip factor applied to the separation for turning (husky_control uses 1.875)."""
+    max_linear_speed: float = 1.0
+    """Limit on |linear.x| in m/s; faster commands are clamped."""
+    max_angular_speed: float = 2.0
+    """Limit on |angular.z| in rad/s; faster commands are clamped."""
+    max_wheel_torque: float = 100.0
+    """Motor torque limit per wheel in N m."""
+    cmd_timeout: float = 0.0
+    """Sim seconds after the last Twist when the wheels stop; 0 keeps the last command forever."""
+
+
+@dataclass
+class CameraConfig:
+    """A fixed pinhole camera rendered with ER_TINY_RENDERER."""
+
+    width: int = 64
+    """Image width in pixels."""
+    height: int = 64
+    """Image height in pixels."""
+    fov_deg: float = 60.0
+    """Vertical field of view in degrees."""
+    eye: List[float] = field(default_factory=lambda: [1.95, 0.0, 1.15])
+    """Camera position in the world frame, metres."""
+    target: List[float] = field(default_factory=lambda: [0.7, 0.0, 0.45])
+    """Point the optical axis goes through, world frame (default: the workspace centre)."""
+    up: List[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    """World direction that appears up in the image."""
+    near: float = 0.05
+    """Near clipping plane, metres."""
+    far: float = 5.0
+    """Far clipping plane, metres."""
+    rate: float = 10.0
+    """Image and CameraInfo rate in Hz in real-time mode (lockstep publishes one per control period)."""
+
+
+@dataclass
+class Ur10Config:
+    """The UR10 arm world: arm, table, target sphere, camera."""
+
+    workspace_centre: List[float] = field(default_factory=lambda: [0.7, 0.0, 0.45])
+    """Centre of the cuboid where target spheres are placed, world frame (arm base at the origin)."""
+    workspace_size: List[float] = field(default_factory=lambda: [0.5, 1.0, 0.5])
+    """Edge lengths (x, y, z) of that cuboid in metres."""
+    sphere_model: str = "sphere"
+    """Name of the target sphere model."""
+    sphere_position: Optional[List[float]] = None
+    """Start position of the sphere; null draws it uniformly in the workspace from the seed (on every reset)."""
+    home_positions: List[float] = field(default_factory=lambda: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+    """Joint positions at the start and after a reset, radians, in joint-name order."""
+    position_gain: float = 0.3
+    """pybullet POSITION_CONTROL position gain (tracking of the trajectory's desired positions)."""
+    velocity_gain: float = 1.0
+    """pybullet POSITION_CONTROL velocity gain (tracking of the desired velocities)."""
+    max_forces: List[float] = field(default_factory=lambda: [330.0, 330.0, 150.0, 54.0, 54.0, 54.0])
+    """Joint torque limits in N m (UR10 data sheet), in joint-name order."""
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    """The camera that sees the workspace."""
+
+
+@dataclass
+class WorldConfig:
+    """A whole world: physics, timing, modes, models and the robot's settings."""
+
+    world: str = "husky"
+    """Kind of world: ``husky`` or ``ur10``."""
+    time_step: float = 0.004
+    """Physics time step in seconds."""
+    control_period_steps: int = 5
+    """Physics steps per control period (one lockstep advance, one real-time loop turn)."""
+    publish_rate: float = 50.0
+    """Rate of odom / joint_states / tf in Hz in real-time mode (lockstep publishes once per period)."""
+    seed: int = 0
+    """The one seed: random start placements; same seed + same commands give bit-identical runs."""
+    gravity: float = -9.81
+    """Gravity along the world z axis, m/s^2."""
+    gui: bool = False
+    """Open the pybullet GUI instead of the headless DIRECT connection."""
+    mode: str = "realtime"
+    """``realtime`` (physics paced to the wall clock) or ``lockstep`` (advance when the controller answers)."""
+    fast: bool = False
+    """No pacing to the wall clock: lockstep advances as soon as answered, real time runs free."""
+    lockstep_timeout: float = 0.0
+    """Lockstep: wall seconds to wait for an answer before advancing anyway; 0 waits forever."""
+    publish_clock: bool = True
+    """Publish the global ``/clock`` (only one world of several should)."""
+    frame_prefix: str = ""
+    """Prefix of every tf frame id this world publishes (e.g. ``robot0/``)."""
+    robot_model: str = ""
+    """Name of the robot model among ``models``; empty means the world kind (``husky`` or ``ur10``)."""
+    models: List[ModelConfig] = field(default_factory=list)
+    """Models loaded at the start and on reset; empty means the kind's default models."""
+    husky: HuskyConfig = field(default_factory=HuskyConfig)
+    """Husky drive settings (world ``husky``)."""
+    ur10: Ur10Config = field(default_factory=Ur10Config)
+    """Arm world settings (world ``ur10``)."""
+
+    @property
+    def control_period(self) -> float:
+        """Seconds of simulated time per control period."""
+        return self.time_step * self.control_period_steps
+
+    @classmethod
+    def from_dict(cls, data: Dict[str, Any]) -> "WorldConfig":
+        """Build and validate a config from a YAML mapping; raises ConfigError naming the bad key."""
+        config = _build(cls, data, "")
+        config.validate()
+        return config
+
+    def validate(self) -> None:
+        """Check values (not just types); fill defaults that depend on the world kind."""
+        if self.world not in WORLD_KINDS:
+            raise ConfigError(f"world: {self.world!r} is not one of {WORLD_KINDS}")
+        if self.mode not in MODES:
+            raise ConfigError(f"mode: {self.mode!r} is not one of {MODES}")
+        for key in ("time_step", "publish_rate"):
+            if not getattr(self, key) > 0:
+                raise ConfigError(f"{key}: must be > 0, got {getattr(self, key)!r}")
+        if self.control_period_steps < 1:
+            raise ConfigError(f"control_period_steps: must be >= 1, got {self.control_period_steps}")
+        if self.lockstep_timeout < 0:
+            raise ConfigError(f"lockstep_timeout: must be >= 0, got {self.lockstep_timeout}")
+        if not self.robot_model:
+            self.robot_model = self.world
+        if not self.models:
+            self.models = default_models(self.world)
+        names = [m.name for m in self.models]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"models: duplicate model names in {names}")
+        if self.robot_model not in names:
+            raise ConfigError(f"robot_model: {self.robot_model!r} is not among models {names}")
+        for i, model in enumerate(self.models):
+            for key, n in (("position", 3), ("rpy", 3)):
+                _check_vector(getattr(model, key), n, f"models[{i}].{key}")
+        u = self.ur10
+        _check_vector(u.workspace_centre, 3, "ur10.workspace_centre")
+        _check_vector(u.workspace_size, 3, "ur10.workspace_size")
+        _check_vector(u.home_positions, 6, "ur10.home_positions")
+        _check_vector(u.max_forces, 6, "ur10.max_forces")
+        if u.sphere_position is not None:
+            _check_vector(u.sphere_position, 3, "ur10.sphere_position")
+        cam = u.camera
+        if cam.width < 1 or cam.height < 1:
+            raise ConfigError(f"ur10.camera: width and height must be >= 1, got {cam.width}x{cam.height}")
+        if not 0 < cam.fov_deg < 180:
+            raise ConfigError(f"ur10.camera.fov_deg: must be in (0, 180), got {cam.fov_deg}")
+        if not cam.rate > 0:
+            raise ConfigError(f"ur10.camera.rate: must be > 0, got {cam.rate}")
+        for key in ("eye", "target", "up"):
+            _check_vector(getattr(cam, key), 3, f"ur10.camera.{key}")
+        h = self.husky
+        for key in ("wheel_radius", "wheel_separation", "wheel_separation_multiplier", "max_linear_speed",
+                    "max_angular_speed", "max_wheel_torque"):
+            if not getattr(h, key) > 0:
+                raise ConfigError(f"husky.{key}: must be > 0, got {getattr(h, key)!r}")
+
+    def to_dict(self) -> Dict[str, Any]:
+        """Plain nested dict (YAML-able)."""
+        return dataclasses.asdict(self)
+
+
+def default_models(world: str) -> List[ModelConfig]:
+    """The models of a world kind when the config lists none."""
+    plane = ModelConfig(name="ground_plane", urdf="plane.urdf", fixed_base=True)
+    if world == "husky":
+        return [plane, ModelConfig(name="husky", urdf="husky/husky.urdf", position=[0.0, 0.0, 0.02])]
+    return [
+        plane,
+        ModelConfig(name="ur10", urdf="ur10.urdf", fixed_base=True),
+        ModelConfig(name="table", urdf="table.urdf", position=[0.7, 0.0, 0.0], fixed_base=True),
+        ModelConfig(name="sphere", urdf="sphere.urdf", position=[0.7, 0.0, 0.45], fixed_base=True),
+    ]
+
+
+def _check_vector(value: List[float], n: int, where: str) -> None:
+    if len(value) != n:
+        raise ConfigError(f"{where}: expected {n} numbers, got {len(value)}")
+    if not all(math.isfinite(v) for v in value):
+        raise ConfigError(f"{where}: values must be finite, got {value}")
+
+
+def _build(cls, data: Any, where: str):
+    """Recursively build dataclass ``cls`` from a mapping, naming the dotted key of any error."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where or 'config'}: expected a mapping, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(f"unknown key {where}{unknown[0]!s} (known keys: {', '.join(sorted(fields))})")
+    kwargs = {}
+    for name, f in fields.items():
+        key = f"{where}{name}"
+        if name not in data:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise ConfigError(f"missing required key {key}")
+            continue
+        kwargs[name] = _convert(hints[name], data[name], key)
+    return cls(**kwargs)
+
+
+def _convert(tp, value: Any, key: str):
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is typing.Union:  # Optional[X]
+        if value is None:
+            return None
+        return _convert([a for a in args if a is not type(None)][0], value, key)
+    if origin in (list, List):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}: expected a list, got {value!r}")
+        return [_convert(args[0], v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, f"{key}.")
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key}: expected a number, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected a string, got {value!r}")
+        return value
+    raise ConfigError(f"{key}: unsupported type {tp}")  # pragma: no cover

@@ -1,0 +1,145 @@
+"""When a world advances: real-time pacing or lockstep with the controller. ROS-free (the node plugs in callbacks).
+
+Real time (``mode: realtime``): each turn applies the commands that arrived, advances one control period and
+publishes what is due, then sleeps until the wall clock catches up (``fast``: no sleep, as fast as it can).
+Commands are applied at control-period boundaries in the loop's thread.
+
+Lockstep (``mode: lockstep``): publish the observation, then wait until a command arrives after that publish
+(``notify_command``), or ``lockstep_timeout`` wall seconds pass (if > 0), or ``step_now`` is called; then apply
+the commands, advance exactly one control period, publish again. Without ``fast`` an advance also waits until
+one control period of wall time has passed since the previous one (never faster than real time). A paused world
+does not advance in either mode; ``step_now`` steps it anyway (like Gazebo's step while paused).
+
+Everything that touches the world runs under ``lock`` so that services (other threads) can use it safely.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Callable
+
+from .world import World
+
+
+class SimLoop:
+    """Drives ``world`` in the configured mode.
+
+    ``publish(observation)`` is called after every advance (observation=True: publish everything now, as
+    lockstep and the step service need; False: only what is due at the configured rates).
+    ``apply_commands()`` applies the commands received since the last call (called just before advancing).
+    """
+
+    def __init__(self, world: World, publish: Callable[[bool], None], apply_commands: Callable[[], None],
+                 lock: threading.RLock = None, wall_clock: Callable[[], float] = time.monotonic):
+        self.world = world
+        self.publish = publish
+        self.apply_commands = apply_commands
+        self.lock = lock if lock is not None else threading.RLock()
+        self.wall_clock = wall_clock
+        self._cond = threading.Condition()
+        self._answered = False
+        self._stop = False
+        self.advances = 0
+        """Number of control periods advanced by the loop (not counting step_now)."""
+
+    # -------------------------------------------------------------------------------- other threads
+    def notify_command(self) -> None:
+        """A command message arrived (call from the subscriber thread after queueing it)."""
+        with self._cond:
+            self._answered = True
+            self._cond.notify_all()
+
+    def request_stop(self) -> None:
+        """Make ``run`` return soon."""
+        with self._cond:
+            self._stop = True
+            self._cond.notify_all()
+
+    def step_now(self, steps: int) -> float:
+        """Apply pending commands, advance ``steps`` physics steps, publish the observation; returns sim time."""
+        with self.lock:
+            self.apply_commands()
+            self.world.step(steps)
+            self._clear_answer()
+            self.publish(True)
+            return self.world.sim_time
+
+    def wake(self) -> None:
+        """Wake a waiting loop (after unpause or reset)."""
+        with self._cond:
+            self._cond.notify_all()
+
+    # ------------------------------------------------------------------------------------------ loop
+    def run(self, should_stop: Callable[[], bool] = lambda: False) -> None:
+        """Run until ``request_stop`` or ``should_stop()``."""
+        if self.world.config.mode == "lockstep":
+            self._run_lockstep(should_stop)
+        else:
+            self._run_realtime(should_stop)
+
+    def _stopped(self, should_stop: Callable[[], bool]) -> bool:
+        return self._stop or should_stop()
+
+    def _sleep(self, seconds: float) -> None:
+        if seconds > 0:
+            with self._cond:
+                if not self._stop:
+                    self._cond.wait(seconds)
+
+    def _clear_answer(self) -> None:
+        with self._cond:
+            self._answered = False
+
+    def _advance(self, observation: bool) -> None:
+        with self.lock:
+            self.apply_commands()
+            self.world.advance()
+            self.advances += 1
+            if observation:
+                self._clear_answer()  # before publishing: only answers to this observation count
+            self.publish(observation)
+
+    def _run_realtime(self, should_stop: Callable[[], bool]) -> None:
+        config = self.world.config
+        with self.lock:
+            self.publish(True)
+        next_wall = self.wall_clock()
+        while not self._stopped(should_stop):
+            if self.world.paused:
+                self._sleep(0.02)
+                next_wall = self.wall_clock()
+                continue
+            self._advance(False)
+            if config.fast:
+                continue
+            next_wall += config.control_period
+            delay = next_wall - self.wall_clock()
+            if delay > 0:
+                self._sleep(delay)
+            elif delay < -0.25:  # far behind (slow machine, debugger): do not burst to catch up
+                next_wall = self.wall_clock()
+
+    def _run_lockstep(self, should_stop: Callable[[], bool]) -> None:
+        config = self.world.config
+        with self.lock:
+            self._clear_answer()
+            self.publish(True)
+        last_advance = self.wall_clock()
+        while not self._stopped(should_stop):
+            with self._cond:
+                waited_since = self.wall_clock()
+                while not (self._answered or self._stop):
+                    if config.lockstep_timeout > 0 and self.wall_clock() - waited_since >= config.lockstep_timeout:
+                        break
+                    self._cond.wait(0.05)
+                    if should_stop():
+                        return
+            if self._stopped(should_stop):
+                return
+            if self.world.paused:
+                self._sleep(0.02)
+                continue
+            if not config.fast:
+                self._sleep(last_advance + config.control_period - self.wall_clock())
+            self._advance(True)
+            last_advance = self.wall_clock()

@@ -1,0 +1,285 @@
+"""The whole multi actor-learner system of one node, ROS-free (thesis figure 4's main thread).
+
+:class:`System` composes the pieces: it builds the model from the config, runs the optional offline
+stage, then starts the replay memory, the parameter store, n learners and m actors wired to their
+transfer functions, and serves the commands (learning on/off, save/load, reload, status). The ROS node
+(:mod:`tf_node.ros.node`) is a thin layer of services and topics over it; unit tests drive it with the fake
+adapter of :mod:`tf_node.testing.fakes`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import tempfile
+import threading
+import time
+from typing import Any, Callable, Dict, List, Optional
+
+import numpy as np
+import torch
+
+from tf_node.config import NodeConfig
+from tf_node.core.actor import Actor, RejectCounter, SampleRejected
+from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, TEST_LOSS, UPDATES, VERSION, dataset_tensors,
+                                  load_dataset)
+from tf_node.core.offline import OfflineReport, OfflineTrainer
+from tf_node.core.pairing import Pairer
+from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
+from tf_node.core.replay import ReplayMemory
+from tf_node.core.runner import LearnerPool
+from tf_node.core.timing import STAGES, TimingLog
+from tf_node.models import build_model, count_parameters
+from tf_node.transfer import errors as tf_errors
+from tf_node.transfer.errors import FlawedRecord
+from tf_node.transfer.loader import Adapter, TransferManager
+
+CHECKPOINT_FORMAT = 1
+PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TRANSFER_DIR = os.path.join(PACKAGE_DIR, "transfer_functions")
+
+
+def resolve_transfer_file(path: str, config: NodeConfig) -> str:
+    """A TF file named in the config: absolute, relative to the config file, or in transfer_functions/."""
+    if os.path.isabs(path):
+        candidates = [path]
+    else:
+        candidates = [config.resolve(path), os.path.join(TRANSFER_DIR, path)]
+    for candidate in candidates:
+        if os.path.isfile(candidate):
+            return candidate
+    from tf_node.config import ConfigError
+
+    raise ConfigError(f"transfer.files: {path!r} not found (looked in {', '.join(candidates)})")
+
+
+class System:
+    def __init__(self, config: NodeConfig, adapter: Adapter,
+                 report: Callable[[FlawedRecord], None] = lambda record: None,
+                 log: Callable[[str], None] = print):
+        self.config = config
+        self.adapter = adapter
+        self._report_sink = report
+        self.log = log
+        self.phase = "building"
+        torch.set_num_threads(max(1, config.model.threads))
+        self.transfer_files = [resolve_transfer_file(f, config) for f in config.transfer.files]
+        self.model = build_model(config.model, config.seed)
+        self.rejects = RejectCounter()
+        self._reject_seen: Dict[str, int] = {}
+        self.offline_report: Optional[OfflineReport] = None
+        self._last_watch = 0.0
+        self._started = time.monotonic()
+        self._save_lock = threading.Lock()
+        self.store: Optional[ParameterStore] = None
+
+    # -- the main thread's stages ---------------------------------------------------------------------
+    def run_offline(self, progress: Optional[Callable[[int, float, float], None]] = None) -> Optional[OfflineReport]:
+        """The offline stage, if enabled; the trained parameters are what the actors start with."""
+        offline = self.config.offline
+        if not offline.enabled:
+            return None
+        self.phase = "offline"
+        shapes, out = self.config.model.input_shapes, self.config.model.output_shape
+        path = self.config.resolve(offline.dataset)
+        train = dataset_tensors(load_dataset(path), shapes, out, path)
+        if offline.test_dataset:
+            test_path = self.config.resolve(offline.test_dataset)
+            test = dataset_tensors(load_dataset(test_path), shapes, out, test_path)
+        else:
+            count = len(train[1])
+            order = torch.randperm(count, generator=torch.Generator().manual_seed(self.config.seed))
+            cut = max(1, int(round(count * offline.test_fraction)))
+            test = ([x[order[:cut]] for x in train[0]], train[1][order[:cut]])
+            train = ([x[order[cut:]] for x in train[0]], train[1][order[cut:]])
+        config = dataclasses.replace(offline, log_csv=self.config.resolve(offline.log_csv))
+        trainer = OfflineTrainer(self.model, config, self.config.learners, train, test, self.config.seed,
+                                 learners=max(1, self.config.learners.count))
+        self.offline_report = trainer.run(progress)
+        report = self.offline_report
+        self.log(f"offline: {report.updates} updates, {report.epochs} epochs, {report.seconds:.1f} s, "
+                 f"stopped by {report.stop_reason}, test loss {report.final_test_loss:.5f}")
+        return report
+
+    def start(self) -> None:
+        """Start the replay memory, the learners, the transfer functions and the actors."""
+        config = self.config
+        process = config.learners.mode == "process"
+        context = torch.multiprocessing.get_context("spawn") if process else None
+        self.store = ParameterStore(self.model, shared=process, mp_context=context)
+        self.replay = ReplayMemory(config.model.input_shapes, config.model.output_shape, config.replay.capacity,
+                                   config.replay.min_size, shared=process, mp_context=context)
+        self.learners = LearnerPool(config.learners, self.model, self.replay, self.store, config.seed,
+                                    self._evaluation_spec(), config.model.threads, context)
+        serial = config.learners.mode == "serial"
+        self.actors: List[Actor] = []
+        for i, _ in enumerate(config.actors.namespaces):
+            client = ParameterClient(self.store, clone_model(self.model, config.model.device),
+                                     config.actors.update_period_steps)
+            self.actors.append(Actor(
+                i, (lambda i=i: self.transfer.functions(i)), client, self.replay, self.rejects,
+                Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),
+                TimingLog(config.actors.timing_log_size), self._on_reject,
+                self.learners.step_serial if serial else None, config.model.device))
+        self.transfer = TransferManager(self.transfer_files, self.adapter, config.actors.namespaces,
+                                        config.model.input_shapes, config.model.output_shape,
+                                        config.transfer.params, self._report)
+        self.learners.start()
+        if config.load_checkpoint:
+            self.load(config.resolve(config.load_checkpoint))
+        self.transfer.start(self.actors)
+        self.phase = "running"
+        self.log(f"running: {len(self.actors)} actor(s), {config.learners.count} {config.learners.mode} learner(s), "
+                 f"{count_parameters(self.model)} parameters, TFs {', '.join(self.transfer.loaded()) or 'none'}")
+
+    def _evaluation_spec(self) -> Optional[Dict[str, Any]]:
+        evaluation = self.config.evaluation
+        if not evaluation.dataset:
+            return None
+        path = self.config.resolve(evaluation.dataset)
+        inputs, target = dataset_tensors(load_dataset(path), self.config.model.input_shapes,
+                                         self.config.model.output_shape, path)
+        if self.config.learners.mode == "process":
+            for tensor in inputs + [target]:
+                tensor.share_memory_()
+        return {"every": evaluation.every_updates,
+                "evaluator": {"inputs": inputs, "target": target, "loss": self.config.learners.loss,
+                              "batch": evaluation.batch, "seed": self.config.seed + 2,
+                              "log_csv": self.config.resolve(evaluation.log_csv)}}
+
+    # -- commands -----------------------------------------------------------------------------------------
+    def poll(self) -> None:
+        """Periodic work of the main thread: watch the TF files."""
+        transfer = self.config.transfer
+        now = time.monotonic()
+        if transfer.watch and now - self._last_watch >= transfer.watch_period_s:
+            self._last_watch = now
+            for record in self.transfer.check_for_changes():
+                self.log(f"transfer functions: {record}")
+
+    def set_learning(self, on: bool) -> None:
+        self.learners.set_learning(on)
+
+    def reload_transfer_functions(self) -> List[FlawedRecord]:
+        return self.transfer.reload()
+
+    def save(self, path: str = "") -> str:
+        """Write a checkpoint atomically (a temp file in the same folder, then rename)."""
+        path = os.path.abspath(path or self.config.resolve(self.config.checkpoint_path))
+        with self._save_lock, self.learners.held():
+            state = {
+                "format": CHECKPOINT_FORMAT,
+                "model_config": dataclasses.asdict(self.config.model),
+                "model": {k: v.detach().cpu().clone() for k, v in self.model.state_dict().items()},
+                "learners": self.learners.get_states(),
+                "replay": self.replay.state_dict(),
+                "parameter_version": self.store.version,
+                "actor_steps": self.actor_steps,
+            }
+            folder = os.path.dirname(path)
+            os.makedirs(folder, exist_ok=True)
+            handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".pt", dir=folder)
+            try:
+                with os.fdopen(handle, "wb") as stream:
+                    torch.save(state, stream)
+                    stream.flush()
+                    os.fsync(stream.fileno())
+                os.replace(temporary, path)
+            except BaseException:
+                if os.path.exists(temporary):
+                    os.unlink(temporary)
+                raise
+        return path
+
+    def load(self, path: str = "") -> int:
+        """Load a checkpoint into the running system; returns the parameter version restored."""
+        path = os.path.abspath(path or self.config.resolve(self.config.checkpoint_path))
+        if not os.path.isfile(path):
+            raise FileNotFoundError(f"checkpoint not found: {path}")
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        if state.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError(f"{path}: unknown checkpoint format {state.get('format')!r}")
+        saved = state["model_config"]
+        for key in ("kind", "input_shapes", "output_shape"):
+            mine = dataclasses.asdict(self.config.model)[key]
+            if saved.get(key) != mine:
+                raise ValueError(f"{path}: model.{key} is {saved.get(key)!r} in the checkpoint, {mine!r} here")
+        with self._save_lock, self.learners.held():
+            self.model.load_state_dict(state["model"])
+            self.store.publish(self.model)
+            self.store.set_version(int(state["parameter_version"]))
+            for actor in self.actors:
+                actor.parameters.refresh()
+            self.replay.load_state_dict(state["replay"])
+            learner_states = state["learners"]
+            if len(learner_states) == self.learners.count:
+                self.learners.set_states(learner_states)
+            else:
+                self.log(f"load: checkpoint has {len(learner_states)} learner optimizer states, this node runs "
+                         f"{self.learners.count}; optimizers start fresh")
+        return int(state["parameter_version"])
+
+    # -- observation --------------------------------------------------------------------------------------
+    @property
+    def actor_steps(self) -> int:
+        return sum(actor.timing.steps for actor in getattr(self, "actors", []))
+
+    def learner_stats(self) -> List[Dict[str, float]]:
+        stats = self.learners.stats.clone()
+        return [{"learner": i, "updates": int(row[UPDATES]), "loss": float(row[LOSS]),
+                 "loss_ema": float(row[LOSS_EMA]), "test_loss": float(row[TEST_LOSS]),
+                 "evaluations": int(row[EVALS]), "parameter_version": int(row[VERSION])}
+                for i, row in enumerate(stats[:self.learners.count])]
+
+    def status(self) -> Dict[str, Any]:
+        learners = self.learner_stats() if hasattr(self, "learners") else []
+        replay = self.replay.counts() if hasattr(self, "replay") else {}
+        trained = [s["loss_ema"] for s in learners if s["updates"]]
+        return {
+            "phase": self.phase,
+            "learning": self.learners.learning if hasattr(self, "learners") else False,
+            "parameter_version": self.store.version if self.store else 0,
+            "actors": len(getattr(self, "actors", [])),
+            "learners": self.config.learners.count,
+            "actor_steps": self.actor_steps,
+            "learner_updates": sum(s["updates"] for s in learners),
+            "loss_ema": float(np.mean(trained)) if trained else float("nan"),
+            "replay": replay,
+            "samples_rejected": self.rejects.total,
+            "rejected_reasons": self.rejects.counts(),
+            "transfer_functions": self.transfer.loaded() if hasattr(self, "transfer") else [],
+            "flawed": [str(r) for r in self.transfer.flawed_records()] if hasattr(self, "transfer") else [],
+            "learners_alive": self.learners.alive() if hasattr(self, "learners") else [],
+        }
+
+    def timing_rows(self) -> Dict[str, np.ndarray]:
+        return {f"actor_{actor.index}": actor.timing.rows() for actor in self.actors}
+
+    def write_timing_log(self, path: str) -> None:
+        """Every actor step's stage durations (seconds), columns :data:`STAGES`, as ``.npz``."""
+        rows = self.timing_rows()
+        folder = os.path.dirname(os.path.abspath(path))
+        os.makedirs(folder, exist_ok=True)
+        temporary = path + ".tmp.npz"
+        np.savez(temporary, stages=np.array(STAGES), **rows)
+        os.replace(temporary, path)
+
+    # -- errors ---------------------------------------------------------------------------------------------
+    def _report(self, record: FlawedRecord) -> None:
+        self._report_sink(record)
+
+    def _on_reject(self, error: SampleRejected) -> None:
+        count = self._reject_seen.get(error.reason, 0) + 1
+        self._reject_seen[error.reason] = count
+        if error.reason == "transfer_function_error":
+            return  # already reported with its file and line by the transfer manager
+        if count == 1 or count % 100 == 0:
+            self._report(FlawedRecord("", "", tf_errors.CONVERSION,
+                                      f"sample dropped ({count} so far for {error.reason}): {error.detail}",
+                                      severity="warning"))
+
+    def shutdown(self) -> None:
+        self.phase = "stopping"
+        if hasattr(self, "transfer"):
+            self.transfer.shutdown()
+        if hasattr(self, "learners"):
+            self.learners.stop()

@@ -1,0 +1,406 @@
+"""Loading transfer-function files, keeping them running, and wiring them to topics through an adapter.
+
+:func:`load_file` executes one file in a fresh module and returns its declared functions, or flawed records
+(compile error with line and offset, import error with its line, nothing declared, a duplicate name, two
+kinds on one function). :class:`TransferManager` owns the files of a node: it loads them, reloads one when
+it changes on disk or on demand, and keeps the last good version of every function running when a new
+version fails to load or raises at run time. Subscribers and publishers are created through an
+:class:`Adapter` (rospy in :mod:`tf_node.ros.adapter`, a fake in :mod:`tf_node.testing.fakes`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import inspect
+import itertools
+import os
+import threading
+import types
+from typing import Any, Callable, Dict, List, Optional, Protocol, Sequence, Tuple
+
+import numpy as np
+import torch
+
+from tf_node.core.actor import SampleRejected
+from tf_node.transfer import errors
+from tf_node.transfer.decorators import ACTION, SUPERVISOR, WORLD_STATE, Binding, declaration_of
+from tf_node.transfer.errors import FlawedRecord
+
+_module_ids = itertools.count()
+
+
+class Adapter(Protocol):
+    """How the framework reaches the middleware; rospy's or a fake."""
+
+    def resolve(self, topic: str, namespace: str) -> str: ...
+    def subscribe(self, topic: str, msg_type: type, callback: Callable[[Any], None]) -> Any: ...
+    def unsubscribe(self, handle: Any) -> None: ...
+    def advertise(self, topic: str, msg_type: type) -> Any: ...
+
+
+@dataclasses.dataclass(frozen=True)
+class TransferFunction:
+    name: str
+    file: str
+    kind: str
+    topic: str
+    msg_type: type
+    bindings: Tuple[Binding, ...]
+    function: Callable
+    wants_params: bool
+    line: int
+
+    @property
+    def label(self) -> str:
+        return f"{os.path.basename(self.file)}:{self.name}"
+
+
+def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
+    """Execute ``path`` and collect its declared transfer functions; never raises for a bad file."""
+    try:
+        with open(path) as stream:
+            source = stream.read()
+    except OSError as error:
+        return [], [FlawedRecord(path, "", errors.IMPORT, f"cannot read file: {error.strerror}")]
+    try:
+        code = compile(source, path, "exec")
+    except SyntaxError as error:
+        return [], [FlawedRecord(path, "", errors.COMPILE, f"{type(error).__name__}: {error.msg}",
+                                 error.lineno or 0, error.offset or 0)]
+    module = types.ModuleType(f"tf_node_user_{os.path.splitext(os.path.basename(path))[0]}_{next(_module_ids)}")
+    module.__file__ = path
+    try:
+        exec(code, module.__dict__)  # noqa: S102 - running the user's TF file is the point
+    except BaseException as error:  # noqa: BLE001 - any failure of user code is a flawed record
+        if isinstance(error, (KeyboardInterrupt, SystemExit)):
+            raise
+        return [], [errors.record_from_exception(path, "", errors.IMPORT, error)]
+
+    functions: List[TransferFunction] = []
+    flawed: List[FlawedRecord] = []
+    for name, value in list(module.__dict__.items()):
+        declaration = declaration_of(value) if callable(value) else None
+        if declaration is None or getattr(value, "__module__", module.__name__) != module.__name__:
+            continue  # undecorated, or imported from elsewhere
+        line = errors.first_line(value) or 0
+        if declaration.kind is None:
+            flawed.append(FlawedRecord(path, name, errors.NO_DEFINITION,
+                                       "@latest without @world_state, @supervisor or @action", line))
+            continue
+        if declaration.kind_conflict:
+            flawed.append(FlawedRecord(path, name, errors.DUPLICATE,
+                                       f"one function cannot be {declaration.kind_conflict}", line))
+            continue
+        wants_params = "params" in inspect.signature(value).parameters
+        functions.append(TransferFunction(value.__name__, path, declaration.kind, declaration.topic,
+                                          declaration.msg_type, declaration.bindings, value, wants_params, line))
+    names = [f.name for f in functions]
+    for name in sorted({n for n in names if names.count(n) > 1}):
+        flawed.append(FlawedRecord(path, name, errors.DUPLICATE, f"Duplicate definition name {name!r}"))
+    if not functions and not flawed:
+        flawed.append(FlawedRecord(path, "", errors.NO_DEFINITION,
+                                   "no transfer function declared (use @world_state, @supervisor or @action)"))
+    return functions, flawed
+
+
+def _as_tensor(value: Any, what: str) -> torch.Tensor:
+    if isinstance(value, torch.Tensor):
+        tensor = value.detach()
+        return tensor if tensor.dtype == torch.float32 else tensor.float()
+    try:
+        return torch.as_tensor(np.asarray(value, dtype=np.float32))
+    except (TypeError, ValueError) as error:
+        raise SampleRejected("not_a_tensor", f"{what} returned {type(value).__name__}, not a tensor: {error}")
+
+
+def _check(tensor: torch.Tensor, shape: Tuple[int, ...], what: str) -> torch.Tensor:
+    if tuple(tensor.shape) != shape:
+        raise SampleRejected("wrong_shape", f"{what} has shape {tuple(tensor.shape)}, the model needs {shape}")
+    if not bool(torch.isfinite(tensor).all()):
+        raise SampleRejected("not_finite", f"{what} holds NaN or inf")
+    return tensor
+
+
+class _Slot:
+    """The active version of one function name, and the last version that ran without raising."""
+
+    def __init__(self, current: TransferFunction):
+        self.current = current
+        self.good: Optional[TransferFunction] = None
+        self.failures = 0
+
+
+class ActorFunctions:
+    """The :class:`~tf_node.core.actor.StepFunctions` of one actor: calls, conversions and checks."""
+
+    def __init__(self, manager: "TransferManager", namespace: str, world_state: _Slot,
+                 supervisor: Optional[_Slot], actions: Sequence[Tuple[_Slot, Any]]):
+        self.manager = manager
+        self.namespace = namespace
+        self.world_state = world_state
+        self.supervisor = supervisor
+        self.actions = list(actions)
+        self.same_topic_supervisor = (supervisor is not None and
+                                      manager.resolve(supervisor.current.topic, namespace) ==
+                                      manager.resolve(world_state.current.topic, namespace))
+        self.latest = manager.latest_cache(namespace)
+
+    def _call(self, slot: _Slot, *args: Any) -> Any:
+        function = slot.current
+        kwargs = {b.name: self.latest.get((b.topic, self.namespace)) for b in function.bindings}
+        if function.wants_params:
+            kwargs["params"] = self.manager.params
+        try:
+            result = function.function(*args, **kwargs)
+        except SampleRejected:
+            raise
+        except Exception as error:  # noqa: BLE001 - user code
+            self.manager.runtime_error(slot, error)
+            raise SampleRejected("transfer_function_error", f"{function.label} raised {errors.describe(error)}")
+        if slot.good is not function:
+            slot.good = function
+        return result
+
+    def _check_message(self, slot: _Slot, msg: Any) -> None:
+        expected = slot.current.msg_type
+        if not isinstance(msg, expected):
+            raise SampleRejected("wrong_message_type", f"{slot.current.label} expects {expected._type}, "
+                                 f"got {getattr(msg, '_type', type(msg).__name__)}")
+
+    def to_input(self, msg: Any) -> Optional[Tuple[torch.Tensor, ...]]:
+        self._check_message(self.world_state, msg)
+        result = self._call(self.world_state, msg)
+        if result is None:
+            return None
+        values = result if isinstance(result, (tuple, list)) and not _is_number_list(result) else (result,)
+        shapes = self.manager.input_shapes
+        if len(values) != len(shapes):
+            raise SampleRejected("wrong_shape", f"{self.world_state.current.label} returned {len(values)} inputs, "
+                                 f"the model takes {len(shapes)}")
+        label = self.world_state.current.label
+        return tuple(_check(_as_tensor(v, label), shape, f"{label} input {i}")
+                     for i, (v, shape) in enumerate(zip(values, shapes)))
+
+    def to_target(self, msg: Any) -> Optional[torch.Tensor]:
+        if self.supervisor is None:
+            return None
+        self._check_message(self.supervisor, msg)
+        result = self._call(self.supervisor, msg)
+        if result is None:
+            return None
+        label = self.supervisor.current.label
+        return _check(_as_tensor(result, label), self.manager.output_shape, f"{label} target")
+
+    def publish_actions(self, output: torch.Tensor, msg: Any) -> None:
+        for slot, publisher in self.actions:
+            message = self._call(slot, output, msg)
+            if message is None:
+                continue
+            if not isinstance(message, slot.current.msg_type):
+                raise SampleRejected("wrong_message_type", f"{slot.current.label} returned "
+                                     f"{getattr(message, '_type', type(message).__name__)}, "
+                                     f"declared {slot.current.msg_type._type}")
+            publisher.publish(message)
+
+
+def _is_number_list(value: Any) -> bool:
+    return isinstance(value, list) and all(isinstance(v, (int, float)) for v in value)
+
+
+class TransferManager:
+    """The loaded TF files of one node and their wiring to m actors.
+
+    ``actor_hooks[i]`` receives the callbacks of actor i: ``on_world_state(msg)`` and ``on_supervisor(msg)``.
+    ``report(record)`` is called for every flawed record (load or run time).
+    """
+
+    def __init__(self, files: Sequence[str], adapter: Adapter, namespaces: Sequence[str],
+                 input_shapes: Sequence[Sequence[int]], output_shape: Sequence[int],
+                 params: Optional[Dict[str, Any]] = None, report: Callable[[FlawedRecord], None] = lambda r: None):
+        self.files = [os.path.abspath(f) for f in files]
+        self.adapter = adapter
+        self.namespaces = list(namespaces)
+        self.input_shapes = [tuple(s) for s in input_shapes]
+        self.output_shape = tuple(output_shape)
+        self.params = dict(params or {})
+        self.report = report
+        self.flawed: Dict[Tuple[str, str], FlawedRecord] = {}
+        self._wiring_problems: List[FlawedRecord] = []
+        self._by_file: Dict[str, List[TransferFunction]] = {}
+        self._slots: Dict[str, _Slot] = {}
+        self._mtimes: Dict[str, float] = {}
+        self._latest: Dict[str, Dict[Tuple[str, str], Any]] = {ns: {} for ns in self.namespaces}
+        self._subscriptions: Dict[Tuple[str, type, str], Any] = {}
+        self._publishers: Dict[Tuple[str, type], Any] = {}
+        self._active: List[Optional[ActorFunctions]] = [None] * len(self.namespaces)
+        self._hooks: List[Any] = []
+        self._lock = threading.RLock()
+
+    # -- public -------------------------------------------------------------------------------------------
+    def start(self, actor_hooks: Sequence[Any]) -> List[FlawedRecord]:
+        """Load every file and wire the actors; returns the flawed records of this load."""
+        self._hooks = list(actor_hooks)
+        found = []
+        for path in self.files:
+            found += self._load(path)
+        found += self._rewire()
+        return found
+
+    def reload(self, path: Optional[str] = None) -> List[FlawedRecord]:
+        """Reload one file (or all): a failed file keeps its previous functions running."""
+        with self._lock:
+            paths = [os.path.abspath(path)] if path else list(self.files)
+            unknown = [p for p in paths if p not in self.files]
+            if unknown:
+                raise ValueError(f"not a transfer-function file of this node: {unknown[0]}")
+            found = []
+            for p in paths:
+                found += self._load(p)
+            found += self._rewire()
+            return found
+
+    def check_for_changes(self) -> List[FlawedRecord]:
+        """Reload the files whose modification time changed (called periodically by the node)."""
+        found = []
+        for path in self.files:
+            mtime = _mtime(path)
+            if mtime != self._mtimes.get(path):
+                found += self.reload(path)
+        return found
+
+    def functions(self, actor: int) -> ActorFunctions:
+        active = self._active[actor]
+        if active is None:
+            raise SampleRejected("no_world_state_function", "no loaded world-state transfer function")
+        return active
+
+    def loaded(self) -> List[str]:
+        with self._lock:
+            return sorted(slot.current.label for slot in self._slots.values())
+
+    def flawed_records(self) -> List[FlawedRecord]:
+        with self._lock:
+            return list(self.flawed.values()) + list(self._wiring_problems)
+
+    def resolve(self, topic: str, namespace: str) -> str:
+        return self.adapter.resolve(topic, namespace)
+
+    def latest_cache(self, namespace: str) -> Dict[Tuple[str, str], Any]:
+        return self._latest[namespace]
+
+    def runtime_error(self, slot: _Slot, error: BaseException) -> None:
+        """A function raised: record it; fall back to the last version that ran without raising."""
+        function = slot.current
+        record = errors.record_from_exception(function.file, function.name, errors.RUNTIME, error)
+        slot.failures += 1
+        with self._lock:
+            self.flawed[(function.file, function.name)] = record
+            if slot.good is not None and slot.good is not function:
+                slot.current = slot.good
+                record = dataclasses.replace(record, message=record.message + "; the previous version keeps running")
+        # Report the first failure and then every 100th, so a broken function does not flood the topic.
+        if slot.failures == 1 or slot.failures % 100 == 0:
+            self.report(record)
+
+    def shutdown(self) -> None:
+        with self._lock:
+            for handle in self._subscriptions.values():
+                self.adapter.unsubscribe(handle)
+            self._subscriptions.clear()
+
+    # -- internals ------------------------------------------------------------------------------------------
+    def _load(self, path: str) -> List[FlawedRecord]:
+        self._mtimes[path] = _mtime(path)
+        functions, flawed = load_file(path)
+        # Names must be unique across files too.
+        others = {f.name: f for p, fs in self._by_file.items() if p != path for f in fs}
+        for function in functions:
+            if function.name in others:
+                flawed.append(FlawedRecord(path, function.name, errors.DUPLICATE,
+                                           f"Duplicate definition name {function.name!r} "
+                                           f"(also in {os.path.basename(others[function.name].file)})",
+                                           function.line))
+        if flawed:
+            with self._lock:
+                for key in [k for k in self.flawed if k[0] == path]:
+                    del self.flawed[key]
+                for record in flawed:
+                    self.flawed[(record.file, record.function)] = record
+            for record in flawed:
+                self.report(record)
+            return flawed  # the previous version of this file, if any, stays
+        with self._lock:
+            old = {f.name for f in self._by_file.get(path, [])}
+            self._by_file[path] = functions
+            for name in old - {f.name for f in functions}:
+                self._slots.pop(name, None)
+            for function in functions:
+                slot = self._slots.get(function.name)
+                if slot is None:
+                    self._slots[function.name] = _Slot(function)
+                else:
+                    slot.good = slot.current if slot.good is None else slot.good
+                    slot.current = function
+                    slot.failures = 0
+            for key in [k for k in self.flawed if k[0] == path]:
+                del self.flawed[key]
+        return []
+
+    def _rewire(self) -> List[FlawedRecord]:
+        with self._lock:
+            by_kind: Dict[str, List[_Slot]] = {WORLD_STATE: [], SUPERVISOR: [], ACTION: []}
+            for slot in self._slots.values():
+                by_kind[slot.current.kind].append(slot)
+            problems = []
+            for kind, most in ((WORLD_STATE, 1), (SUPERVISOR, 1)):
+                if len(by_kind[kind]) > most:
+                    labels = ", ".join(sorted(s.current.label for s in by_kind[kind]))
+                    problems.append(FlawedRecord(by_kind[kind][-1].current.file, "", errors.DUPLICATE,
+                                                 f"more than one @{kind} function: {labels}"))
+            if not by_kind[WORLD_STATE]:
+                problems.append(FlawedRecord(self.files[0] if self.files else "", "", errors.NO_DEFINITION,
+                                             "no @world_state function in the loaded files; the actors are idle"))
+            self._wiring_problems = problems
+            for record in problems:
+                self.report(record)
+            if not by_kind[WORLD_STATE] or len(by_kind[WORLD_STATE]) > 1 or len(by_kind[SUPERVISOR]) > 1:
+                return problems  # keep the previous wiring
+            world_state = by_kind[WORLD_STATE][0]
+            supervisor = by_kind[SUPERVISOR][0] if by_kind[SUPERVISOR] else None
+            wanted: Dict[Tuple[str, type, str], Callable] = {}
+            for i, namespace in enumerate(self.namespaces):
+                hooks = self._hooks[i]
+                ws_topic = self.resolve(world_state.current.topic, namespace)
+                wanted[(ws_topic, world_state.current.msg_type, f"world_state/{i}")] = hooks.on_world_state
+                if supervisor is not None:
+                    sv_topic = self.resolve(supervisor.current.topic, namespace)
+                    if sv_topic != ws_topic:
+                        wanted[(sv_topic, supervisor.current.msg_type, f"supervisor/{i}")] = hooks.on_supervisor
+                for slot in self._slots.values():
+                    for binding in slot.current.bindings:
+                        topic = self.resolve(binding.topic, namespace)
+                        cache, key = self._latest[namespace], (binding.topic, namespace)
+                        wanted[(topic, binding.msg_type, f"latest/{i}/{binding.topic}")] = \
+                            (lambda msg, cache=cache, key=key: cache.__setitem__(key, msg))
+            for key in [k for k in self._subscriptions if k not in wanted]:
+                self.adapter.unsubscribe(self._subscriptions.pop(key))
+            for key, callback in wanted.items():
+                if key not in self._subscriptions:
+                    self._subscriptions[key] = self.adapter.subscribe(key[0], key[1], callback)
+            for i, namespace in enumerate(self.namespaces):
+                actions = []
+                for slot in by_kind[ACTION]:
+                    topic = self.resolve(slot.current.topic, namespace)
+                    pub_key = (topic, slot.current.msg_type)
+                    if pub_key not in self._publishers:
+                        self._publishers[pub_key] = self.adapter.advertise(topic, slot.current.msg_type)
+                    actions.append((slot, self._publishers[pub_key]))
+                self._active[i] = ActorFunctions(self, namespace, world_state, supervisor, actions)
+            return problems
+
+
+def _mtime(path: str) -> float:
+    try:
+        return os.stat(path).st_mtime_ns / 1e9
+    except OSError:
+        return -1.0
