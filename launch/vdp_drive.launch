@@ -1,0 +1,38 @@
+<launch>
+  <!-- VDP study, drive stage: the trained network (checkpoint) steers the Husky from each start pose for
+       steps_per_start control periods; the relay records the poses into record_csv. -->
+  <arg name="config" default="$(find tf_node)/config/vdp_drive.yaml" doc="tf_node YAML (load_checkpoint)"/>
+  <arg name="world_config" default="$(find tf_node)/config/vdp_world.yaml"/>
+  <arg name="mode" default="lockstep"/>
+  <arg name="fast" default="true"/>
+  <arg name="gui" default="false"/>
+  <arg name="seed" default="0"/>
+  <arg name="starts" default="[[-2.3, 2.3, 0.0], [2.3, -2.3, 3.14159], [0.2, 0.1, 0.0], [-2.4, -0.8, 0.0]]"
+       doc="start poses [x, y, yaw]"/>
+  <arg name="steps_per_start" default="3000" doc="control periods per start (20 ms each)"/>
+  <arg name="record_csv" default="$(env PWD)/vdp_trajectories.csv"/>
+
+  <group>
+    <remap from="cmd_vel" to="cmd_vel_applied"/>
+    <include file="$(find tf_node)/launch/husky_world.launch">
+      <arg name="config" value="$(arg world_config)"/>
+      <arg name="namespace" value="husky"/>
+      <arg name="mode" value="$(arg mode)"/>
+      <arg name="fast" value="$(arg fast)"/>
+      <arg name="gui" value="$(arg gui)"/>
+      <arg name="seed" value="$(arg seed)"/>
+      <arg name="lockstep_timeout" value="0.5"/>
+    </include>
+  </group>
+  <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true">
+    <param name="mode" value="starts"/>
+    <rosparam param="starts" subst_value="true">$(arg starts)</rosparam>
+    <param name="steps_per_start" value="$(arg steps_per_start)"/>
+    <param name="record_csv" value="$(arg record_csv)"/>
+    <param name="spawn_z" value="0.02"/>
+  </node>
+  <include file="$(find tf_node)/launch/tf_node.launch">
+    <arg name="config" value="$(arg config)"/>
+    <arg name="required" value="true"/>
+  </include>
+</launch>

@@ -1,0 +1,194 @@
+"""Running the study's stages through roslaunch: a private ROS master, launch files, service calls.
+
+Every stage runs real nodes (tf_node, the bullet world, the VDP relay) started by ``roslaunch`` against a
+master that this process starts on a free port, so that the study never collides with another master
+(a developer's roscore, a rostest). :class:`RosSession` owns that master and this process's rospy client.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+from typing import Any, Callable, Dict, Iterator, Mapping, Optional
+
+import yaml
+
+from tf_node.config import merge
+
+PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))))
+"""The tf_node package root (config/, launch/, transfer_functions/)."""
+
+
+class StageError(RuntimeError):
+    """A stage did not finish (node died, deadline passed); the message names the log file."""
+
+
+def package_path(*parts: str) -> str:
+    return os.path.join(PACKAGE_DIR, *parts)
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def write_node_config(base_file: str, overrides: Mapping[str, Any], path: str) -> str:
+    """The tf_node config ``base_file`` with ``overrides`` merged in, written to ``path`` (one per trial).
+
+    Relative paths of the base file are made absolute first, since the copy lives in another folder.
+    """
+    with open(base_file) as stream:
+        values = yaml.safe_load(stream) or {}
+    base_dir = os.path.dirname(os.path.abspath(base_file))
+    for section, key in (("offline", "dataset"), ("offline", "test_dataset"), ("offline", "log_csv"),
+                         ("evaluation", "dataset"), ("evaluation", "log_csv")):
+        value = values.get(section, {}).get(key)
+        if value and not os.path.isabs(value):
+            values[section][key] = os.path.normpath(os.path.join(base_dir, value))
+    for key in ("checkpoint_path", "load_checkpoint", "timing_log"):
+        if values.get(key) and not os.path.isabs(values[key]):
+            values[key] = os.path.normpath(os.path.join(base_dir, values[key]))
+    values = merge(values, overrides)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w") as stream:
+        yaml.safe_dump(values, stream, sort_keys=False)
+    return path
+
+
+class Launch:
+    """One ``roslaunch tf_node FILE args...`` child process, its output in ``log_path``."""
+
+    def __init__(self, launch_file: str, args: Mapping[str, Any], log_path: str, env: Mapping[str, str]):
+        self.log_path = log_path
+        os.makedirs(os.path.dirname(os.path.abspath(log_path)), exist_ok=True)
+        self._log = open(log_path, "w")
+        command = ["roslaunch", "--wait", "tf_node", launch_file]
+        command += [f"{k}:={_arg(v)}" for k, v in args.items()]
+        self._log.write(" ".join(command) + "\n")
+        self._log.flush()
+        self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT, env=dict(env),
+                                        start_new_session=True)
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stop(self, timeout: float = 15.0) -> None:
+        """SIGINT (roslaunch shuts its nodes down in order), then SIGKILL of the group if it hangs."""
+        if self.alive():
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.process.pid, signal.SIGKILL)
+                self.process.wait(5)
+        self._log.close()
+
+    def tail(self, lines: int = 25) -> str:
+        self._log.flush()
+        with open(self.log_path, errors="replace") as stream:
+            return "".join(stream.readlines()[-lines:])
+
+
+def _arg(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return yaml.safe_dump(list(value), default_flow_style=True).strip()
+    return str(value)
+
+
+class RosSession:
+    """A private ``roscore`` on a free port and this process's rospy node (``vdp_study``)."""
+
+    def __init__(self, work_dir: str):
+        self.work_dir = work_dir
+        os.makedirs(work_dir, exist_ok=True)
+        self.port = free_port()
+        self.env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{self.port}",
+                        ROS_HOME=os.path.join(work_dir, "ros_home"), ROS_LOG_DIR=os.path.join(work_dir, "ros_log"))
+        self._core_log = open(os.path.join(work_dir, "roscore.log"), "w")
+        self.core = subprocess.Popen(["roscore", "-p", str(self.port)], stdout=self._core_log,
+                                     stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
+        os.environ.update({k: self.env[k] for k in ("ROS_MASTER_URI", "ROS_HOME", "ROS_LOG_DIR")})
+        import rosgraph
+        deadline = time.monotonic() + 30
+        while not rosgraph.Master("/vdp_study").is_online():
+            if self.core.poll() is not None or time.monotonic() > deadline:
+                raise StageError(f"roscore did not start (log: {self._core_log.name})")
+            time.sleep(0.1)
+        import rospy
+        rospy.init_node("vdp_study", anonymous=True, disable_signals=True)
+
+    @contextlib.contextmanager
+    def launch(self, launch_file: str, args: Mapping[str, Any], log_name: str) -> Iterator[Launch]:
+        running = Launch(launch_file, args, os.path.join(self.work_dir, "logs", log_name), self.env)
+        try:
+            yield running
+        finally:
+            running.stop()
+            self.clear_params()
+
+    def clear_params(self) -> None:
+        """Drop the parameters of the last launch so that the next one starts clean."""
+        import rosgraph
+        master = rosgraph.Master("/vdp_study")
+        for name in ("/tf_node", "/husky", "/use_sim_time"):
+            with contextlib.suppress(Exception):
+                master.deleteParam(name)
+
+    def close(self) -> None:
+        import rospy
+        rospy.signal_shutdown("study done")
+        if self.core.poll() is None:
+            self.core.send_signal(signal.SIGINT)
+            try:
+                self.core.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.core.pid, signal.SIGKILL)
+        self._core_log.close()
+
+    def __enter__(self) -> "RosSession":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def wait_until(condition: Callable[[], Any], timeout: float, what: str, launch: Optional[Launch] = None,
+               period: float = 0.1) -> Any:
+    """Poll ``condition`` until it returns a true value; StageError (with the launch log's tail) otherwise."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        if launch is not None and not launch.alive():
+            raise StageError(f"{what}: roslaunch exited ({launch.log_path}):\n{launch.tail()}")
+        if time.monotonic() > deadline:
+            tail = f" ({launch.log_path}):\n{launch.tail()}" if launch is not None else ""
+            raise StageError(f"{what}: not done after {timeout:.0f} s{tail}")
+        time.sleep(period)
+
+
+def call_service(name: str, service_class: type, timeout: float = 5.0, **request: Any) -> Any:
+    """Call a ROS service once it exists; ``None`` when it does not appear within ``timeout``."""
+    import rospy
+    try:
+        rospy.wait_for_service(name, timeout)
+    except rospy.ROSException:
+        return None
+    return rospy.ServiceProxy(name, service_class)(**request)
+
+
+def temp_dir(parent: str, prefix: str) -> str:
+    os.makedirs(parent, exist_ok=True)
+    return tempfile.mkdtemp(prefix=prefix, dir=parent)
+
+
+Config = Dict[str, Any]
