@@ -30,6 +30,7 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 catkin_install_python(PROGRAMS
   scripts/tf_node
   scripts/demo_world
+  scripts/bullet_sim
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch config transfer_functions DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -37,4 +38,6 @@ install(DIRECTORY launch config transfer_functions DESTINATION ${CATKIN_PACKAGE_
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # add_rostest(test/rostest/NAME.test) for each integration scenario, one line each.
+  add_rostest(test/rostest/sim_husky.test)
+  add_rostest(test/rostest/sim_ur10.test)
 endif()

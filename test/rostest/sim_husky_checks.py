@@ -1,0 +1,186 @@
+#!/usr/bin/env python3
+"""Checks of the Husky bullet world over ROS (see sim_husky.test): driving, bad input, services, pause and step,
+reset, and two lockstep worlds with the same seed giving identical states."""
+import math
+import sys
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from geometry_msgs.msg import Pose, Twist
+from nav_msgs.msg import Odometry
+from std_srvs.srv import Empty
+
+from tf_node.srv import DeleteModel, GetModelState, SetModelState, SpawnModel, StepWorld
+
+PKG = "tf_node"
+
+
+def yaw_of(q):
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def twist(linear, angular):
+    msg = Twist()
+    msg.linear.x, msg.angular.z = linear, angular
+    return msg
+
+
+class HuskyChecks(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("sim_husky_checks")
+        for name in ("reset_world", "pause_physics", "unpause_physics", "get_model_state", "set_model_state",
+                     "spawn_model", "delete_model", "step_world"):
+            rospy.wait_for_service(name, timeout=20.0)
+        cls.reset = rospy.ServiceProxy("reset_world", Empty)
+        cls.pause = rospy.ServiceProxy("pause_physics", Empty)
+        cls.unpause = rospy.ServiceProxy("unpause_physics", Empty)
+        cls.get_state = rospy.ServiceProxy("get_model_state", GetModelState)
+        cls.set_state = rospy.ServiceProxy("set_model_state", SetModelState)
+        cls.spawn = rospy.ServiceProxy("spawn_model", SpawnModel)
+        cls.delete = rospy.ServiceProxy("delete_model", DeleteModel)
+        cls.step = rospy.ServiceProxy("step_world", StepWorld)
+        cls.cmd = rospy.Publisher("cmd_vel", Twist, queue_size=10)
+        cls.odom = None
+        rospy.Subscriber("odom", Odometry, cls._on_odom, queue_size=1)
+        deadline = time.monotonic() + 10.0
+        while (cls.odom is None or cls.cmd.get_num_connections() == 0) and time.monotonic() < deadline:
+            time.sleep(0.05)
+
+    @classmethod
+    def _on_odom(cls, msg):
+        cls.odom = msg
+
+    def drive(self, linear, angular, sim_seconds):
+        """Publish a Twist at 20 Hz (sim time) for sim_seconds."""
+        end = rospy.get_time() + sim_seconds
+        while rospy.get_time() < end and not rospy.is_shutdown():
+            self.cmd.publish(twist(linear, angular))
+            rospy.sleep(0.05)
+
+    def pose(self):
+        p = self.odom.pose.pose
+        return p.position.x, p.position.y, yaw_of(p.orientation)
+
+    def test_1_odom_frames_and_sim_time(self):
+        self.assertIsNotNone(self.odom)
+        self.assertEqual(self.odom.header.frame_id, "odom")
+        self.assertEqual(self.odom.child_frame_id, "base_link")
+        self.assertGreater(self.odom.header.stamp.to_sec(), 0.0)
+
+    def test_2_twist_moves_forward_and_turns_left(self):
+        self.reset()
+        rospy.sleep(0.2)
+        self.drive(0.5, 0.0, 2.0)
+        x, y, yaw = self.pose()
+        self.assertGreater(x, 0.6, f"forward: x={x}")
+        self.assertLess(abs(y), 0.1)
+        self.assertLess(abs(yaw), 0.1)
+        self.drive(0.0, 1.0, 1.5)
+        self.assertGreater(self.pose()[2] - yaw, 0.3, "positive angular.z must turn left (yaw grows)")
+        self.drive(0.0, 0.0, 0.3)
+
+    def test_3_nan_twist_is_ignored_and_sim_keeps_running(self):
+        self.drive(0.0, 0.0, 0.5)
+        before, stamp = self.pose(), self.odom.header.stamp
+        for bad in (twist(float("nan"), 0.0), twist(0.0, float("inf"))):
+            self.cmd.publish(bad)
+        rospy.sleep(0.5)
+        after = self.pose()
+        self.assertGreater(self.odom.header.stamp, stamp, "simulation must keep running")
+        self.assertLess(math.hypot(after[0] - before[0], after[1] - before[1]), 0.05)
+
+    def test_4_model_services(self):
+        ok = self.get_state("husky", "world")
+        self.assertTrue(ok.success, ok.status_message)
+        bad = self.get_state("boat", "")
+        self.assertFalse(bad.success)
+        self.assertIn("boat", bad.status_message)
+        self.assertFalse(self.set_state("boat", Pose(), Twist(), "world").success)
+        self.assertFalse(self.delete("boat").success)
+        self.assertFalse(self.delete("husky").success)
+        pose = Pose()
+        pose.position.x, pose.position.z, pose.orientation.w = 3.0, 0.5, 1.0
+        spawned = self.spawn("crate", "", "cube_small.urdf", pose, False)
+        self.assertTrue(spawned.success, spawned.status_message)
+        self.assertFalse(self.spawn("crate", "", "cube_small.urdf", pose, False).success)  # exists
+        self.assertTrue(self.get_state("crate", "").success)
+        self.assertTrue(self.delete("crate").success)
+        pose.position.x, pose.position.y = 1.0, -1.0
+        self.assertTrue(self.set_state("husky", pose, Twist(), "").success)
+        self.assertAlmostEqual(self.get_state("husky", "").pose.position.y, -1.0, places=3)
+
+    def test_5_pause_step_unpause(self):
+        self.pause()
+        time.sleep(0.2)
+        t0 = self.odom.header.stamp.to_sec()
+        time.sleep(0.3)
+        self.assertEqual(self.odom.header.stamp.to_sec(), t0, "paused: time must not advance")
+        res = self.step(10)
+        self.assertTrue(res.success)
+        self.assertAlmostEqual(res.sim_time - t0, 10 * 0.004, places=6)
+        self.unpause()
+        time.sleep(0.3)
+        self.assertGreater(self.odom.header.stamp.to_sec(), res.sim_time)
+
+    def test_6_reset_restores_start(self):
+        self.drive(0.5, 0.3, 0.5)
+        self.reset()
+        rospy.sleep(0.2)
+        x, y, yaw = self.pose()
+        self.assertLess(math.hypot(x, y), 0.02)
+        self.assertLess(abs(yaw), 0.02)
+
+    def test_7_two_lockstep_runs_are_identical(self):
+        commands = [(0.8 * math.sin(0.1 * k), 1.5 * math.cos(0.07 * k)) for k in range(60)]
+        runs = {}
+        for ns in ("ls0", "ls1"):
+            runs[ns] = LockstepRun(ns, commands)
+        for run in runs.values():
+            run.start()
+        for run in runs.values():
+            self.assertTrue(run.done.wait(20.0), f"{run.ns}: lockstep run did not finish ({len(run.states)} states)")
+        a, b = runs["ls0"].states, runs["ls1"].states
+        self.assertEqual(len(a), len(commands) + 1)
+        self.assertEqual(a, b, "same seed and commands must give bit-identical states")
+        self.assertGreater(abs(a[-1][0]) + abs(a[-1][1]), 0.1, "the robots must have moved")
+        stamps = [s[-1] for s in a]
+        self.assertAlmostEqual(stamps[-1] - stamps[0], len(commands) * 0.02, places=6)
+
+
+class LockstepRun:
+    """Answer every observation of a lockstep world with the next command; record the states."""
+
+    def __init__(self, ns, commands):
+        self.ns, self.commands, self.states = ns, commands, []
+        self.done = threading.Event()
+        self.pub = rospy.Publisher(f"/{ns}/cmd_vel", Twist, queue_size=10)
+        self.sub = rospy.Subscriber(f"/{ns}/odom", Odometry, self.on_odom, queue_size=10)
+        self.step = rospy.ServiceProxy(f"/{ns}/step_world", StepWorld)
+
+    def start(self):
+        rospy.wait_for_service(f"/{self.ns}/step_world", timeout=10.0)
+        deadline = time.monotonic() + 10.0
+        while (self.pub.get_num_connections() == 0 or self.sub.get_num_connections() == 0) \
+                and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.started = True
+        self.step(1)  # publishes an observation now that we listen (same for both worlds)
+
+    def on_odom(self, msg):
+        if not getattr(self, "started", False) or self.done.is_set():
+            return
+        p, o, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+        self.states.append((p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.linear.x, v.angular.z, msg.header.stamp.to_sec()))
+        k = len(self.states) - 1
+        if k < len(self.commands):
+            self.pub.publish(twist(*self.commands[k]))
+        else:
+            self.done.set()
+
+
+if __name__ == "__main__":
+    rostest.rosrun(PKG, "sim_husky_checks", HuskyChecks, sys.argv)

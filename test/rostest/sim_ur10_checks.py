@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""Checks of the UR10 bullet world over ROS (see sim_ur10.test): camera image and info, a JointTrajectory reaching
+its goal, bad trajectories ignored, the sphere moved through set_model_state, tf frames, reset."""
+import sys
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+import tf2_ros
+from cv_bridge import CvBridge
+from geometry_msgs.msg import Pose, PoseStamped, Twist
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_srvs.srv import Empty
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from tf_node.srv import GetModelState, SetModelState
+
+PKG = "tf_node"
+JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+          "wrist_3_joint"]
+HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+
+
+def trajectory(names, points):
+    msg = JointTrajectory(joint_names=list(names))
+    for positions, t in points:
+        msg.points.append(JointTrajectoryPoint(positions=list(positions), time_from_start=rospy.Duration(t)))
+    return msg
+
+
+class Ur10Checks(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("sim_ur10_checks")
+        for name in ("reset_world", "get_model_state", "set_model_state"):
+            rospy.wait_for_service(name, timeout=20.0)
+        cls.reset = rospy.ServiceProxy("reset_world", Empty)
+        cls.get_state = rospy.ServiceProxy("get_model_state", GetModelState)
+        cls.set_state = rospy.ServiceProxy("set_model_state", SetModelState)
+        cls.cmd = rospy.Publisher("arm_controller/command", JointTrajectory, queue_size=10)
+        cls.joints = None
+        rospy.Subscriber("joint_states", JointState, cls._on_joints, queue_size=1)
+        cls.tf_buffer = tf2_ros.Buffer()
+        cls.tf_listener = tf2_ros.TransformListener(cls.tf_buffer)
+        deadline = time.monotonic() + 10.0
+        while (cls.joints is None or cls.cmd.get_num_connections() == 0) and time.monotonic() < deadline:
+            time.sleep(0.05)
+
+    @classmethod
+    def _on_joints(cls, msg):
+        cls.joints = msg
+
+    def positions(self):
+        by_name = dict(zip(self.joints.name, self.joints.position))
+        return np.array([by_name[n] for n in JOINTS])
+
+    def test_1_image_and_camera_info(self):
+        image = rospy.wait_for_message("camera/image_raw", Image, timeout=10.0)
+        info = rospy.wait_for_message("camera/camera_info", CameraInfo, timeout=10.0)
+        self.assertEqual(image.encoding, "rgb8")
+        self.assertEqual((image.height, image.width), (64, 64))
+        rgb = CvBridge().imgmsg_to_cv2(image, desired_encoding="rgb8")
+        self.assertEqual(rgb.shape, (64, 64, 3))
+        self.assertEqual(rgb.dtype, np.uint8)
+        self.assertGreater(rgb.std(), 5.0, "the image must show something")
+        self.assertEqual((info.height, info.width), (64, 64))
+        self.assertEqual(info.header.frame_id, image.header.frame_id)
+        self.assertAlmostEqual(info.K[2], 31.5)
+
+    def test_2_trajectory_reaches_goal(self):
+        self.reset()
+        rospy.sleep(0.2)
+        goal = HOME + np.array([0.4, 0.3, -0.4, 0.3, 0.4, 0.5])
+        middle = 0.5 * (HOME + goal)
+        self.cmd.publish(trajectory(JOINTS, [(middle, 1.0), (goal, 2.0)]))
+        rospy.sleep(3.0)
+        error = np.abs(self.positions() - goal).max()
+        self.assertLess(error, 0.01, f"goal error {error} rad")
+
+    def test_3_bad_trajectories_are_ignored(self):
+        rospy.sleep(0.2)
+        before, stamp = self.positions(), self.joints.header.stamp
+        bad = [
+            trajectory(JOINTS[:5] + ["gripper_joint"], [(HOME, 1.0)]),   # unknown joint
+            trajectory(JOINTS[:5], [(HOME[:5], 1.0)]),                     # missing joint
+            trajectory(JOINTS, [(HOME, 2.0), (HOME, 1.0)]),                # time goes backwards
+            trajectory(JOINTS, [([float("nan")] * 6, 1.0)]),               # NaN
+        ]
+        for msg in bad:
+            self.cmd.publish(msg)
+        rospy.sleep(1.0)
+        self.assertGreater(self.joints.header.stamp, stamp, "simulation must keep running")
+        self.assertLess(np.abs(self.positions() - before).max(), 0.01)
+
+    def test_4_sphere_moves_and_reset_restores_start(self):
+        start = self.get_state("sphere", "world")
+        self.assertTrue(start.success, start.status_message)
+        pose = Pose()
+        pose.position.x, pose.position.y, pose.position.z, pose.orientation.w = 0.55, 0.35, 0.3, 1.0
+        self.assertTrue(self.set_state("sphere", pose, Twist(), "world").success)
+        moved = self.get_state("sphere", "world").pose.position
+        self.assertAlmostEqual(moved.x, 0.55, places=5)
+        self.assertAlmostEqual(moved.y, 0.35, places=5)
+        rospy.sleep(0.2)
+        topic = rospy.wait_for_message("sphere_pose", PoseStamped, timeout=5.0)
+        self.assertAlmostEqual(topic.pose.position.y, 0.35, places=5)
+        tf = self.tf_buffer.lookup_transform("world", "sphere", rospy.Time(0), rospy.Duration(2.0))
+        self.assertAlmostEqual(tf.transform.translation.z, 0.3, places=4)
+        bad = self.get_state("cube", "world")
+        self.assertFalse(bad.success)
+        self.assertIn("cube", bad.status_message)
+        self.reset()
+        rospy.sleep(0.3)
+        back = self.get_state("sphere", "world").pose.position
+        self.assertAlmostEqual(back.y, start.pose.position.y, places=5)
+        self.assertLess(np.abs(self.positions() - HOME).max(), 0.01)
+
+    def test_5_tf_frames(self):
+        for parent, child in (("world", "base_link"), ("base_link", "ee_link"), ("base_link", "tool0"),
+                              ("world", "camera_optical_frame")):
+            tf = self.tf_buffer.lookup_transform(parent, child, rospy.Time(0), rospy.Duration(3.0))
+            self.assertIsNotNone(tf)
+
+
+if __name__ == "__main__":
+    rostest.rosrun(PKG, "sim_ur10_checks", Ur10Checks, sys.argv)

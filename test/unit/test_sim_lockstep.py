@@ -1,0 +1,71 @@
+"""SimLoop (tf_node.sim.lockstep): lockstep advances one period per answer; step_now; pause; real-time pacing."""
+import threading
+import time
+
+import pytest
+
+from tf_node.sim.config import WorldConfig
+from tf_node.sim.husky import HuskyWorld
+from tf_node.sim.lockstep import SimLoop
+
+
+def make(mode, fast=True, timeout=0.0):
+    world = HuskyWorld(WorldConfig(world="husky", mode=mode, fast=fast, lockstep_timeout=timeout))
+    published = []
+    loop = SimLoop(world, lambda observation: published.append((world.step_count, observation)), lambda: None)
+    thread = threading.Thread(target=loop.run, daemon=True)
+    return world, loop, published, thread
+
+
+def wait_for(predicate, seconds=2.0):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return False
+
+
+def test_lockstep_advances_one_period_per_answer():
+    world, loop, published, thread = make("lockstep")
+    thread.start()
+    assert wait_for(lambda: len(published) == 1)
+    time.sleep(0.05)
+    assert world.step_count == 0  # no answer, no advance
+    for k in range(1, 4):
+        loop.notify_command()
+        assert wait_for(lambda: len(published) == k + 1)
+        assert world.step_count == k * world.config.control_period_steps
+    assert loop.step_now(3) == pytest.approx(world.sim_time)
+    assert world.step_count == 3 * 5 + 3 and published[-1] == (18, True)
+    world.paused = True
+    loop.notify_command()
+    time.sleep(0.1)
+    assert world.step_count == 18  # paused: the answer waits
+    world.paused = False
+    assert wait_for(lambda: world.step_count == 23)
+    loop.request_stop()
+    thread.join(1.0)
+    assert not thread.is_alive()
+    world.close()
+
+
+def test_lockstep_timeout_advances_without_answer():
+    world, loop, published, thread = make("lockstep", timeout=0.05)
+    thread.start()
+    assert wait_for(lambda: world.step_count >= 10)
+    loop.request_stop()
+    thread.join(1.0)
+    world.close()
+
+
+def test_realtime_is_paced_to_the_wall_clock():
+    world, loop, published, thread = make("realtime", fast=False)
+    start = time.monotonic()
+    thread.start()
+    time.sleep(0.3)
+    loop.request_stop()
+    thread.join(1.0)
+    elapsed = time.monotonic() - start
+    assert 0.5 * elapsed < world.sim_time < 1.2 * elapsed + 0.05
+    world.close()
