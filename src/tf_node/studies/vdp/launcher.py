@@ -20,7 +20,7 @@ import yaml
 from tf_node.config import merge
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
-    os.path.abspath(__file__))))))
+    os.path.realpath(__file__))))))
 """The tf_node package root (config/, launch/, transfer_functions/)."""
 
 

@@ -1,0 +1,61 @@
+"""Offline stage: tf_node's offline training on the stored data set, one roslaunch per trial.
+
+    python -m tf_node.studies.vdp.offline --config config/vdp_full.yaml [--trials 1]
+
+Each trial writes ``offline/trial_i/{node.yaml, offline.csv, offline.pt}`` under the study's work_dir.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+from typing import Callable, Dict, List, Optional
+
+from tf_node.studies.vdp.launcher import RosSession, call_service, wait_until, write_node_config
+from tf_node.studies.vdp.study import StudyConfig
+
+
+def run_trial(session: RosSession, study: StudyConfig, trial: int, datasets: Dict[str, str],
+              progress: Optional[Callable[[int], None]] = None) -> Dict[str, str]:
+    """Train one network offline through tf_node; returns the paths of its CSV log and checkpoint."""
+    from tf_node.srv import Checkpoint, GetStatus
+
+    stage = study.offline
+    folder = os.path.join(study.path(study.work_dir), "offline", f"trial_{trial}")
+    paths = {"csv": os.path.join(folder, "offline.csv"), "checkpoint": os.path.join(folder, "offline.pt")}
+    for path in paths.values():
+        if os.path.exists(path):
+            os.unlink(path)
+    config = write_node_config(study.path(stage.node_config), {
+        "seed": study.seed + trial,
+        "transfer": {"params": {"mu": study.mu}},
+        "offline": {"dataset": datasets["train"], "test_dataset": datasets["test"], "max_updates": stage.updates,
+                    "eval_every": stage.eval_every, "log_csv": paths["csv"]},
+        "checkpoint_path": paths["checkpoint"]}, os.path.join(folder, "node.yaml"))
+    with session.launch("vdp_offline.launch", {"config": config}, f"offline_{trial}.log") as launch:
+        def done() -> bool:
+            if progress is not None and os.path.exists(paths["csv"]):
+                progress(_last_update(paths["csv"]))
+            return call_service("/tf_node/get_status", GetStatus, timeout=0.2) is not None
+        wait_until(done, stage.timeout_s, f"offline trial {trial}", launch, period=0.3)
+        response = call_service("/tf_node/save_checkpoint", Checkpoint, path=paths["checkpoint"])
+        if response is None or not response.success:
+            raise RuntimeError(f"offline trial {trial}: save_checkpoint failed: {response}")
+    return paths
+
+
+def _last_update(csv_path: str) -> int:
+    with open(csv_path) as stream:
+        lines = stream.read().strip().splitlines()
+    try:
+        return int(float(lines[-1].split(",")[0])) if len(lines) > 1 else 0
+    except ValueError:
+        return 0
+
+
+def main(argv: Optional[List[str]] = None) -> None:
+    from tf_node.studies.vdp.run_all import prepare_data, stage_main
+    stage_main("offline", argv)
+
+
+if __name__ == "__main__":
+    main()

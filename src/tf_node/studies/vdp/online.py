@@ -1,0 +1,60 @@
+"""Online stage: the Husky drives in the bullet world while tf_node acts, stores experience and learns.
+
+    python -m tf_node.studies.vdp.online --config config/vdp_full.yaml [--no-exploration] [--trials 1]
+
+With ``respawn_every_steps > 0`` the relay (``scripts/vdp_explorer``) respawns the Husky at a random pose
+every that many control periods (exploration); 0 is the thesis's run, where the robot only drives where
+the network takes it. Each trial writes ``<stage>/trial_i/{node.yaml, online_eval.csv, online.pt}``.
+"""
+from __future__ import annotations
+
+import os
+from typing import Callable, Dict, List, Optional
+
+from tf_node.studies.vdp.launcher import RosSession, call_service, package_path, wait_until, write_node_config
+from tf_node.studies.vdp.study import OnlineStage, StudyConfig
+
+
+def run_trial(session: RosSession, study: StudyConfig, stage_name: str, trial: int, datasets: Dict[str, str],
+              progress: Optional[Callable[[int], None]] = None) -> Dict[str, str]:
+    """One online trial until ``updates`` learner updates; returns the paths of its CSV and checkpoint."""
+    from std_srvs.srv import Trigger
+    from tf_node.srv import Checkpoint, GetStatus
+
+    stage: OnlineStage = getattr(study, stage_name)
+    folder = os.path.join(study.path(study.work_dir), stage_name, f"trial_{trial}")
+    paths = {"csv": os.path.join(folder, "online_eval.csv"), "checkpoint": os.path.join(folder, "online.pt")}
+    for path in paths.values():
+        if os.path.exists(path):
+            os.unlink(path)
+    seed = study.seed + trial
+    config = write_node_config(study.path(stage.node_config), {
+        "seed": seed,
+        "transfer": {"params": {"mu": study.mu}},
+        "evaluation": {"dataset": datasets["test"], "every_updates": stage.eval_every, "log_csv": paths["csv"]},
+        "checkpoint_path": paths["checkpoint"]}, os.path.join(folder, "node.yaml"))
+    args = {"config": config, "world_config": study.path(study.world_config), "mode": study.mode,
+            "fast": study.fast, "seed": seed, "explore": stage.respawn_every_steps > 0,
+            "every_steps": max(1, stage.respawn_every_steps)}
+    with session.launch("vdp_online.launch", args, f"{stage_name}_{trial}.log") as launch:
+        def done() -> bool:
+            response = call_service("/tf_node/get_status", GetStatus, timeout=0.2)
+            updates = response.status.learner_updates if response is not None else 0
+            if progress is not None:
+                progress(updates)
+            return updates >= stage.updates
+        wait_until(done, stage.timeout_s, f"{stage_name} trial {trial}", launch, period=0.2)
+        call_service("/tf_node/stop_learning", Trigger)
+        response = call_service("/tf_node/save_checkpoint", Checkpoint, path=paths["checkpoint"])
+        if response is None or not response.success:
+            raise RuntimeError(f"{stage_name} trial {trial}: save_checkpoint failed: {response}")
+    return paths
+
+
+def main(argv: Optional[List[str]] = None) -> None:
+    from tf_node.studies.vdp.run_all import stage_main
+    stage_main("online", argv)
+
+
+if __name__ == "__main__":
+    main()

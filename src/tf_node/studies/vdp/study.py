@@ -1,0 +1,115 @@
+"""The study config (``config/vdp_full.yaml``, ``vdp_demo.yaml``, ``vdp_test.yaml``): sizes of the study.
+
+Separate from tf_node's node configs (``config/vdp_offline.yaml``, ``vdp_online.yaml``, ``vdp_drive.yaml``),
+which each stage copies per trial with the trial's seed and paths merged in. Relative paths are relative
+to the package root.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from typing import Any, Dict, List, Mapping
+
+import yaml
+
+from tf_node.studies.vdp.launcher import package_path
+
+
+@dataclasses.dataclass
+class DataConfig:
+    train: int = 5000
+    """Offline training samples, uniform in the 5 m x 5 m state space (thesis: 5,000)."""
+    test: int = 2000
+    """Test samples (thesis: 2,000), used by every stage's evaluation."""
+
+
+@dataclasses.dataclass
+class OfflineStage:
+    trials: int = 6
+    """Trials (seeds seed, seed + 1, ...) for mean and std (thesis: 6)."""
+    updates: int = 5000
+    """Parameter updates per trial (batch 5)."""
+    eval_every: int = 100
+    """Updates between two test evaluations (100 random test samples each)."""
+    node_config: str = "config/vdp_offline.yaml"
+    """tf_node config the trials start from."""
+    timeout_s: float = 300.0
+    """Wall seconds one trial may take."""
+
+
+@dataclasses.dataclass
+class OnlineStage:
+    trials: int = 6
+    updates: int = 5000
+    eval_every: int = 100
+    respawn_every_steps: int = 10
+    """Exploration: respawn the Husky at a random pose every this many control periods; 0 = none (thesis)."""
+    node_config: str = "config/vdp_online.yaml"
+    timeout_s: float = 300.0
+
+
+@dataclasses.dataclass
+class TrajectoryStage:
+    starts: List[List[float]] = dataclasses.field(default_factory=lambda: [
+        [-2.3, 2.3, 0.0], [2.3, -2.3, 3.14159], [0.2, 0.1, 0.0], [-2.4, -0.8, 0.0]])
+    """Start poses [x, y, yaw] (figures 9 and 16)."""
+    duration_s: float = 60.0
+    """Simulated seconds driven from each start."""
+    network: str = "online"
+    """Which trained network drives: ``online`` (thesis figure 16), ``offline`` or ``online_no_exploration``
+    (trial 0 of that stage)."""
+    reach_distance_m: float = 0.25
+    """A trajectory has reached the limit cycle when it ends within this distance of it."""
+    node_config: str = "config/vdp_drive.yaml"
+    timeout_s: float = 300.0
+
+
+@dataclasses.dataclass
+class StudyConfig:
+    mu: float = 1.0
+    """Oscillator damping (equation 3.1)."""
+    seed: int = 0
+    """Data seed; trial i of every stage runs with seed + i."""
+    results_dir: str = "results/vdp"
+    """Figures and summary.json."""
+    work_dir: str = "data/vdp/full"
+    """Data sets, per-trial configs, CSV logs, checkpoints, ROS logs (git-ignored)."""
+    mode: str = "lockstep"
+    """World mode: ``lockstep`` (repeatable for a seed) or ``realtime``."""
+    fast: bool = True
+    """No wall-clock pacing of the world."""
+    world_config: str = "config/vdp_world.yaml"
+    data: DataConfig = dataclasses.field(default_factory=DataConfig)
+    offline: OfflineStage = dataclasses.field(default_factory=OfflineStage)
+    online: OnlineStage = dataclasses.field(default_factory=OnlineStage)
+    online_no_exploration: OnlineStage = dataclasses.field(
+        default_factory=lambda: OnlineStage(respawn_every_steps=0))
+    trajectories: TrajectoryStage = dataclasses.field(default_factory=TrajectoryStage)
+
+    def path(self, value: str) -> str:
+        return value if os.path.isabs(value) else package_path(value)
+
+
+def _build(cls: type, values: Mapping[str, Any], where: str) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise ValueError(f"{where or 'study config'}: unknown key(s) {', '.join(unknown)}; "
+                         f"known: {', '.join(sorted(fields))}")
+    kwargs: Dict[str, Any] = {}
+    for name, value in values.items():
+        default = getattr(cls(), name)
+        if dataclasses.is_dataclass(default):
+            base = dataclasses.asdict(default)
+            base.update(value or {})
+            kwargs[name] = _build(type(default), base, f"{where}{name}.")
+        else:
+            kwargs[name] = type(default)(value) if isinstance(default, (int, float, str, bool)) and \
+                not isinstance(default, bool) else value
+    return cls(**kwargs)
+
+
+def load_study(path: str) -> StudyConfig:
+    """Read a study YAML; keys not given keep the full study's defaults."""
+    with open(path) as stream:
+        return _build(StudyConfig, yaml.safe_load(stream) or {}, "")
