@@ -143,6 +143,14 @@ class TransferConfig:
 
 
 @dataclasses.dataclass
+class RosConfig:
+    queue_size: int = 1
+    """Subscriber and publisher queue size of TF topics: 1 keeps only the newest world state."""
+    tcp_nodelay: bool = True
+    """Disable Nagle's algorithm on TF topics (lower latency for small messages)."""
+
+
+@dataclasses.dataclass
 class NodeConfig:
     seed: int = 0
     """The experiment's one seed: model initialisation, replay sampling, offline splits."""
@@ -153,6 +161,7 @@ class NodeConfig:
     offline: OfflineConfig = dataclasses.field(default_factory=OfflineConfig)
     transfer: TransferConfig = dataclasses.field(default_factory=TransferConfig)
     evaluation: EvaluationConfig = dataclasses.field(default_factory=EvaluationConfig)
+    ros: RosConfig = dataclasses.field(default_factory=RosConfig)
     checkpoint_path: str = "tf_node_checkpoint.pt"
     """Default file for the save/load services (relative to the ROS home / working directory)."""
     load_checkpoint: str = ""

@@ -1,0 +1,26 @@
+"""The rospy implementation of :class:`tf_node.transfer.loader.Adapter`."""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import rospy
+
+
+class RosAdapter:
+    def __init__(self, queue_size: int = 1, tcp_nodelay: bool = True):
+        self.queue_size = queue_size
+        self.tcp_nodelay = tcp_nodelay
+
+    def resolve(self, topic: str, namespace: str) -> str:
+        if topic.startswith("/") or not namespace:
+            return rospy.resolve_name(topic)
+        return rospy.names.ns_join(rospy.resolve_name(namespace), topic)
+
+    def subscribe(self, topic: str, msg_type: type, callback: Callable[[Any], None]) -> rospy.Subscriber:
+        return rospy.Subscriber(topic, msg_type, callback, queue_size=self.queue_size, tcp_nodelay=self.tcp_nodelay)
+
+    def unsubscribe(self, handle: rospy.Subscriber) -> None:
+        handle.unregister()
+
+    def advertise(self, topic: str, msg_type: type) -> rospy.Publisher:
+        return rospy.Publisher(topic, msg_type, queue_size=self.queue_size, tcp_nodelay=self.tcp_nodelay)

@@ -1,0 +1,197 @@
+"""tf_node's ROS face: parameters in, services and stats topics out, around a ROS-free :class:`System`.
+
+Services (in the node's private namespace): ``start_learning``, ``stop_learning``,
+``reload_transfer_functions`` (std_srvs/Trigger), ``save_checkpoint``, ``load_checkpoint``
+(tf_node/Checkpoint), ``get_status`` (tf_node/GetStatus).
+Topics: ``loss`` and ``test_loss`` (std_msgs/Float32), ``replay_size`` (std_msgs/UInt32),
+``parameter_version`` (std_msgs/UInt64), ``status`` (tf_node/NodeStatus), ``learner_stats``
+(tf_node/LearnerStats), ``actor_timing`` (tf_node/ActorTiming), ``tf_errors`` (tf_node/TFError).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from typing import Any, Dict
+
+import rospy
+from std_msgs.msg import Float32, UInt32, UInt64
+from std_srvs.srv import Trigger, TriggerResponse
+
+from tf_node.config import ConfigError, NodeConfig, load_config
+from tf_node.core.timing import summarize
+from tf_node.msg import ActorTiming, LearnerStats, NodeStatus, TFError
+from tf_node.ros.adapter import RosAdapter
+from tf_node.srv import Checkpoint, CheckpointResponse, GetStatus, GetStatusResponse
+from tf_node.system import System
+from tf_node.transfer.errors import FlawedRecord
+
+
+def _finite(value: float) -> float:
+    return value if math.isfinite(value) else 0.0
+
+
+class TfNode:
+    def __init__(self, config: NodeConfig):
+        self.config = config
+        self.errors = rospy.Publisher("~tf_errors", TFError, queue_size=100, latch=True)
+        self.system = System(config, RosAdapter(config.ros.queue_size, config.ros.tcp_nodelay),
+                             report=self.publish_error, log=rospy.loginfo)
+        self.status_pub = rospy.Publisher("~status", NodeStatus, queue_size=1, latch=True)
+        self.loss_pub = rospy.Publisher("~loss", Float32, queue_size=1)
+        self.test_loss_pub = rospy.Publisher("~test_loss", Float32, queue_size=1)
+        self.replay_pub = rospy.Publisher("~replay_size", UInt32, queue_size=1)
+        self.version_pub = rospy.Publisher("~parameter_version", UInt64, queue_size=1)
+        self.learner_pub = rospy.Publisher("~learner_stats", LearnerStats, queue_size=10)
+        self.timing_pub = rospy.Publisher("~actor_timing", ActorTiming, queue_size=10)
+        self._last_evals = 0
+        self._last_updates: Dict[int, int] = {}
+        self._last_stats_time = time.monotonic()
+
+    # -- errors --------------------------------------------------------------------------------------------
+    def publish_error(self, record: FlawedRecord) -> None:
+        (rospy.logwarn if record.severity == "warning" else rospy.logerr)(f"transfer functions: {record}")
+        msg = TFError(file=record.file, function=record.function, line=record.line, offset=record.offset,
+                      kind=record.kind, severity=record.severity, message=record.message)
+        msg.header.stamp = rospy.Time.now()
+        self.errors.publish(msg)
+
+    # -- services ------------------------------------------------------------------------------------------
+    def _trigger(self, action, done: str):
+        def handle(_request):
+            try:
+                result = action()
+            except Exception as error:  # noqa: BLE001 - reported to the caller, the node keeps running
+                return TriggerResponse(success=False, message=f"{type(error).__name__}: {error}")
+            return TriggerResponse(success=True, message=done if result is None else result)
+        return handle
+
+    def _reload(self) -> str:
+        records = self.system.reload_transfer_functions()
+        if records:
+            return "reloaded with errors (the previous versions keep running): " + "; ".join(map(str, records))
+        return "reloaded: " + ", ".join(self.system.transfer.loaded())
+
+    def _checkpoint(self, operation):
+        def handle(request):
+            try:
+                if operation == "save":
+                    path = self.system.save(request.path)
+                    message = f"saved {path}"
+                else:
+                    path = os.path.abspath(request.path or self.config.resolve(self.config.checkpoint_path))
+                    self.system.load(path)
+                    message = f"loaded {path}"
+            except Exception as error:  # noqa: BLE001
+                rospy.logerr(f"{operation}_checkpoint: {type(error).__name__}: {error}")
+                return CheckpointResponse(success=False, message=f"{type(error).__name__}: {error}",
+                                          path=request.path, parameter_version=self.system.store.version)
+            return CheckpointResponse(success=True, message=message, path=path,
+                                      parameter_version=self.system.store.version)
+        return handle
+
+    def advertise_services(self) -> None:
+        rospy.Service("~start_learning", Trigger,
+                      self._trigger(lambda: self.system.set_learning(True), "learning started"))
+        rospy.Service("~stop_learning", Trigger,
+                      self._trigger(lambda: self.system.set_learning(False), "learning stopped"))
+        rospy.Service("~reload_transfer_functions", Trigger, self._trigger(self._reload, ""))
+        rospy.Service("~save_checkpoint", Checkpoint, self._checkpoint("save"))
+        rospy.Service("~load_checkpoint", Checkpoint, self._checkpoint("load"))
+        rospy.Service("~get_status", GetStatus, lambda _request: GetStatusResponse(self.status_message()))
+
+    # -- stats -----------------------------------------------------------------------------------------------
+    def status_message(self) -> NodeStatus:
+        status = self.system.status()
+        replay = status["replay"] or {}
+        msg = NodeStatus(phase=status["phase"], learning=status["learning"],
+                         parameter_version=status["parameter_version"], actors=status["actors"],
+                         learners=status["learners"], actor_steps=status["actor_steps"],
+                         learner_updates=status["learner_updates"], loss_ema=_finite(status["loss_ema"]),
+                         replay_size=replay.get("size", 0), replay_capacity=replay.get("capacity", 0),
+                         replay_inserted=replay.get("inserted", 0), replay_dropped=replay.get("dropped", 0),
+                         samples_rejected=status["samples_rejected"],
+                         rejected_reasons=[f"{k}: {v}" for k, v in sorted(status["rejected_reasons"].items())],
+                         transfer_functions=status["transfer_functions"], flawed=status["flawed"])
+        msg.header.stamp = rospy.Time.now()
+        return msg
+
+    def publish_stats(self) -> None:
+        now = time.monotonic()
+        elapsed = max(1e-6, now - self._last_stats_time)
+        self._last_stats_time = now
+        status = self.status_message()
+        self.status_pub.publish(status)
+        self.replay_pub.publish(UInt32(status.replay_size))
+        self.version_pub.publish(UInt64(status.parameter_version))
+        stamp = rospy.Time.now()
+        learners = self.system.learner_stats()
+        for stats in learners:
+            previous = self._last_updates.get(stats["learner"], 0)
+            self._last_updates[stats["learner"]] = stats["updates"]
+            msg = LearnerStats(learner=stats["learner"], updates=stats["updates"], loss=_finite(stats["loss"]),
+                               loss_ema=_finite(stats["loss_ema"]), updates_per_s=(stats["updates"] - previous) / elapsed,
+                               parameter_version=stats["parameter_version"])
+            msg.header.stamp = stamp
+            self.learner_pub.publish(msg)
+        if learners and learners[0]["updates"]:
+            self.loss_pub.publish(Float32(learners[0]["loss_ema"]))
+        if learners and learners[0]["evaluations"] > self._last_evals:
+            self._last_evals = learners[0]["evaluations"]
+            self.test_loss_pub.publish(Float32(learners[0]["test_loss"]))
+        for actor in self.system.actors:
+            rows = actor.timing.window()
+            if not len(rows):
+                continue
+            summary = summarize(rows)
+            msg = ActorTiming(actor=actor.index, steps=actor.timing.steps, window_steps=len(rows),
+                              rate_hz=len(rows) / elapsed, loop_ms_median=summary["loop"]["median"],
+                              loop_ms_p99=summary["loop"]["p99"], loop_ms_max=summary["loop"]["max"],
+                              receive_ms_median=summary["receive"]["median"],
+                              compute_ms_median=summary["compute"]["median"],
+                              publish_ms_median=summary["publish"]["median"],
+                              save_ms_median=summary["save"]["median"],
+                              others_ms_median=summary["others"]["median"])
+            msg.header.stamp = stamp
+            self.timing_pub.publish(msg)
+
+    # -- main thread ----------------------------------------------------------------------------------------
+    def run(self) -> None:
+        """Thesis figure 4: build, offline stage, start actors and learners, serve until shutdown."""
+        self.status_pub.publish(self.status_message())
+        if self.config.offline.enabled:
+            self.system.phase = "offline"
+            self.status_pub.publish(self.status_message())
+            self.system.run_offline(lambda update, train, test: rospy.loginfo(
+                f"offline: update {update}, train loss {train:.5f}, test loss {test:.5f}"))
+        self.system.start()
+        self.advertise_services()
+        poll_period = min(0.05, self.config.transfer.watch_period_s)
+        stats_period = 1.0 / self.config.stats_rate_hz if self.config.stats_rate_hz > 0 else float("inf")
+        next_stats = time.monotonic()
+        try:
+            while not rospy.is_shutdown():
+                self.system.poll()
+                if time.monotonic() >= next_stats:
+                    next_stats += stats_period
+                    self.publish_stats()
+                time.sleep(poll_period)  # wall time: the commands must be served even while /clock is paused
+        finally:
+            if self.config.timing_log:
+                self.system.write_timing_log(self.config.resolve(self.config.timing_log))
+                rospy.loginfo(f"actor timings written to {self.config.resolve(self.config.timing_log)}")
+            self.system.shutdown()
+
+
+def main(argv=None) -> None:
+    rospy.init_node("tf_node")
+    params: Dict[str, Any] = rospy.get_param("~", {})
+    config_file = params.pop("config_file", "")
+    try:
+        config = load_config(params, config_dir=os.path.dirname(os.path.abspath(config_file)) if config_file else "")
+        node = TfNode(config)
+    except (ConfigError, FileNotFoundError, ValueError) as error:
+        rospy.logfatal(f"tf_node: bad configuration: {error}")
+        sys.exit(2)
+    node.run()
