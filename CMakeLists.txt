@@ -31,6 +31,8 @@ catkin_install_python(PROGRAMS
   scripts/tf_node
   scripts/demo_world
   scripts/bullet_sim
+  scripts/vdp_explorer
+  test/rostest/vdp_small_check
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch config transfer_functions DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -40,4 +42,5 @@ if(CATKIN_ENABLE_TESTING)
   # add_rostest(test/rostest/NAME.test) for each integration scenario, one line each.
   add_rostest(test/rostest/sim_husky.test)
   add_rostest(test/rostest/sim_ur10.test)
+  add_rostest(test/rostest/vdp_small.test)
 endif()

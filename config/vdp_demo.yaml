@@ -1,7 +1,7 @@
 # The short VDP study of make demo: one offline and one online trial, one network-driven trajectory, plots.
 mu: 1.0
 seed: 0
-results_dir: results/vdp_demo
+results_dir: data/vdp/demo/results   # git-ignored; make vdp writes the committed results/vdp
 work_dir: data/vdp/demo
 mode: lockstep
 fast: true
