@@ -64,6 +64,13 @@ class SimLoop:
             self.publish(True)
             return self.world.sim_time
 
+    def republish(self) -> None:
+        """Publish the observation again (after a reset) and wait for an answer to it in lockstep."""
+        with self.lock:
+            self._clear_answer()
+            self.publish(True)
+        self.wake()
+
     def wake(self) -> None:
         """Wake a waiting loop (after unpause or reset)."""
         with self._cond:

@@ -213,8 +213,9 @@ class BulletSimNode:
         with self.lock:
             self._pending.clear()
             self.world.reset(keep_time=True)
+            self._reset_schedule()
             rospy.loginfo("reset_world: world back to its start state")
-        self.loop.wake()
+        self.loop.republish()  # lockstep controllers get the reset state as their next observation
         return EmptyResponse()
 
     def _srv_pause(self, _req):
