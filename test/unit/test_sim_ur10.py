@@ -122,3 +122,17 @@ def test_determinism_two_worlds():
         w.close()
         return np.array(states)
     assert run().tobytes() == run().tobytes()
+
+
+def test_quaternions_match_rotations(world):
+    import pybullet
+    cam = world.camera
+    for quat, R in ((cam.link_orientation, cam.link_rotation), (cam.optical_orientation, cam.optical_rotation)):
+        np.testing.assert_allclose(np.array(pybullet.getMatrixFromQuaternion(quat)).reshape(3, 3), R, atol=1e-9)
+    q = np.array([0.3, -1.2, 1.1, -0.4, 0.9, 0.2])
+    world.set_joint_positions(q)
+    tool0 = world.client.getLinkState(world.robot, world.link_indices["tool0"], computeForwardKinematics=True)
+    _, quat = world.forward_kinematics(q)
+    # same rotation (q and -q are the same rotation)
+    assert abs(abs(np.dot(quat, tool0[5])) - 1.0) < 1e-6
+    world.reset()
