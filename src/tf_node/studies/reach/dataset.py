@@ -1,0 +1,284 @@
+"""The reaching data set: recorder (against the bullet UR10 world), shards, reader, summary, export.
+
+Recording is ROS-free: it drives :class:`tf_node.sim.ur10.Ur10World` (the same simulation the bullet node
+wraps) directly, for speed. Per trajectory ``i`` (its own generator, seeded ``(seed, i)``, so a resumed run
+records exactly what an uninterrupted one would):
+
+1. a sphere uniform in the workspace cuboid (0.5 x 1.0 x 0.5 m in front of the robot);
+2. a start pose: the home pose (mode ``same-start``, the thesis) or, mode ``uniform``, the IK of a point drawn
+   in a larger box around the cuboid plus small joint noise, so that the waypoints cover the workspace;
+3. the planner (:mod:`.planner`): IK to the goal, quintic trajectory, time-equidistant waypoints, dedup;
+4. the arm is put at the start and at each waypoint in turn, and the camera image is saved there.
+
+A sample (one per arm pose, the goal pose included, whose next waypoint is the goal itself): ``image``
+(H, W, 3) uint8 RGB, ``goal_position`` (3) world m, ``joints`` (6) measured rad, ``next_waypoint`` (6),
+``goal_joints`` (6), ``trajectory`` (index), ``step`` (index in its trajectory).
+
+On disk (``out_dir``): ``meta.json`` (mode, seed, sizes, planner, camera), ``shard_NNNNN.npz`` (compressed
+numpy, ``trajectories_per_shard`` trajectories each, the arrays above, sample-aligned), ``pending/`` (one
+compressed file per finished trajectory not yet packed into a shard). A crash loses at most the trajectory in
+progress: on restart, shards and pending trajectories are counted and recording continues with the next index.
+``summary.json`` and ``coverage.png`` are written at the end.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import glob
+import json
+import os
+import time
+from typing import Dict, Iterator, List, Optional, Sequence, Tuple
+
+import cv2
+import numpy as np
+
+from .planner import Planner, PlannerConfig
+
+MODES = ("same-start", "uniform")
+FIELDS = ("image", "goal_position", "joints", "next_waypoint", "goal_joints", "trajectory", "step")
+IMAGE_MEAN, IMAGE_STD = 0.5, 0.25
+
+
+def preprocess_image(rgb: np.ndarray, size: int) -> np.ndarray:
+    """RGB uint8 (H, W, 3) -> float32 (3, size, size): OpenCV resize (area), scale to [0, 1], normalise."""
+    if rgb.shape[0] != size or rgb.shape[1] != size:
+        rgb = cv2.resize(rgb, (size, size), interpolation=cv2.INTER_AREA)
+    x = (rgb.astype(np.float32) / 255.0 - IMAGE_MEAN) / IMAGE_STD
+    return np.ascontiguousarray(x.transpose(2, 0, 1))
+
+
+@dataclasses.dataclass
+class RecorderConfig:
+    mode: str = "same-start"
+    trajectories: int = 2300
+    seed: int = 0
+    trajectories_per_shard: int = 100
+    start_box_low: Tuple[float, float, float] = (0.3, -0.7, 0.15)
+    """uniform mode: start end-effector points are drawn in this box (world m), then IK from home."""
+    start_box_high: Tuple[float, float, float] = (1.05, 0.7, 0.9)
+    start_joint_noise: float = 0.1
+    """uniform mode: rad, std of Gaussian noise added to the start joints."""
+    planner: PlannerConfig = dataclasses.field(default_factory=PlannerConfig)
+
+
+def make_world():
+    from tf_node.sim.config import WorldConfig
+    from tf_node.sim.ur10 import Ur10World
+
+    return Ur10World(WorldConfig(world="ur10"))
+
+
+def start_pose(world, planner: Planner, mode: str, rng: np.random.Generator, config: RecorderConfig) -> np.ndarray:
+    if mode == "same-start":
+        return planner.home.copy()
+    point = rng.uniform(config.start_box_low, config.start_box_high)
+    q = world.inverse_kinematics(point, q_seed=planner.home)
+    q = q + rng.normal(0.0, config.start_joint_noise, size=6)
+    return np.clip(q, world.lower_limits, world.upper_limits)
+
+
+def record_trajectory(world, planner: Planner, config: RecorderConfig, index: int) -> Dict[str, np.ndarray]:
+    rng = np.random.default_rng([config.seed, index])
+    low, high = world.workspace_bounds()
+    sphere = rng.uniform(low, high)
+    q0 = start_pose(world, planner, config.mode, rng, config)
+    world.set_sphere_position(sphere)
+    goal, _, positions, _ = planner.plan(q0, sphere)
+    poses = [q0] + list(positions)
+    rows: Dict[str, List] = {k: [] for k in FIELDS}
+    for step, q in enumerate(poses):
+        world.set_joint_positions(q)
+        world.step(1)
+        rows["image"].append(world.camera_image())
+        rows["joints"].append(world.joint_positions())
+        rows["next_waypoint"].append(poses[min(step + 1, len(poses) - 1)])
+        rows["goal_joints"].append(goal)
+        rows["goal_position"].append(sphere)
+        rows["trajectory"].append(index)
+        rows["step"].append(step)
+    out = {k: np.asarray(v) for k, v in rows.items()}
+    for k in ("joints", "next_waypoint", "goal_joints", "goal_position"):
+        out[k] = out[k].astype(np.float32)
+    out["trajectory"] = out["trajectory"].astype(np.int32)
+    out["step"] = out["step"].astype(np.int16)
+    out["image"] = out["image"].astype(np.uint8)
+    return out
+
+
+def _atomic_savez(path: str, arrays: Dict[str, np.ndarray]) -> None:
+    tmp = path + ".tmp.npz"
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def _concat(parts: Sequence[Dict[str, np.ndarray]]) -> Dict[str, np.ndarray]:
+    return {k: np.concatenate([p[k] for p in parts]) for k in FIELDS}
+
+
+def _load(path: str) -> Dict[str, np.ndarray]:
+    with np.load(path) as archive:
+        return {k: archive[k] for k in archive.files}
+
+
+def _shard_paths(out_dir: str) -> List[str]:
+    return sorted(glob.glob(os.path.join(out_dir, "shard_[0-9][0-9][0-9][0-9][0-9].npz")))
+
+
+def _pending_paths(out_dir: str) -> List[str]:
+    return sorted(glob.glob(os.path.join(out_dir, "pending", "traj_[0-9]*.npz")))
+
+
+def recorded_trajectories(out_dir: str, per_shard: int) -> int:
+    """Trajectories already on disk (shards are full by construction except possibly the last)."""
+    count = 0
+    for path in _shard_paths(out_dir):
+        with np.load(path) as archive:
+            count += len(np.unique(archive["trajectory"]))
+    return count + len(_pending_paths(out_dir))
+
+
+def _pack(out_dir: str, shard_index: int) -> None:
+    pending = _pending_paths(out_dir)
+    if not pending:
+        return
+    _atomic_savez(os.path.join(out_dir, f"shard_{shard_index:05d}.npz"), _concat([_load(p) for p in pending]))
+    for p in pending:
+        os.remove(p)
+
+
+def record(out_dir: str, config: RecorderConfig, progress: bool = True, world=None,
+           crash_after: Optional[int] = None) -> Dict:
+    """Record (or resume recording) the data set; returns the summary. ``crash_after`` (tests) raises after
+    that many newly recorded trajectories, as a crash would."""
+    if config.mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {config.mode!r}")
+    os.makedirs(os.path.join(out_dir, "pending"), exist_ok=True)
+    meta_path = os.path.join(out_dir, "meta.json")
+    meta = {"format": 1, "mode": config.mode, "seed": config.seed, "trajectories": config.trajectories,
+            "trajectories_per_shard": config.trajectories_per_shard, "fields": list(FIELDS),
+            "recorder": dataclasses.asdict(config)}
+    if os.path.isfile(meta_path):
+        with open(meta_path) as f:
+            old = json.load(f)
+        for key in ("mode", "seed", "trajectories_per_shard"):
+            if old.get(key) != meta[key]:
+                raise ValueError(f"{out_dir}: existing data set has {key}={old.get(key)!r}, config says {meta[key]!r}")
+    world = world or make_world()
+    planner = Planner(world, config.planner)
+    meta["camera"] = dataclasses.asdict(world.config.ur10.camera)
+    with open(meta_path, "w") as f:
+        json.dump(meta, f, indent=2)
+    per = config.trajectories_per_shard
+    # a crash between writing a shard and deleting its pending files leaves duplicates: drop them
+    in_shards = set()
+    for path in _shard_paths(out_dir):
+        with np.load(path) as archive:
+            in_shards.update(int(t) for t in np.unique(archive["trajectory"]))
+    for p in _pending_paths(out_dir):
+        if int(os.path.basename(p)[5:-4]) in in_shards:
+            os.remove(p)
+    done = recorded_trajectories(out_dir, per)
+    started = time.monotonic()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=config.trajectories, initial=min(done, config.trajectories), desc=f"record {config.mode}",
+                   unit="traj")
+    new = 0
+    for index in range(done, config.trajectories):
+        arrays = record_trajectory(world, planner, config, index)
+        _atomic_savez(os.path.join(out_dir, "pending", f"traj_{index:06d}.npz"), arrays)
+        new += 1
+        if (index + 1) % per == 0:
+            _pack(out_dir, index // per)
+        if bar is not None:
+            bar.update(1)
+        if crash_after is not None and new >= crash_after:
+            raise RuntimeError("simulated crash")
+    if _pending_paths(out_dir):
+        _pack(out_dir, (config.trajectories - 1) // per)
+    if bar is not None:
+        bar.close()
+    summary = summarize(out_dir, world=world)
+    summary["record_seconds_this_run"] = round(time.monotonic() - started, 1)
+    with open(os.path.join(out_dir, "summary.json"), "w") as f:
+        json.dump(summary, f, indent=2)
+    return summary
+
+
+def read(out_dir: str) -> Dict[str, np.ndarray]:
+    """All samples of a data set directory (shards then pending), sample-aligned arrays."""
+    parts = [_load(p) for p in _shard_paths(out_dir) + _pending_paths(out_dir)]
+    if not parts:
+        raise FileNotFoundError(f"{out_dir}: no shards")
+    return _concat(parts)
+
+
+def summarize(out_dir: str, world=None, plot: bool = True) -> Dict:
+    data = read(out_dir)
+    with open(os.path.join(out_dir, "meta.json")) as f:
+        meta = json.load(f)
+    trajectories = len(np.unique(data["trajectory"]))
+    world = world or make_world()
+    ee = np.array([world.forward_kinematics(q)[0] for q in data["joints"]])
+    low, high = world.workspace_bounds()
+    inside = np.all((ee >= low) & (ee <= high), axis=1)
+    # coverage: fraction of the 5 x 10 x 5 grid cells of the cuboid visited by some arm pose
+    cells = np.floor((ee[inside] - low) / (high - low) * np.array([5, 10, 5])).astype(int)
+    cells = np.clip(cells, 0, [4, 9, 4])
+    coverage = len({tuple(c) for c in cells}) / 250.0
+    goal_err = np.linalg.norm(np.array([world.forward_kinematics(q)[0] for q in data["goal_joints"][data["step"] == 0]])
+                              - data["goal_position"][data["step"] == 0], axis=1)
+    summary = {"mode": meta["mode"], "trajectories": int(trajectories), "samples": int(len(data["step"])),
+               "samples_per_trajectory_mean": round(len(data["step"]) / max(1, trajectories), 2),
+               "shards": len(_shard_paths(out_dir)), "image_shape": list(data["image"].shape[1:]),
+               "poses_in_workspace_fraction": round(float(inside.mean()), 3),
+               "workspace_cell_coverage_5x10x5": round(coverage, 3),
+               "ik_error_mm_max": round(float(goal_err.max() * 1000), 3)}
+    if plot:
+        from .plots import coverage_plot
+
+        coverage_plot(os.path.join(out_dir, "coverage.png"), ee, data["goal_position"], low, high, meta["mode"])
+    return summary
+
+
+def split_trajectories(trajectory: np.ndarray, test_fraction: float, seed: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Boolean train / test masks over samples, splitting whole trajectories (no sphere in both)."""
+    ids = np.unique(trajectory)
+    rng = np.random.default_rng(seed)
+    test_ids = rng.choice(ids, size=max(1, int(round(len(ids) * test_fraction))), replace=False)
+    test = np.isin(trajectory, test_ids)
+    return ~test, test
+
+
+def export_offline(data: Dict[str, np.ndarray], target: str, size: int, train_path: str, test_path: str,
+                   test_fraction: float = 0.3, seed: int = 0) -> Dict[str, int]:
+    """tf_node offline .npz files (input_0 image (N, 3, size, size), input_1 joints, target) from samples;
+    ``target`` is ``goal`` (open loop: goal_joints) or ``next`` (closed loop: next_waypoint)."""
+    y = {"goal": data["goal_joints"], "next": data["next_waypoint"]}[target]
+    images = np.stack([preprocess_image(im, size) for im in data["image"]])
+    train, test = split_trajectories(data["trajectory"], test_fraction, seed)
+    os.makedirs(os.path.dirname(os.path.abspath(train_path)), exist_ok=True)
+    for mask, path in ((train, train_path), (test, test_path)):
+        np.savez(path, input_0=images[mask], input_1=data["joints"][mask], target=y[mask].astype(np.float32),
+                 trajectory=data["trajectory"][mask], goal_position=data["goal_position"][mask])
+    return {"train": int(train.sum()), "test": int(test.sum())}
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description="Record the UR10 reaching data set (resumable).")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--mode", choices=MODES, default="same-start")
+    parser.add_argument("--trajectories", type=int, default=2300)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--per-shard", type=int, default=100)
+    args = parser.parse_args(argv)
+    summary = record(args.out, RecorderConfig(mode=args.mode, trajectories=args.trajectories, seed=args.seed,
+                                              trajectories_per_shard=args.per_shard))
+    print(json.dumps(summary, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,74 @@
+"""ROS-free unit tests of the reaching data set: recording, shard round trip, resume after a crash."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from tf_node.studies.reach.dataset import (FIELDS, RecorderConfig, export_offline, preprocess_image, read,
+                                           record, split_trajectories)
+
+
+@pytest.fixture(scope="module")
+def world():
+    from tf_node.studies.reach.dataset import make_world
+
+    return make_world()
+
+
+def test_round_trip_and_sample_contents(tmp_path, world):
+    out = str(tmp_path / "ds")
+    summary = record(out, RecorderConfig(mode="same-start", trajectories=5, trajectories_per_shard=2),
+                     progress=False, world=world)
+    assert summary["trajectories"] == 5
+    assert sorted(os.listdir(out)).count("meta.json") == 1
+    assert len([f for f in os.listdir(out) if f.startswith("shard_")]) == 3
+    data = read(out)
+    assert set(data) == set(FIELDS)
+    n = len(data["step"])
+    assert all(len(data[k]) == n for k in FIELDS) and summary["samples"] == n
+    assert data["image"].dtype == np.uint8 and data["image"].shape[1:] == (64, 64, 3)
+    first = data["trajectory"] == 0
+    home = np.asarray(world.config.ur10.home_positions)
+    np.testing.assert_allclose(data["joints"][first][0], home, atol=1e-4)  # same-start: from home
+    np.testing.assert_allclose(data["next_waypoint"][first][-1], data["goal_joints"][first][-1])
+    np.testing.assert_allclose(data["joints"][first][1:], data["next_waypoint"][first][:-1], atol=1e-4)
+    ee = world.forward_kinematics(data["goal_joints"][first][0])[0]
+    np.testing.assert_allclose(ee, data["goal_position"][first][0], atol=1e-3)
+    with open(os.path.join(out, "summary.json")) as f:
+        assert json.load(f)["samples"] == n
+
+
+def test_resume_after_crash_equals_uninterrupted(tmp_path, world):
+    config = RecorderConfig(mode="uniform", trajectories=5, trajectories_per_shard=2, seed=3)
+    a, b = str(tmp_path / "a"), str(tmp_path / "b")
+    record(a, config, progress=False, world=world)
+    with pytest.raises(RuntimeError):
+        record(b, config, progress=False, world=world, crash_after=3)  # 2 in a shard, 1 pending
+    assert len(os.listdir(os.path.join(b, "pending"))) == 1
+    record(b, config, progress=False, world=world)
+    da, db = read(a), read(b)
+    for k in FIELDS:
+        np.testing.assert_array_equal(da[k], db[k])
+
+
+def test_mode_mismatch_refused(tmp_path, world):
+    out = str(tmp_path / "m")
+    record(out, RecorderConfig(mode="same-start", trajectories=1), progress=False, world=world)
+    with pytest.raises(ValueError):
+        record(out, RecorderConfig(mode="uniform", trajectories=1), progress=False, world=world)
+
+
+def test_preprocess_and_export(tmp_path, world):
+    x = preprocess_image(np.full((64, 64, 3), 255, np.uint8), 48)
+    assert x.shape == (3, 48, 48) and x.dtype == np.float32 and np.allclose(x, 2.0)
+    out = str(tmp_path / "e")
+    record(out, RecorderConfig(trajectories=6), progress=False, world=world)
+    data = read(out)
+    counts = export_offline(data, "next", 32, str(tmp_path / "tr.npz"), str(tmp_path / "te.npz"), 0.3)
+    assert counts["train"] + counts["test"] == len(data["step"])
+    with np.load(tmp_path / "tr.npz") as tr, np.load(tmp_path / "te.npz") as te:
+        assert tr["input_0"].shape[1:] == (3, 32, 32) and tr["target"].shape[1:] == (6,)
+        assert not set(tr["trajectory"]) & set(te["trajectory"])
+    train, test = split_trajectories(np.repeat(np.arange(10), 3), 0.3, 0)
+    assert test.sum() == 9 and (train ^ test).all()
