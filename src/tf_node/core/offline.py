@@ -48,6 +48,9 @@ class OfflineTrainer:
         self.updates = 0
         self._lock = threading.Lock()
         self._stop = threading.Event()
+        # Learner threads share the model's tensors (and their autograd version counters): one thread's
+        # optimizer step between another's forward and backward pass makes that backward raise.
+        self._update_lock = threading.Lock()
 
     def _slices(self) -> List[torch.Tensor]:
         order = torch.randperm(len(self.train_target), generator=torch.Generator().manual_seed(self.seed))
@@ -112,11 +115,12 @@ class OfflineTrainer:
                 for chunk in rows[torch.randperm(len(rows), generator=generator)].split(batch):
                     if self._stop.is_set():
                         return
-                    optimizer.zero_grad(set_to_none=True)
-                    loss = loss_fn(self.model(*[x.index_select(0, chunk) for x in self.train_inputs]),
-                                   self.train_target.index_select(0, chunk))
-                    loss.backward()
-                    optimizer.step()
+                    with self._update_lock:
+                        optimizer.zero_grad(set_to_none=True)
+                        loss = loss_fn(self.model(*[x.index_select(0, chunk) for x in self.train_inputs]),
+                                       self.train_target.index_select(0, chunk))
+                        loss.backward()
+                        optimizer.step()
                     with self._lock:
                         self.updates += 1
                         train_losses.append(float(loss.detach()))
