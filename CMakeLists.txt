@@ -40,6 +40,8 @@ install(DIRECTORY launch config transfer_functions DESTINATION ${CATKIN_PACKAGE_
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # add_rostest(test/rostest/NAME.test) for each integration scenario, one line each.
+  add_rostest(test/rostest/tf_node_closed_loop.test)
+  add_rostest(test/rostest/tf_node_topics.test)
   add_rostest(test/rostest/sim_husky.test)
   add_rostest(test/rostest/sim_ur10.test)
   add_rostest(test/rostest/vdp_small.test)

@@ -20,7 +20,7 @@ unit: setup
 rostest: setup
 	@set -e; fails=0; for t in $(ROSTESTS); do \
 	  echo "== rostest $$t"; \
-	  $(RUN) rostest --text tf_node $$(basename $$t) || fails=$$((fails+1)); \
+	  $(RUN) rostest tf_node $$(basename $$t) || fails=$$((fails+1)); \
 	done; \
 	echo "rostest: $(words $(ROSTESTS)) files, $$fails failed"; test $$fails -eq 0
 
