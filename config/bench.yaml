@@ -1,0 +1,30 @@
+# tf_node config of the actor-loop benchmark (python -m tf_node.bench.run; docs/bench.md).
+# The benchmark overrides model.hidden, learners.count/mode, actors.namespaces and timing_log per run.
+seed: 0
+model:
+  kind: mlp
+  input_shapes: [[3]]      # bench/state: 3 floats (std_msgs/Float32MultiArray)
+  output_shape: [3]        # bench/action: 3 floats
+  hidden: [50, 50, 50]
+  activation: relu
+  threads: 1
+learners:
+  count: 1
+  mode: process            # own interpreter: the actor never waits for the learner's hold on the GIL
+  batch_size: 5            # the thesis's VDP learner: Adam 1e-3, MSE, batch 5
+  learning_rate: 0.001
+  max_updates_per_s: 0     # as fast as it can: the benchmark measures how much the actor leaves it
+  publish_every: 1
+replay:
+  capacity: 500
+  min_size: 250
+actors:
+  namespaces: [""]
+  update_period_steps: 1
+transfer:
+  files: [bench_loop.py]
+  watch: false
+ros:
+  queue_size: 1
+  tcp_nodelay: true
+stats_rate_hz: 1.0

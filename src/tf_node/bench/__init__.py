@@ -1,0 +1,6 @@
+"""The actor-loop benchmark (issue 6, thesis figures 7 and 8): ``python -m tf_node.bench.run``.
+
+``run``           orchestrates the sweeps on a private roscore and writes ``results/bench/actor_loop.json`` + plots
+``world_client``  the world-state node of the closed loop (and the bare echo of the rospy floor)
+``floors``        what the machine allows: bare forward, bare training step, bare rospy ping-pong
+"""

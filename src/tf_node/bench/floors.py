@@ -1,0 +1,102 @@
+"""What the machine allows, measured in the same run as the closed loop (the benchmark's floors).
+
+``forward_floor``   the same model's forward pass alone: 3 floats in, tensor, ``inference_mode`` forward,
+                    3 floats out, one torch thread (what the actor's compute stage cannot go below)
+``training_floor``  a bare Adam + MSE step on one fixed batch of the learner's size, in a loop alone
+                    (the learner's ceiling: no replay sampling, no parameter publication)
+``rospy_floor``     a bare rospy ping-pong of the benchmark's message with an echo node: the world client
+                    of the closed loop against :func:`tf_node.bench.world_client.echo` (no node logic)
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from typing import Dict, List
+
+import numpy as np
+import torch
+
+from tf_node.config import ModelConfig
+from tf_node.models import build_model
+from tf_node.core.parameters import clone_model
+
+
+def percentiles(values_s, scale: float = 1e3) -> Dict[str, float]:
+    """Median, p99, max and mean in ms of durations in seconds."""
+    v = np.asarray(values_s, dtype=np.float64) * scale
+    if not len(v):
+        return {"median": float("nan"), "p99": float("nan"), "max": float("nan"), "mean": float("nan")}
+    return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99)), "max": float(v.max()),
+            "mean": float(v.mean())}
+
+
+def model_for(hidden: List[int], seed: int = 0) -> torch.nn.Module:
+    return build_model(ModelConfig(input_shapes=[[3]], output_shape=[3], hidden=list(hidden)), seed)
+
+
+def forward_floor(hidden: List[int], iterations: int = 2000, warmup: int = 200) -> Dict[str, float]:
+    torch.set_num_threads(1)
+    model = clone_model(model_for(hidden))
+    rng = np.random.default_rng(1)
+    states = rng.uniform(-1, 1, (iterations + warmup, 3)).astype(np.float32).tolist()
+    times = np.zeros(iterations + warmup)
+    for i, state in enumerate(states):
+        t0 = time.perf_counter()
+        with torch.inference_mode():
+            out = model(torch.tensor(state, dtype=torch.float32).unsqueeze(0))[0]
+        out.tolist()
+        times[i] = time.perf_counter() - t0
+    return percentiles(times[warmup:])
+
+
+def training_floor(hidden: List[int], batch_size: int = 5, seconds: float = 2.0, lr: float = 1e-3) -> float:
+    """Updates per second of a bare training loop on one fixed batch."""
+    torch.set_num_threads(1)
+    model = model_for(hidden)
+    optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+    loss_fn = torch.nn.MSELoss()
+    generator = torch.Generator().manual_seed(3)
+    x = torch.rand(batch_size, 3, generator=generator) * 2 - 1
+    y = torch.rand(batch_size, 3, generator=generator)
+
+    def step():
+        optimizer.zero_grad(set_to_none=True)
+        loss = loss_fn(model(x), y)
+        loss.backward()
+        optimizer.step()
+        return float(loss.detach())
+
+    for _ in range(20):
+        step()
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        step()
+        count += 1
+    return count / (time.perf_counter() - start)
+
+
+def rospy_floor(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,
+                queue_size: int = 1) -> Dict[str, float]:
+    """Round trips (ms) of the world client against a bare echo node, both in their own processes."""
+    out = os.path.join(workdir, "floor_rospy.npz")
+    if os.path.exists(out):
+        os.unlink(out)
+    ns = "/floor"
+    echo = subprocess.Popen([sys.executable, "-m", "tf_node.bench.world_client", "echo", "--ns", ns,
+                             "--queue-size", str(queue_size)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        subprocess.run([sys.executable, "-m", "tf_node.bench.world_client", "client", "--ns", ns,
+                        "--warmup", str(warmup), "--steps", str(steps), "--queue-size", str(queue_size),
+                        "--timeout", "120", "--out", out], env=env, check=True, timeout=180,
+                       stdout=subprocess.DEVNULL)
+    finally:
+        echo.terminate()
+        try:
+            echo.wait(10)
+        except subprocess.TimeoutExpired:
+            echo.kill()
+    with np.load(out) as data:
+        return percentiles(data["rtt"])

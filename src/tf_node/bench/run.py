@@ -1,0 +1,350 @@
+"""The actor-loop benchmark (issue 6; thesis section 5, figures 7 and 8): ``make bench``.
+
+On a private roscore (a free port, so runs stay isolated) it starts, per configuration, a tf_node
+(config/bench.yaml, TFs transfer_functions/bench_loop.py) with m actors and n learners learning, and m
+world-state nodes (:mod:`tf_node.bench.world_client`, own processes) that publish a state, wait for the
+action and publish the next one. tf_node writes every actor step's stages (receive, compute, publish, save,
+others) at shutdown; the world nodes write their round trips and read the learner updates from
+``~get_status`` at the start and the end of the measured window. In the same run it measures the floors
+(:mod:`tf_node.bench.floors`): bare rospy ping-pong, bare forward, bare training step.
+
+python -m tf_node.bench.run --out results/bench            # the full sweep (about 10 minutes here)
+python -m tf_node.bench.run --out /tmp/bench --tiny        # a smoke run (make test)
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+import yaml
+
+from tf_node.bench import floors
+
+PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+BASE_CONFIG = os.path.join(PACKAGE_DIR, "config", "bench.yaml")
+TF_NODE = os.path.join(PACKAGE_DIR, "scripts", "tf_node")
+STAGES = ("receive", "compute", "publish", "save", "others")
+
+# The thesis's figures (section 5, NVIDIA TITAN GPU, one actor and one learner).
+THESIS = {"actor_loop_ms": {"mean": 1.0, "max": 5.0}, "min_iteration_ms": 1.0, "rate_hz": 500,
+          "widths": [25, 500], "depths": [1, 20], "largest_params": 5e6}
+TARGETS = {"actor_loop_median_ms": 0.25, "actor_loop_p99_ms": 1.0, "actor_loop_max_ms": 5.0,
+           "roundtrip_ratio": 1.5, "learner_fraction": 0.70}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+class Roscore:
+    """A private master (``roscore -p PORT``) for the benchmark's processes."""
+
+    def __init__(self, workdir: str):
+        self.port = free_port()
+        self.env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{self.port}",
+                        ROS_HOME=os.path.join(workdir, "ros_home"), PYTHONUNBUFFERED="1")
+        self.env.pop("ROS_NAMESPACE", None)
+        self._log = open(os.path.join(workdir, "roscore.log"), "w")
+        self.process = subprocess.Popen(["roscore", "-p", str(self.port)], env=self.env, stdout=self._log,
+                                        stderr=subprocess.STDOUT, start_new_session=True)
+        os.environ["ROS_MASTER_URI"] = self.env["ROS_MASTER_URI"]
+        import rosgraph
+
+        deadline = time.monotonic() + 30
+        while not rosgraph.is_master_online(self.env["ROS_MASTER_URI"]):
+            if time.monotonic() > deadline or self.process.poll() is not None:
+                raise RuntimeError(f"roscore on port {self.port} did not come up (see {self._log.name})")
+            time.sleep(0.2)
+
+    def close(self) -> None:
+        if self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGINT)  # its own session: roscore and its rosmaster/rosout
+            try:
+                self.process.wait(15)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.process.pid, signal.SIGKILL)
+        self._log.close()
+
+
+def _merge(base: Dict[str, Any], over: Dict[str, Any]) -> Dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
+                    mode: str, warmup: int, steps: int) -> Dict[str, Any]:
+    """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window."""
+    import rosparam
+
+    name = f"bench_node_{index}"
+    namespaces = [f"/w{index}_{i}" for i in range(actors)]
+    timing_path = os.path.join(workdir, f"timing_{index}.npz")
+    with open(BASE_CONFIG) as stream:
+        config = yaml.safe_load(stream)
+    config = _merge(config, {"model": {"hidden": list(hidden)},
+                             "learners": {"count": learners, "mode": mode},
+                             "actors": {"namespaces": namespaces, "timing_log_size": 4 * (warmup + steps) + 1000},
+                             "timing_log": timing_path})
+    rosparam.upload_params(f"/{name}", config)
+    log = open(os.path.join(workdir, f"{name}.log"), "w")
+    node = subprocess.Popen([sys.executable, TF_NODE, f"__name:={name}"], env=core.env, stdout=log,
+                            stderr=subprocess.STDOUT)
+    clients, outs = [], []
+    try:
+        for i, ns in enumerate(namespaces):
+            out = os.path.join(workdir, f"rtt_{index}_{i}.npz")
+            outs.append(out)
+            clients.append(subprocess.Popen(
+                [sys.executable, "-m", "tf_node.bench.world_client", "client", "--ns", ns, "--warmup", str(warmup),
+                 "--steps", str(steps), "--seed", str(index * 10 + i), "--status", f"/{name}/get_status",
+                 "--timeout", "400", "--out", out], env=core.env, stdout=log, stderr=subprocess.STDOUT))
+        for client in clients:
+            client.wait(600)
+    finally:
+        for client in clients:
+            if client.poll() is None:
+                client.kill()
+        node.send_signal(signal.SIGINT)
+        try:
+            node.wait(60)
+        except subprocess.TimeoutExpired:
+            node.kill()
+        log.close()
+    bad = [c.returncode for c in clients if c.returncode]
+    if bad or not os.path.exists(timing_path):
+        raise RuntimeError(f"closed loop {name} failed (clients {bad}, timing log "
+                           f"{'present' if os.path.exists(timing_path) else 'missing'}); see {log.name}")
+    worlds = []
+    for out in outs:
+        with np.load(out) as data:
+            worlds.append({k: data[k] for k in data.files})
+    with np.load(timing_path) as data:
+        timing = [data[f"actor_{i}"] for i in range(actors)]
+    return {"worlds": worlds, "timing": timing, "warmup": warmup, "steps": steps}
+
+
+def _window_rates(raw: Dict[str, Any]) -> Dict[str, float]:
+    steps_per_s, updates = 0.0, []
+    for world in raw["worlds"]:
+        snaps = world["snapshots"]
+        if len(snaps) >= 2:
+            seconds = snaps[-1, 0] - snaps[0, 0]
+            steps_per_s += len(world["rtt"]) / seconds
+            if snaps[0, 2] >= 0:
+                updates.append((snaps[-1, 2] - snaps[0, 2]) / seconds)
+    return {"actor_steps_per_s": steps_per_s, "learner_updates_per_s": float(np.mean(updates)) if updates else 0.0}
+
+
+def summarize_config(raw: Dict[str, Any]) -> Dict[str, Any]:
+    rows = raw["timing"][0]
+    rows = rows[raw["warmup"]:raw["warmup"] + raw["steps"]]  # the measured window's steps
+    stages = {name: floors.percentiles(rows[:, i]) for i, name in enumerate(STAGES)}
+    world = raw["worlds"][0]
+    return {"actor_loop_ms": floors.percentiles(rows[:, :4].sum(axis=1)),
+            "stages_ms": stages,
+            "roundtrip_ms": floors.percentiles(world["rtt"]),
+            "steps_measured": int(len(rows)), "resent": int(world["resent"]),
+            **_window_rates(raw)}
+
+
+def plan(tiny: bool) -> Dict[str, Any]:
+    if tiny:
+        return {"configs": [([50] * 3, "process", 1, ["width", "depth"])], "scaling": [(1, 1), (2, 1)],
+                "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "rerun_key": False}
+    configs = [([w] * 3, "process", 1, ["width"] + (["depth"] if w == 50 else [])) for w in (25, 50, 100, 200, 500)]
+    configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20)]
+    configs += [([500] * 20, "process", 1, ["largest"])]
+    configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"])]
+    return {"configs": configs, "scaling": [(m, n) for n in (1, 2) for m in (1, 2, 4)],
+            "warmup": 1000, "steps": 6000, "floor_steps": 3000, "train_s": 2.0, "rerun_key": True}
+
+
+def key_checks(entry: Dict[str, Any]) -> Dict[str, Any]:
+    loop = entry["actor_loop_ms"]
+    fraction = entry["learner_updates_per_s"] / entry["bare_learner_updates_per_s"]
+    return {"actor_loop_median_ms": [loop["median"], loop["median"] <= TARGETS["actor_loop_median_ms"]],
+            "actor_loop_p99_ms": [loop["p99"], loop["p99"] <= TARGETS["actor_loop_p99_ms"]],
+            "actor_loop_max_ms": [loop["max"], loop["max"] <= TARGETS["actor_loop_max_ms"]],
+            "roundtrip_ratio": [entry["roundtrip_ratio"], entry["roundtrip_ratio"] <= TARGETS["roundtrip_ratio"]],
+            "learner_fraction": [fraction, fraction >= TARGETS["learner_fraction"]]}
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = argparse.ArgumentParser(description="tf_node actor-loop benchmark")
+    parser.add_argument("--out", default="results/bench")
+    parser.add_argument("--tiny", action="store_true", help="one config, short runs: checks that it works")
+    parser.add_argument("--steps", type=int, default=0, help="measured closed-loop steps per config")
+    parser.add_argument("--no-plots", action="store_true")
+    args = parser.parse_args(argv)
+    from tqdm import tqdm
+
+    spec = plan(args.tiny)
+    steps = args.steps or spec["steps"]
+    out_dir = os.path.abspath(args.out)
+    workdir = os.path.join(out_dir, "tmp")
+    shutil.rmtree(workdir, ignore_errors=True)
+    os.makedirs(workdir, exist_ok=True)
+    started = time.time()
+    core = Roscore(workdir)
+    configs, scaling, key_rerun = [], [], None
+    total = len(spec["configs"]) + len(spec["scaling"]) + int(spec["rerun_key"])
+    try:
+        with tqdm(total=total, desc="bench", unit="run", file=sys.stdout) as bar:
+            index = 0
+
+            def closed(hidden, mode, learners, actors=1):
+                nonlocal index
+                index += 1
+                return run_closed_loop(core, workdir, index, hidden, actors, learners, mode, spec["warmup"], steps)
+
+            def measured(hidden, mode, learners, sweeps):
+                width, depth = hidden[0], len(hidden)
+                bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: floors")
+                model = floors.model_for(hidden)
+                forward = floors.forward_floor(hidden)
+                bare = floors.training_floor(hidden, seconds=spec["train_s"])
+                ping = floors.rospy_floor(core.env, workdir, steps=spec["floor_steps"])
+                bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: closed loop")
+                entry = {"width": width, "depth": depth, "params": sum(p.numel() for p in model.parameters()),
+                         "learner_mode": mode if learners else "none", "learners": learners, "actors": 1,
+                         "sweeps": sweeps, **summarize_config(closed(hidden, mode, learners))}
+                entry["floor_rospy_roundtrip_ms"] = ping
+                entry["floor_forward_ms"] = forward
+                entry["roundtrip_ratio"] = entry["roundtrip_ms"]["median"] / (ping["median"] + forward["median"])
+                entry["bare_learner_updates_per_s"] = bare
+                entry["learner_fraction"] = entry["learner_updates_per_s"] / bare if learners else None
+                bar.update(1)
+                return entry
+
+            for hidden, mode, learners, sweeps in spec["configs"]:
+                configs.append(measured(hidden, mode, learners, sweeps))
+            for m, n in spec["scaling"]:
+                bar.set_postfix_str(f"scaling: {m} actor(s), {n} learner(s)")
+                raw = closed([50] * 3, "process", n, actors=m)
+                rows = [t[spec["warmup"]:spec["warmup"] + steps] for t in raw["timing"]]
+                loops = np.concatenate([r[:, :4].sum(axis=1) for r in rows])
+                rtts = np.concatenate([w["rtt"] for w in raw["worlds"]])
+                scaling.append({"actors": m, "learners": n, "width": 50, "depth": 3, **_window_rates(raw),
+                                "actor_loop_ms": floors.percentiles(loops), "roundtrip_ms": floors.percentiles(rtts)})
+                bar.update(1)
+            if spec["rerun_key"]:
+                key_rerun = measured([50] * 3, "process", 1, ["key_rerun"])
+    finally:
+        core.close()
+    key = next(c for c in configs if c["width"] == 50 and c["depth"] == 3 and c["learner_mode"] == "process")
+    result = {
+        "benchmark": "tf_node actor loop (issue 6)",
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
+                    "torch": __import__("torch").__version__, "load_average_at_start": _loadavg()},
+        "settings": {"warmup_steps": spec["warmup"], "measured_steps": steps, "floor_steps": spec["floor_steps"],
+                     "tiny": args.tiny, "base_config": os.path.relpath(BASE_CONFIG, PACKAGE_DIR)},
+        "definitions": {"actor_loop_ms": "receive + compute + publish + save of one state (tf_node's timing log)",
+                        "others": "end of one step to the receipt of the next (waiting for the world)",
+                        "roundtrip_ms": "world node: state published -> action received",
+                        "roundtrip_ratio": "round-trip median / (rospy floor median + forward floor median)",
+                        "learner_updates_per_s": "learner updates during the measured window (get_status)"},
+        "thesis": THESIS, "targets": TARGETS,
+        "key_config": {"width": 50, "depth": 3, "checks": key_checks(key),
+                       "rerun_checks": key_checks(key_rerun) if key_rerun else None},
+        "configs": configs, "scaling": scaling, "key_rerun": key_rerun,
+        "wall_s": time.time() - started,
+    }
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(out_dir, "actor_loop.json")
+    with open(path + ".tmp", "w") as stream:
+        json.dump(result, stream, indent=1)
+    os.replace(path + ".tmp", path)
+    if not args.no_plots:
+        plot(result, out_dir)
+    shutil.rmtree(workdir, ignore_errors=True)
+    print(f"wrote {path} in {result['wall_s']:.0f} s")
+    for name, (value, ok) in result["key_config"]["checks"].items():
+        print(f"  3x50 {name}: {value:.3f} {'met' if ok else 'NOT met'}")
+    return 0
+
+
+def _loadavg() -> List[float]:
+    try:
+        return list(os.getloadavg())
+    except OSError:
+        return []
+
+
+def plot(result: Dict[str, Any], out_dir: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colors = {"receive": "#4c72b0", "compute": "#dd8452", "publish": "#55a868", "save": "#c44e52",
+              "others": "#cccccc"}
+    for sweep, key, label, filename in (("width", "width", "hidden width (3 hidden layers)", "fig7_width.png"),
+                                        ("depth", "depth", "hidden layers (width 50)", "fig8_depth.png")):
+        rows = sorted((c for c in result["configs"] if sweep in c["sweeps"]), key=lambda c: c[key])
+        if not rows:
+            continue
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+        x = np.arange(len(rows))
+        bottom = np.zeros(len(rows))
+        for stage in STAGES:
+            values = np.array([c["stages_ms"][stage]["median"] for c in rows])
+            ax.bar(x, values, 0.6, bottom=bottom, label=stage, color=colors[stage])
+            bottom += values
+        ax.plot(x, [c["roundtrip_ms"]["median"] for c in rows], "k^", label="round trip (world)")
+        ax.plot(x, [c["floor_rospy_roundtrip_ms"]["median"] + c["floor_forward_ms"]["median"] for c in rows],
+                "kx", label="floor: rospy + forward")
+        ax.set_xticks(x, [str(c[key]) for c in rows])
+        ax.set_xlabel(label)
+        ax.set_ylabel("median per step [ms]")
+        ax.set_title("actor loop stages (medians), 1 actor + 1 learner")
+        ax.legend(fontsize=7)
+        ax2.plot(x, [c["actor_loop_ms"]["median"] for c in rows], "o-", label="actor loop median")
+        ax2.plot(x, [c["actor_loop_ms"]["p99"] for c in rows], "s-", label="actor loop p99")
+        ax2.plot(x, [c["actor_loop_ms"]["max"] for c in rows], "v-", label="actor loop max")
+        ax2.plot(x, [c["floor_forward_ms"]["median"] for c in rows], "k--", label="bare forward median")
+        ax2.axhline(THESIS["actor_loop_ms"]["mean"], color="gray", ls=":", label="thesis mean (TITAN GPU)")
+        ax2.axhline(THESIS["actor_loop_ms"]["max"], color="gray", ls="-.", label="thesis max")
+        ax2.set_yscale("log")
+        ax2.set_xticks(x, [str(c[key]) for c in rows])
+        ax2.set_xlabel(label)
+        ax2.set_ylabel("ms")
+        ax2.set_title("actor loop (receive+compute+publish+save)")
+        ax2.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(out_dir, filename), dpi=110)
+        plt.close(fig)
+    if result["scaling"]:
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
+        for n in sorted({s["learners"] for s in result["scaling"]}):
+            rows = sorted((s for s in result["scaling"] if s["learners"] == n), key=lambda s: s["actors"])
+            ax.plot([s["actors"] for s in rows], [s["actor_steps_per_s"] for s in rows], "o-", label=f"n = {n}")
+            ax2.plot([s["actors"] for s in rows], [s["learner_updates_per_s"] for s in rows], "o-", label=f"n = {n}")
+        ax.set_xlabel("actors m (each with its own world node)")
+        ax.set_ylabel("actor steps/s (all actors)")
+        ax2.set_xlabel("actors m")
+        ax2.set_ylabel("learner updates/s (all learners)")
+        for a in (ax, ax2):
+            a.legend()
+            a.grid(alpha=0.3)
+        fig.suptitle("scaling, 3x50 MLP, process learners, 2-core CPU")
+        fig.tight_layout()
+        fig.savefig(os.path.join(out_dir, "scaling.png"), dpi=110)
+        plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
