@@ -3,13 +3,17 @@ SHELL := /bin/bash
 RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
-.PHONY: setup demo test unit rostest vdp reach bench clean
+.PHONY: setup demo demo-linear test unit rostest vdp reach bench clean
 
 setup:
 	@bash tools/setup.sh
 
 demo: setup
 	$(RUN) python -m tf_node.demo
+
+# The smallest closed loop, for a minute: tf_node learning demo_world's hidden linear controller.
+demo-linear: setup
+	-$(RUN) timeout --signal=INT 60 roslaunch tf_node demo_linear.launch
 
 test: setup unit rostest
 
