@@ -23,7 +23,7 @@ class PlannerConfig:
     """rad/s, peak speed of the fastest joint."""
     min_duration: float = 1.0
     """s, shortest trajectory."""
-    waypoint_dt: float = 0.25
+    waypoint_dt: float = 0.22
     """s between waypoints (roughly; the last interval may be shorter)."""
     dedup_tol: float = 0.01
     """rad (max over joints): a waypoint closer than this to the previous kept one is dropped."""
