@@ -6,6 +6,7 @@ the serial mode calls; :func:`learner_loop` is the loop a learner thread or proc
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 import time
@@ -117,8 +118,13 @@ class Learner:
 
     def __init__(self, index: int, model: nn.Module, replay: ReplayMemory, store: ParameterStore,
                  config: LearnerConfig, seed: int, stats: Optional[torch.Tensor] = None,
-                 evaluator: Optional[Evaluator] = None, evaluate_every: int = 100):
+                 evaluator: Optional[Evaluator] = None, evaluate_every: int = 100,
+                 update_lock: Optional[Any] = None):
         self.index = index
+        # Thread learners share the model's tensors and their autograd version counters: another thread's
+        # optimizer step between this one's forward and backward pass would make the backward raise.
+        # Process learners (separate tensor objects over shared storage) update Hogwild-style, unlocked.
+        self.update_lock = update_lock if update_lock is not None else contextlib.nullcontext()
         self.model = model
         self.replay = replay
         self.store = store
@@ -141,11 +147,12 @@ class Learner:
         inputs, target = self.replay.sample(self.config.batch_size, self.generator)
         if self.device.type != "cpu":
             inputs, target = [x.to(self.device) for x in inputs], target.to(self.device)
-        self.model.train()
-        self.optimizer.zero_grad(set_to_none=True)
-        loss = self.loss(self.model(*inputs), target)
-        loss.backward()
-        self.optimizer.step()
+        with self.update_lock:
+            self.model.train()
+            self.optimizer.zero_grad(set_to_none=True)
+            loss = self.loss(self.model(*inputs), target)
+            loss.backward()
+            self.optimizer.step()
         value = float(loss.detach())
         self.updates += 1
         row = self.stats[self.row]
@@ -172,13 +179,14 @@ class Learner:
 
 def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: ParameterStore,
                  config: LearnerConfig, seed: int, stats: torch.Tensor, control: torch.Tensor, connection,
-                 evaluation: Optional[Dict[str, Any]] = None, threads: int = 1, in_process: bool = False) -> None:
+                 evaluation: Optional[Dict[str, Any]] = None, threads: int = 1, in_process: bool = False,
+                 update_lock: Optional[Any] = None) -> None:
     """Body of a learner thread or process: update until STOP, serving commands on ``connection``."""
     if in_process:
         torch.set_num_threads(max(1, threads))
     evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
     learner = Learner(index, model, replay, store, config, seed, stats, evaluator,
-                      evaluation["every"] if evaluation else 100)
+                      evaluation["every"] if evaluation else 100, update_lock)
     connection.send(("ready", None))
     min_interval = 1.0 / config.max_updates_per_s if config.max_updates_per_s > 0 else 0.0
     held = False

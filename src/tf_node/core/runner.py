@@ -60,10 +60,12 @@ class LearnerPool:
         else:
             if self.mode == "process":
                 self.model.share_memory()
+            update_lock = threading.Lock() if self.mode == "thread" else None
             for i in range(self.count):
                 mine, theirs = self.context.Pipe()
                 args = (i, self.model, self.replay, self.store, self.config, self.seed, self.stats, self.control,
-                        theirs, self.evaluation if i == 0 else None, self.threads, self.mode == "process")
+                        theirs, self.evaluation if i == 0 else None, self.threads, self.mode == "process",
+                        update_lock)
                 if self.mode == "process":
                     worker = self.context.Process(target=learner_loop, args=args, name=f"tf_node-learner-{i}",
                                                   daemon=True)
