@@ -1,0 +1,22 @@
+<launch>
+  <!-- Closed-loop reaching over ROS (docs/reach.md): the bullet UR10 world and tf_node acting only
+       (learning off, trained checkpoint loaded) with transfer_functions/ur10_reach.py.
+       roslaunch tf_node reach_closed_loop.launch checkpoint:=$(pwd)/data/reach/uniform/next.pt
+       Move the sphere with the bullet node's set_model_state service (model "sphere"). -->
+  <arg name="checkpoint" default="$(find tf_node)/data/reach/uniform/next.pt"/>
+  <arg name="loop" default="closed" doc="closed: next waypoint every image; open: goal joints (use goal.pt)"/>
+  <arg name="gui" default="false"/>
+  <arg name="fast" default="false"/>
+  <include file="$(find tf_node)/launch/ur10_world.launch">
+    <arg name="gui" value="$(arg gui)"/>
+    <arg name="fast" value="$(arg fast)"/>
+  </include>
+  <node pkg="tf_node" type="tf_node" name="tf_node" output="screen">
+    <rosparam command="load" file="$(find tf_node)/config/reach_node.yaml"/>
+    <param name="config_file" value="$(find tf_node)/config/reach_node.yaml"/>
+    <param name="offline/enabled" value="false"/>
+    <param name="learners/start_learning" value="false"/>
+    <param name="load_checkpoint" value="$(arg checkpoint)"/>
+    <param name="transfer/params/loop" value="$(arg loop)"/>
+  </node>
+</launch>
