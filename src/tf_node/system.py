@@ -203,6 +203,14 @@ class System:
             mine = dataclasses.asdict(self.config.model)[key]
             if saved.get(key) != mine:
                 raise ValueError(f"{path}: model.{key} is {saved.get(key)!r} in the checkpoint, {mine!r} here")
+        # Check every tensor first: load_state_dict copies the tensors that fit before it raises for the rest.
+        current = self.model.state_dict()
+        for key in sorted(set(current) | set(state["model"])):
+            theirs = tuple(state["model"][key].shape) if key in state["model"] else "missing"
+            ours = tuple(current[key].shape) if key in current else "missing"
+            if theirs != ours:
+                raise ValueError(f"{path}: model tensor {key} is {theirs} in the checkpoint, {ours} here "
+                                 f"(model.hidden or model.kwargs differ?)")
         with self._save_lock, self.learners.held():
             self.model.load_state_dict(state["model"])
             self.store.publish(self.model)
