@@ -71,6 +71,8 @@ class System:
         self._started = time.monotonic()
         self._save_lock = threading.Lock()
         self.store: Optional[ParameterStore] = None
+        self.saved_version = 0
+        """Parameter version inside the last checkpoint written (learning goes on after the save)."""
 
     # -- the main thread's stages ---------------------------------------------------------------------
     def run_offline(self, progress: Optional[Callable[[int, float, float], None]] = None) -> Optional[OfflineReport]:
@@ -184,6 +186,7 @@ class System:
                     stream.flush()
                     os.fsync(stream.fileno())
                 os.replace(temporary, path)
+                self.saved_version = state["parameter_version"]
             except BaseException:
                 if os.path.exists(temporary):
                     os.unlink(temporary)

@@ -90,8 +90,8 @@ class ClosedLoop(unittest.TestCase):
                  "learning to go on after the save")
         loaded = load(path)
         self.assertTrue(loaded.success, loaded.message)
-        self.assertGreaterEqual(loaded.parameter_version, saved.parameter_version)
-        self.assertLess(loaded.parameter_version, saved.parameter_version + 50)
+        # The node went back to the saved parameters: the version the load restored is the saved one.
+        self.assertEqual(loaded.parameter_version, saved.parameter_version)
         missing = load("/tmp/does-not-exist.pt")
         self.assertFalse(missing.success)
         self.assertIn("does-not-exist", missing.message)

@@ -78,17 +78,17 @@ class TfNode:
             try:
                 if operation == "save":
                     path = self.system.save(request.path)
+                    version = self.system.saved_version
                     message = f"saved {path}"
                 else:
                     path = os.path.abspath(request.path or self.config.resolve(self.config.checkpoint_path))
-                    self.system.load(path)
+                    version = self.system.load(path)
                     message = f"loaded {path}"
             except Exception as error:  # noqa: BLE001
                 rospy.logerr(f"{operation}_checkpoint: {type(error).__name__}: {error}")
                 return CheckpointResponse(success=False, message=f"{type(error).__name__}: {error}",
                                           path=request.path, parameter_version=self.system.store.version)
-            return CheckpointResponse(success=True, message=message, path=path,
-                                      parameter_version=self.system.store.version)
+            return CheckpointResponse(success=True, message=message, path=path, parameter_version=version)
         return handle
 
     def advertise_services(self) -> None:
