@@ -25,7 +25,7 @@ def test_reach_small_end_to_end(tmp_path):
     assert summary["dataset"]["mode"] == "same-start" and summary["dataset"]["trajectories"] == 8
     for key in ("test_joint_mse", "cartesian_error_cm_mean", "cartesian_error_cm_p95", "sim_reach_error_cm_mean"):
         assert summary["open_loop"][key] >= 0
-    assert set(summary["closed_loop"]) == {"same-start", "uniform"}
+    assert set(summary["closed_loop"]) == {"same-start", "uniform", "same-start_from_home"}
     assert 0 <= summary["moving_sphere"]["success_rate"] <= 1
     for name in ("test_mse.png", "open_loop_heatmaps.png"):
         assert os.path.isfile(tmp_path / "results" / name)

@@ -133,6 +133,14 @@ def main(argv=None) -> Dict:
                                                     study["seed"] + 100, cl["timeout_s"])
             timing[f"evaluate_closed_{m}"] = round(time.monotonic() - t, 1)
             save()
+        if "same-start" in study["modes"]:
+            # the thesis's own condition: the same-start net started from the one pose it was trained from
+            t = time.monotonic()
+            summary["closed_loop"]["same-start_from_home"] = closed_loop(
+                os.path.join(data_dir, "same-start", "next.pt"), params, cl["episodes"], study["seed"] + 100,
+                cl["timeout_s"], start_mode="same-start")
+            timing["evaluate_closed_same-start_from_home"] = round(time.monotonic() - t, 1)
+            save()
         m = "uniform" if "uniform" in study["modes"] else study["modes"][0]
         t = time.monotonic()
         summary["moving_sphere"] = closed_loop(os.path.join(data_dir, m, "next.pt"), params, cl["moving_episodes"],
