@@ -86,7 +86,7 @@ def _merge(base: Dict[str, Any], over: Dict[str, Any]) -> Dict[str, Any]:
 
 
 def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
-                    mode: str, warmup: int, steps: int) -> Dict[str, Any]:
+                    mode: str, warmup: int, steps: int, variant: str = "") -> Dict[str, Any]:
     """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window."""
     import rosparam
 
@@ -101,7 +101,8 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
                              "timing_log": timing_path})
     rosparam.upload_params(f"/{name}", config)
     log = open(os.path.join(workdir, f"{name}.log"), "w")
-    node = subprocess.Popen([sys.executable, TF_NODE, f"__name:={name}"], env=core.env, stdout=log,
+    command = [sys.executable, "-m", "tf_node.bench.sync_node"] if variant == "sync_publish" else [sys.executable, TF_NODE]
+    node = subprocess.Popen(command + [f"__name:={name}"], env=core.env, stdout=log,
                             stderr=subprocess.STDOUT)
     clients, outs = [], []
     try:
@@ -163,14 +164,16 @@ def summarize_config(raw: Dict[str, Any]) -> Dict[str, Any]:
 
 def plan(tiny: bool) -> Dict[str, Any]:
     if tiny:
-        return {"configs": [([50] * 3, "process", 1, ["width", "depth"])], "scaling": [(1, 1), (2, 1)],
+        return {"configs": [([50] * 3, "process", 1, ["width", "depth"])], "scaling": [(2, 1)],
                 "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "rerun_key": False}
     configs = [([w] * 3, "process", 1, ["width"] + (["depth"] if w == 50 else [])) for w in (25, 50, 100, 200, 500)]
     configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20)]
     configs += [([500] * 20, "process", 1, ["largest"])]
-    configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"])]
+    configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"]),
+                ([50] * 3, "process", 1, ["learner_design"], "sync_publish"),
+                ([50] * 3, "thread", 1, ["learner_design"], "sync_publish")]
     return {"configs": configs, "scaling": [(m, n) for n in (1, 2) for m in (1, 2, 4)],
-            "warmup": 1000, "steps": 6000, "floor_steps": 3000, "train_s": 2.0, "rerun_key": True}
+            "warmup": 1000, "steps": 5000, "floor_steps": 3000, "train_s": 2.0, "rerun_key": True}
 
 
 def key_checks(entry: Dict[str, Any]) -> Dict[str, Any]:
@@ -189,7 +192,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser.add_argument("--tiny", action="store_true", help="one config, short runs: checks that it works")
     parser.add_argument("--steps", type=int, default=0, help="measured closed-loop steps per config")
     parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--report", metavar="JSON", help="only redraw the plots and the table from a result file")
     args = parser.parse_args(argv)
+    if args.report:
+        with open(args.report) as stream:
+            result = json.load(stream)
+        folder = os.path.dirname(os.path.abspath(args.report))
+        plot(result, folder)
+        write_table(result, folder)
+        return 0
     from tqdm import tqdm
 
     spec = plan(args.tiny)
@@ -206,12 +217,13 @@ def main(argv: Optional[List[str]] = None) -> int:
         with tqdm(total=total, desc="bench", unit="run", file=sys.stdout) as bar:
             index = 0
 
-            def closed(hidden, mode, learners, actors=1):
+            def closed(hidden, mode, learners, actors=1, variant=""):
                 nonlocal index
                 index += 1
-                return run_closed_loop(core, workdir, index, hidden, actors, learners, mode, spec["warmup"], steps)
+                return run_closed_loop(core, workdir, index, hidden, actors, learners, mode, spec["warmup"], steps,
+                                       variant)
 
-            def measured(hidden, mode, learners, sweeps):
+            def measured(hidden, mode, learners, sweeps, variant=""):
                 width, depth = hidden[0], len(hidden)
                 bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: floors")
                 model = floors.model_for(hidden)
@@ -221,7 +233,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                 bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: closed loop")
                 entry = {"width": width, "depth": depth, "params": sum(p.numel() for p in model.parameters()),
                          "learner_mode": mode if learners else "none", "learners": learners, "actors": 1,
-                         "sweeps": sweeps, **summarize_config(closed(hidden, mode, learners))}
+                         "variant": variant or "default",
+                         "sweeps": sweeps, **summarize_config(closed(hidden, mode, learners, variant=variant))}
                 entry["floor_rospy_roundtrip_ms"] = ping
                 entry["floor_forward_ms"] = forward
                 entry["roundtrip_ratio"] = entry["roundtrip_ms"]["median"] / (ping["median"] + forward["median"])
@@ -230,8 +243,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                 bar.update(1)
                 return entry
 
-            for hidden, mode, learners, sweeps in spec["configs"]:
-                configs.append(measured(hidden, mode, learners, sweeps))
+            for hidden, mode, learners, sweeps, *variant in spec["configs"]:
+                configs.append(measured(hidden, mode, learners, sweeps, *variant))
             for m, n in spec["scaling"]:
                 bar.set_postfix_str(f"scaling: {m} actor(s), {n} learner(s)")
                 raw = closed([50] * 3, "process", n, actors=m)
@@ -245,7 +258,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                 key_rerun = measured([50] * 3, "process", 1, ["key_rerun"])
     finally:
         core.close()
-    key = next(c for c in configs if c["width"] == 50 and c["depth"] == 3 and c["learner_mode"] == "process")
+    key = next(c for c in configs if c["width"] == 50 and c["depth"] == 3 and c["learner_mode"] == "process"
+               and c["variant"] == "default")
     result = {
         "benchmark": "tf_node actor loop (issue 6)",
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
@@ -270,11 +284,44 @@ def main(argv: Optional[List[str]] = None) -> int:
     os.replace(path + ".tmp", path)
     if not args.no_plots:
         plot(result, out_dir)
+    write_table(result, out_dir)
     shutil.rmtree(workdir, ignore_errors=True)
     print(f"wrote {path} in {result['wall_s']:.0f} s")
     for name, (value, ok) in result["key_config"]["checks"].items():
         print(f"  3x50 {name}: {value:.3f} {'met' if ok else 'NOT met'}")
     return 0
+
+
+def _f(value: Optional[float], digits: int = 3) -> str:
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+def write_table(result: Dict[str, Any], out_dir: str) -> str:
+    """``table.md``: every configuration's figures (the README's tables are copied from it)."""
+    lines = ["| config | learner | params | loop median / p99 / max [ms] | receive / compute / publish / save "
+             "median [ms] | round trip median / p99 [ms] | rospy floor [ms] | forward floor [ms] | ratio | "
+             "learner upd/s | bare upd/s |", "|" + "---|" * 11]
+    for c in result["configs"] + ([result["key_rerun"]] if result.get("key_rerun") else []):
+        loop, st, rt = c["actor_loop_ms"], c["stages_ms"], c["roundtrip_ms"]
+        learner = c["learner_mode"] + ("" if c.get("variant", "default") == "default" else f", {c['variant']}")
+        if "key_rerun" in c["sweeps"]:
+            learner += " (rerun)"
+        lines.append(
+            f"| {c['depth']}×{c['width']} | {learner} | {c['params']:,} | {_f(loop['median'])} / {_f(loop['p99'])} / "
+            f"{_f(loop['max'], 2)} | {' / '.join(_f(st[s]['median']) for s in STAGES[:4])} | {_f(rt['median'])} / "
+            f"{_f(rt['p99'], 2)} | {_f(c['floor_rospy_roundtrip_ms']['median'])} | "
+            f"{_f(c['floor_forward_ms']['median'])} | {_f(c['roundtrip_ratio'], 2)} | "
+            f"{c['learner_updates_per_s']:,.0f} | {c['bare_learner_updates_per_s']:,.0f} |")
+    lines += ["", "| actors m | learners n | actor steps/s (all) | learner updates/s (all) | loop median [ms] | "
+              "round trip median [ms] |", "|---|---|---|---|---|---|"]
+    for s in result["scaling"]:
+        lines.append(f"| {s['actors']} | {s['learners']} | {s['actor_steps_per_s']:,.0f} | "
+                     f"{s['learner_updates_per_s']:,.0f} | {_f(s['actor_loop_ms']['median'])} | "
+                     f"{_f(s['roundtrip_ms']['median'])} |")
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(out_dir, "table.md"), "w") as stream:
+        stream.write(text)
+    return text
 
 
 def _loadavg() -> List[float]:
@@ -294,7 +341,8 @@ def plot(result: Dict[str, Any], out_dir: str) -> None:
               "others": "#cccccc"}
     for sweep, key, label, filename in (("width", "width", "hidden width (3 hidden layers)", "fig7_width.png"),
                                         ("depth", "depth", "hidden layers (width 50)", "fig8_depth.png")):
-        rows = sorted((c for c in result["configs"] if sweep in c["sweeps"]), key=lambda c: c[key])
+        rows = sorted((c for c in result["configs"] if sweep in c["sweeps"] and c.get("variant", "default") == "default"),
+                      key=lambda c: c[key])
         if not rows:
             continue
         fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))

@@ -1,0 +1,50 @@
+"""The benchmark's tiny sweep (python -m tf_node.bench.run --tiny): it runs and writes the JSON.
+
+No speed assertions: this checks that the closed loop, the floors and the report work, not how fast.
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tf_node.bench import floors
+
+STAGES = ("receive", "compute", "publish", "save", "others")
+
+
+def test_percentiles_in_ms():
+    p = floors.percentiles(np.array([0.001, 0.002, 0.003]))
+    assert p["median"] == pytest.approx(2.0) and p["max"] == pytest.approx(3.0)
+
+
+@pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
+def test_tiny_sweep_writes_the_json(tmp_path):
+    out = tmp_path / "bench"
+    subprocess.run([sys.executable, "-m", "tf_node.bench.run", "--tiny", "--out", str(out)], check=True,
+                   timeout=150)
+    result = json.loads((out / "actor_loop.json").read_text())
+    assert result["configs"] and result["scaling"]
+    for config in result["configs"]:
+        for key in ("width", "depth", "params", "learner_updates_per_s", "bare_learner_updates_per_s",
+                    "roundtrip_ratio"):
+            assert np.isfinite(config[key]), key
+        for key in ("actor_loop_ms", "roundtrip_ms"):
+            assert set(config[key]) >= {"median", "p99", "max"}
+        assert set(config["stages_ms"]) == set(STAGES)
+        for stage in STAGES:
+            assert set(config["stages_ms"][stage]) >= {"median", "p99"}
+        assert set(config["floor_rospy_roundtrip_ms"]) >= {"median", "p99"}
+        assert "median" in config["floor_forward_ms"]
+        assert config["steps_measured"] > 0
+        loop = config["actor_loop_ms"]["median"]
+        assert 0 < loop and config["roundtrip_ms"]["median"] > 0
+    for row in result["scaling"]:
+        assert set(row) >= {"actors", "learners", "actor_steps_per_s", "learner_updates_per_s"}
+        assert row["actor_steps_per_s"] > 0
+    for png in ("fig7_width.png", "fig8_depth.png", "scaling.png"):
+        assert (out / png).stat().st_size > 0
+    assert not os.path.exists(out / "tmp")
