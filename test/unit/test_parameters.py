@@ -87,34 +87,31 @@ def test_actor_copy_never_sees_a_half_written_snapshot():
     writer_model = _fill(_model(), 0.0)
     store = ParameterStore(writer_model)
     client = ParameterClient(store, clone_model(writer_model))
-    stop = threading.Event()
-    published = []
+    done = threading.Event()
 
     def write():
-        k = 0
-        while not stop.is_set() and k < 5000:
-            k += 1
+        for k in range(1, 20001):
+            if done.is_set():
+                return
             _fill(writer_model, float(k))
             store.publish(writer_model)
-            published.append(k)
+        done.set()
 
     writer = threading.Thread(target=write)
     writer.start()
-    torn, refreshes, seen = [], 0, set()
+    torn, seen = [], set()
     try:
-        for _ in range(3000):
+        while not done.is_set() and len(seen) < 100:
             if client.maybe_refresh():
-                refreshes += 1
                 values = _values(client.model)
                 seen.add(float(values[0]))
                 if not bool((values == values[0]).all()):
                     torn.append(client.version)
     finally:
-        stop.set()
+        done.set()
         writer.join()
     assert not torn, f"torn snapshots at versions {torn[:5]}"
-    assert refreshes > 0 and published
-    assert len(seen) > 1 or refreshes == 1
+    assert len(seen) > 1  # the reader really raced the writer
 
 
 def _publish_in_child(store, value, done):
