@@ -128,11 +128,11 @@ def reference_trajectories(starts: Sequence[Sequence[float]], mu: float, duratio
 
 def trajectory_summary(trajectories: List[np.ndarray], starts: Sequence[Sequence[float]], mu: float,
                        reach: float) -> List[Dict[str, Any]]:
-    cycle = oscillator.limit_cycle(mu)
+    cycle = oscillator.limit_cycle(mu)[::2]  # segments of ~8 mm: plenty for distances of centimetres
     entries = []
     for start, poses in zip(starts, trajectories):
-        distances = oscillator.distance_to_polyline(poses[:, :2], cycle)
-        last_lap = distances[-min(len(distances), 1500):]  # the last 30 s
+        last_lap = oscillator.distance_to_polyline(poses[-1500:, :2], cycle)  # the last 30 s at 50 Hz
+        distances = last_lap
         entries.append({"start": [float(start[0]), float(start[1])], "start_yaw": float(start[2]),
                         "final_distance_to_limit_cycle_m": float(distances[-1]),
                         "reached": bool(distances[-1] <= reach),

@@ -80,10 +80,11 @@ def distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray
     ab = b - a
     length2 = np.maximum((ab ** 2).sum(axis=1), 1e-18)
     distances = np.empty(len(flat))
-    for i, p in enumerate(flat):  # per point, vectorised over segments: fine for a few thousand points
-        t = np.clip(((p - a) * ab).sum(axis=1) / length2, 0.0, 1.0)
-        nearest = a + t[:, None] * ab
-        distances[i] = np.sqrt(((nearest - p) ** 2).sum(axis=1)).min()
+    for begin in range(0, len(flat), 256):  # chunks of points, vectorised over points and segments
+        p = flat[begin:begin + 256, None, :]
+        t = np.clip(((p - a) * ab).sum(axis=-1) / length2, 0.0, 1.0)
+        nearest = a + t[..., None] * ab
+        distances[begin:begin + 256] = np.sqrt(((nearest - p) ** 2).sum(axis=-1)).min(axis=1)
     return distances.reshape(points.shape[:-1])
 
 

@@ -69,8 +69,9 @@ def drive_checkpoint(study: StudyConfig, runs: Dict[str, List[Dict[str, str]]]) 
 
 
 def evaluate_and_plot(study: StudyConfig, data: Dict[str, str], runs: Dict[str, List[Dict[str, str]]],
-                      record_csv: Optional[str], wall_seconds: float) -> Dict[str, Any]:
-    """Figures and summary.json from the stages' logs; returns the summary."""
+                      record_csv: Optional[str], started: float) -> Dict[str, Any]:
+    """Figures and summary.json from the stages' logs; returns the summary. ``wall_seconds`` counts from
+    ``started`` (time.monotonic) to the end of the evaluation."""
     out = study.path(study.results_dir)
     os.makedirs(out, exist_ok=True)
     summary: Dict[str, Any] = {"mu": study.mu}
@@ -106,7 +107,7 @@ def evaluate_and_plot(study: StudyConfig, data: Dict[str, str], runs: Dict[str, 
         summary["trajectories_network"] = stage.network
     summary["steering"] = constants.__dict__
     summary["mode"] = study.mode
-    summary["wall_seconds"] = round(wall_seconds, 1)
+    summary["wall_seconds"] = round(time.monotonic() - started, 1)
     evaluate.write_summary(os.path.join(out, "summary.json"), summary)
     return summary
 
@@ -137,7 +138,7 @@ def run(study: StudyConfig, stages=("offline",) + ONLINE_STAGES + ("trajectories
     finally:
         session.close()
     print("evaluation: figures and summary.json", flush=True)
-    summary = evaluate_and_plot(study, data, runs, record, time.monotonic() - started)
+    summary = evaluate_and_plot(study, data, runs, record, started)
     return summary
 
 
