@@ -167,7 +167,7 @@ def plan(tiny: bool) -> Dict[str, Any]:
         return {"configs": [([50] * 3, "process", 1, ["width", "depth"])], "scaling": [(2, 1)],
                 "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "rerun_key": False}
     configs = [([w] * 3, "process", 1, ["width"] + (["depth"] if w == 50 else [])) for w in (25, 50, 100, 200, 500)]
-    configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20)]
+    configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20) if d != 3]
     configs += [([500] * 20, "process", 1, ["largest"])]
     configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"]),
                 ([50] * 3, "process", 1, ["learner_design"], "sync_publish"),
@@ -343,6 +343,7 @@ def plot(result: Dict[str, Any], out_dir: str) -> None:
                                         ("depth", "depth", "hidden layers (width 50)", "fig8_depth.png")):
         rows = sorted((c for c in result["configs"] if sweep in c["sweeps"] and c.get("variant", "default") == "default"),
                       key=lambda c: c[key])
+        rows = [c for i, c in enumerate(rows) if i == 0 or c[key] != rows[i - 1][key]]  # one bar per size
         if not rows:
             continue
         fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
