@@ -8,14 +8,11 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import typing
 from typing import Any, Dict, List, Mapping, Optional
 
 import yaml
 
-
-class ConfigError(ValueError):
-    """A config that cannot be used; the message names the key or file at fault."""
+from tf_node.typed_config import ConfigError, from_mapping
 
 
 @dataclasses.dataclass
@@ -180,53 +177,6 @@ class NodeConfig:
         return os.path.normpath(os.path.join(self.config_dir or os.getcwd(), os.path.expanduser(path)))
 
 
-def _build(cls: type, values: Mapping[str, Any], where: str) -> Any:
-    if not isinstance(values, Mapping):
-        raise ConfigError(f"{where or 'config'}: expected a mapping, got {type(values).__name__}")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - set(fields))
-    if unknown:
-        raise ConfigError(f"{where or 'config'}: unknown key(s) {', '.join(unknown)}; "
-                          f"known: {', '.join(sorted(fields))}")
-    kwargs = {}
-    for name, value in values.items():
-        key = f"{where}.{name}" if where else name
-        hint = hints[name]
-        if dataclasses.is_dataclass(hint):
-            kwargs[name] = _build(hint, value or {}, key)
-        else:
-            kwargs[name] = _coerce(hint, value, key)
-    return cls(**kwargs)
-
-
-def _coerce(hint: Any, value: Any, key: str) -> Any:
-    origin = typing.get_origin(hint)
-    if origin is typing.Union:  # Optional[X]
-        if value is None:
-            return None
-        hint = [a for a in typing.get_args(hint) if a is not type(None)][0]
-        origin = typing.get_origin(hint)
-    if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
-    if hint in (int, str, bool):
-        if isinstance(value, hint) and not (hint is int and isinstance(value, bool)):
-            return value
-        raise ConfigError(f"{key}: expected {hint.__name__}, got {value!r}")
-    if origin in (list, List):
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{key}: expected a list, got {value!r}")
-        (item,) = typing.get_args(hint) or (Any,)
-        return [_coerce(item, v, f"{key}[{i}]") for i, v in enumerate(value)]
-    if origin in (dict, Dict):
-        if not isinstance(value, Mapping):
-            raise ConfigError(f"{key}: expected a mapping, got {value!r}")
-        return dict(value)
-    if hint is Any:
-        return value
-    raise ConfigError(f"{key}: cannot read a {hint} from {value!r}")  # pragma: no cover
-
-
 def validate(config: NodeConfig) -> NodeConfig:
     """Cross-field checks; raises :class:`ConfigError` naming the key."""
     if not config.actors.namespaces:
@@ -263,7 +213,7 @@ def load_config(values: Optional[Mapping[str, Any]] = None, config_dir: str = ""
     """Build and validate a :class:`NodeConfig` from a mapping (the node's private parameters)."""
     values = dict(values or {})
     values.pop("config_dir", None)
-    config = _build(NodeConfig, values, "")
+    config = from_mapping(NodeConfig, values)
     config.config_dir = config_dir
     return validate(config)
 

@@ -284,7 +284,7 @@ def test_config_errors_name_the_culprit(tmp_path):
     config.model.kind = "no_such_kind"
     with pytest.raises(ConfigError, match="no_such_kind"):
         System(config, FakeAdapter(), log=lambda line: None)
-    with pytest.raises(ConfigError, match="learners: unknown key.*learning_rat\\b"):
+    with pytest.raises(ConfigError, match="unknown key learners.learning_rat\\b"):
         load_config({"learners": {"learning_rat": 0.1}})
     with pytest.raises(ConfigError, match="unknown key.*sed"):
         load_config({"sed": 0})

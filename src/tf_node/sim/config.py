@@ -8,16 +8,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import typing
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
 
+from tf_node.typed_config import ConfigError, from_mapping
+
 WORLD_KINDS = ("husky", "ur10")
 MODES = ("realtime", "lockstep")
-
-
-class ConfigError(ValueError):
-    """A configuration mapping does not match the dataclasses (the message names the key)."""
 
 
 @dataclass
@@ -149,7 +146,7 @@ class WorldConfig:
     @classmethod
     def from_dict(cls, data: Dict[str, Any]) -> "WorldConfig":
         """Build and validate a config from a YAML mapping; raises ConfigError naming the bad key."""
-        config = _build(cls, data, "")
+        config = from_mapping(cls, data)
         config.validate()
         return config
 
@@ -223,55 +220,3 @@ def _check_vector(value: List[float], n: int, where: str) -> None:
         raise ConfigError(f"{where}: expected {n} numbers, got {len(value)}")
     if not all(math.isfinite(v) for v in value):
         raise ConfigError(f"{where}: values must be finite, got {value}")
-
-
-def _build(cls, data: Any, where: str):
-    """Recursively build dataclass ``cls`` from a mapping, naming the dotted key of any error."""
-    if not isinstance(data, dict):
-        raise ConfigError(f"{where or 'config'}: expected a mapping, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - set(fields))
-    if unknown:
-        raise ConfigError(f"unknown key {where}{unknown[0]!s} (known keys: {', '.join(sorted(fields))})")
-    kwargs = {}
-    for name, f in fields.items():
-        key = f"{where}{name}"
-        if name not in data:
-            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-                raise ConfigError(f"missing required key {key}")
-            continue
-        kwargs[name] = _convert(hints[name], data[name], key)
-    return cls(**kwargs)
-
-
-def _convert(tp, value: Any, key: str):
-    origin = typing.get_origin(tp)
-    args = typing.get_args(tp)
-    if origin is typing.Union:  # Optional[X]
-        if value is None:
-            return None
-        return _convert([a for a in args if a is not type(None)][0], value, key)
-    if origin in (list, List):
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{key}: expected a list, got {value!r}")
-        return [_convert(args[0], v, f"{key}[{i}]") for i, v in enumerate(value)]
-    if dataclasses.is_dataclass(tp):
-        return _build(tp, value, f"{key}.")
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{key}: expected true or false, got {value!r}")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
-        return value
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{key}: expected a number, got {value!r}")
-        return float(value)
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{key}: expected a string, got {value!r}")
-        return value
-    raise ConfigError(f"{key}: unsupported type {tp}")  # pragma: no cover
