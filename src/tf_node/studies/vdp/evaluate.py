@@ -2,7 +2,8 @@
 
     python -m tf_node.studies.vdp.evaluate --config config/vdp_full.yaml
 
-reads what the stages left in the study's work_dir and writes figures and ``summary.json`` to results_dir.
+reads what the stages left in the study's work_dir and writes figures and ``summary.json`` to results_dir
+(``wall_seconds`` is then the evaluation's own time).
 """
 from __future__ import annotations
 
@@ -147,3 +148,12 @@ def write_summary(path: str, summary: Dict[str, Any]) -> str:
         json.dump(summary, stream, indent=2)
         stream.write("\n")
     return path
+
+
+def main(argv=None) -> None:
+    from tf_node.studies.vdp.run_all import stage_main
+    stage_main("evaluate", argv)
+
+
+if __name__ == "__main__":
+    main()

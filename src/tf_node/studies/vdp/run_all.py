@@ -142,6 +142,25 @@ def run(study: StudyConfig, stages=("offline",) + ONLINE_STAGES + ("trajectories
     return summary
 
 
+def collected_runs(study: StudyConfig):
+    """What earlier stage runs left in work_dir: trials per stage and the drive's record (or None)."""
+    work = study.path(study.work_dir)
+    runs: Dict[str, List[Dict[str, str]]] = {}
+    for name, csv_name, net in (("offline", "offline.csv", "offline.pt"),
+                                ("online", "online_eval.csv", "online.pt"),
+                                ("online_no_exploration", "online_eval.csv", "online.pt")):
+        trials = []
+        for trial in range(getattr(study, name).trials):
+            folder = os.path.join(work, name, f"trial_{trial}")
+            paths = {"csv": os.path.join(folder, csv_name), "checkpoint": os.path.join(folder, net)}
+            if all(os.path.isfile(p) for p in paths.values()):
+                trials.append(paths)
+        if trials:
+            runs[name] = trials
+    record = os.path.join(work, "trajectories", "husky.csv")
+    return runs, (record if os.path.isfile(record) else None)
+
+
 def print_summary(study: StudyConfig, summary: Dict[str, Any]) -> None:
     out = study.path(study.results_dir)
     for name in ("offline",) + ONLINE_STAGES:
@@ -166,6 +185,11 @@ def stage_main(stage: str, argv: Optional[List[str]] = None) -> None:
     study = load_study(args.config)
     if stage == "all":
         print_summary(study, run(study))
+        return
+    if stage == "evaluate":
+        started = time.monotonic()
+        runs, record = collected_runs(study)
+        print_summary(study, evaluate_and_plot(study, prepare_data(study), runs, record, started))
         return
     data = prepare_data(study)
     session = RosSession(os.path.join(study.path(study.work_dir), "ros"))
