@@ -38,11 +38,25 @@ class ParameterStore:
         else:
             self._lock = threading.Lock()
         self._write(tensors)
+        self._make_views()
+
+    def _make_views(self) -> None:
+        # Actors read the version on every step: a numpy view of the (shared) counter is a plain load.
+        self._version_view = self._version.numpy()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_version_view")
+        return state
+
+    def __setstate__(self, state) -> None:
+        self.__dict__.update(state)
+        self._make_views()
 
     @property
     def version(self) -> int:
         """Number of publications so far (0 = the initial parameters)."""
-        return int(self._version[0])
+        return int(self._version_view[0])
 
     def _write(self, tensors: Iterable[torch.Tensor]) -> None:
         offset = 0
@@ -56,6 +70,12 @@ class ParameterStore:
         with self._lock:
             self._write(tensors)
             self._version += 1
+            return int(self._version[0])
+
+    def read_flat(self, flat: torch.Tensor) -> int:
+        """Copy the snapshot into one flat tensor (a :class:`ParameterClient`'s buffer); returns the version."""
+        with self._lock:
+            flat.copy_(self._snapshot)
             return int(self._version[0])
 
     def read_into(self, model: nn.Module) -> int:
@@ -85,7 +105,10 @@ class ParameterClient:
         self.store = store
         self.model = model
         self.update_period_steps = max(1, int(update_period_steps))
-        self.version = store.read_into(model)
+        self._flat = _flatten(model)
+        if self._flat.numel() != store.numel:
+            raise ValueError(f"model has {self._flat.numel()} parameters, the store {store.numel}")
+        self.version = store.read_flat(self._flat)
         self._calls = 0
 
     def maybe_refresh(self) -> bool:
@@ -94,11 +117,27 @@ class ParameterClient:
             return False
         if self.store.version == self.version:
             return False
-        self.version = self.store.read_into(self.model)
+        self.version = self.store.read_flat(self._flat)
         return True
 
     def refresh(self) -> None:
-        self.version = self.store.read_into(self.model)
+        self.version = self.store.read_flat(self._flat)
+
+
+def _flatten(model: nn.Module) -> torch.Tensor:
+    """Re-point the model's floating tensors into one flat buffer, so a refresh is a single copy."""
+    tensors = _tensors(model)
+    device = tensors[0].device if tensors else torch.device("cpu")
+    flat = torch.zeros(sum(t.numel() for t in tensors), dtype=torch.float32, device=device)
+    offset = 0
+    with torch.no_grad():
+        for tensor in tensors:
+            size = tensor.numel()
+            view = flat[offset:offset + size].view_as(tensor)
+            view.copy_(tensor)
+            tensor.data = view
+            offset += size
+    return flat
 
 
 def clone_model(model: nn.Module, device: Optional[str] = None) -> nn.Module:

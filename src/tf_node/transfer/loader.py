@@ -116,7 +116,9 @@ def _as_tensor(value: Any, what: str) -> torch.Tensor:
 def _check(tensor: torch.Tensor, shape: Tuple[int, ...], what: str) -> torch.Tensor:
     if tuple(tensor.shape) != shape:
         raise SampleRejected("wrong_shape", f"{what} has shape {tuple(tensor.shape)}, the model needs {shape}")
-    if not bool(torch.isfinite(tensor).all()):
+    # numpy's check costs about 1 us on a small CPU tensor, torch.isfinite(...).all() about 7.
+    finite = np.isfinite(tensor.numpy()).all() if tensor.device.type == "cpu" else torch.isfinite(tensor).all()
+    if not finite:
         raise SampleRejected("not_finite", f"{what} holds NaN or inf")
     return tensor
 
