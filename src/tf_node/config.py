@@ -145,6 +145,11 @@ class RosConfig:
     """Subscriber and publisher queue size of TF topics: 1 keeps only the newest world state."""
     tcp_nodelay: bool = True
     """Disable Nagle's algorithm on TF topics (lower latency for small messages)."""
+    synchronous_publish: bool = True
+    """Actions are written to the subscribers' sockets by the actor's own thread. rospy's default (a queue
+    and a writer thread) costs the actor a thread hand-off under the interpreter lock, about 0.1 ms a step
+    here (see the README's benchmark); the price is that a subscriber whose TCP buffer is full would block
+    the actor."""
 
 
 @dataclasses.dataclass

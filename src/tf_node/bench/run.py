@@ -98,11 +98,13 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
     config = _merge(config, {"model": {"hidden": list(hidden)},
                              "learners": {"count": learners, "mode": mode},
                              "actors": {"namespaces": namespaces, "timing_log_size": 4 * (warmup + steps) + 1000},
-                             "timing_log": timing_path})
+                             "timing_log": timing_path,
+                             # The "queued_publish" variant is rospy's default publisher (queue + writer thread),
+                             # the design before ros.synchronous_publish; everything else publishes synchronously.
+                             "ros": {"synchronous_publish": variant != "queued_publish"}})
     rosparam.upload_params(f"/{name}", config)
     log = open(os.path.join(workdir, f"{name}.log"), "w")
-    command = [sys.executable, "-m", "tf_node.bench.sync_node"] if variant == "sync_publish" else [sys.executable, TF_NODE]
-    node = subprocess.Popen(command + [f"__name:={name}"], env=core.env, stdout=log,
+    node = subprocess.Popen([sys.executable, TF_NODE, f"__name:={name}"], env=core.env, stdout=log,
                             stderr=subprocess.STDOUT)
     clients, outs = [], []
     try:
@@ -170,8 +172,8 @@ def plan(tiny: bool) -> Dict[str, Any]:
     configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20) if d != 3]
     configs += [([500] * 20, "process", 1, ["largest"])]
     configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"]),
-                ([50] * 3, "process", 1, ["learner_design"], "sync_publish"),
-                ([50] * 3, "thread", 1, ["learner_design"], "sync_publish")]
+                ([50] * 3, "process", 1, ["learner_design"], "queued_publish"),
+                ([50] * 3, "thread", 1, ["learner_design"], "queued_publish")]
     return {"configs": configs, "scaling": [(m, n) for n in (1, 2) for m in (1, 2, 4)],
             "warmup": 1000, "steps": 5000, "floor_steps": 3000, "train_s": 2.0, "rerun_key": True}
 

@@ -1,15 +1,17 @@
 """The rospy implementation of :class:`tf_node.transfer.loader.Adapter`."""
 from __future__ import annotations
 
+import warnings
 from typing import Any, Callable
 
 import rospy
 
 
 class RosAdapter:
-    def __init__(self, queue_size: int = 1, tcp_nodelay: bool = True):
+    def __init__(self, queue_size: int = 1, tcp_nodelay: bool = True, synchronous_publish: bool = True):
         self.queue_size = queue_size
         self.tcp_nodelay = tcp_nodelay
+        self.synchronous_publish = synchronous_publish
 
     def resolve(self, topic: str, namespace: str) -> str:
         if topic.startswith("/") or not namespace:
@@ -23,4 +25,9 @@ class RosAdapter:
         handle.unregister()
 
     def advertise(self, topic: str, msg_type: type) -> rospy.Publisher:
-        return rospy.Publisher(topic, msg_type, queue_size=self.queue_size, tcp_nodelay=self.tcp_nodelay)
+        if not self.synchronous_publish:
+            return rospy.Publisher(topic, msg_type, queue_size=self.queue_size, tcp_nodelay=self.tcp_nodelay)
+        with warnings.catch_warnings():
+            # queue_size=None is rospy's synchronous publishing; it warns because it is usually a mistake.
+            warnings.simplefilter("ignore")
+            return rospy.Publisher(topic, msg_type, queue_size=None, tcp_nodelay=self.tcp_nodelay)

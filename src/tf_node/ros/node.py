@@ -36,7 +36,8 @@ class TfNode:
     def __init__(self, config: NodeConfig):
         self.config = config
         self.errors = rospy.Publisher("~tf_errors", TFError, queue_size=100, latch=True)
-        self.system = System(config, RosAdapter(config.ros.queue_size, config.ros.tcp_nodelay),
+        adapter = RosAdapter(config.ros.queue_size, config.ros.tcp_nodelay, config.ros.synchronous_publish)
+        self.system = System(config, adapter,
                              report=self.publish_error, log=rospy.loginfo)
         self.status_pub = rospy.Publisher("~status", NodeStatus, queue_size=1, latch=True)
         self.loss_pub = rospy.Publisher("~loss", Float32, queue_size=1)
