@@ -14,12 +14,14 @@ learners:
   batch_size: 5            # the thesis's VDP learner: Adam 1e-3, MSE, batch 5
   learning_rate: 0.001
   max_updates_per_s: 0     # as fast as it can: the benchmark measures how much the actor leaves it
+  cpus: [1]                # a core of its own (this machine has two)
   publish_every: 10       # a new snapshot every 10 updates (~10 ms): each publication and each actor refresh copies the model
 replay:
   capacity: 500
   min_size: 250
 actors:
   namespaces: [""]
+  cpus: [0]                # the actor and the world nodes share the other core: they take turns anyway
   update_period_steps: 1
 transfer:
   files: [bench_loop.py]

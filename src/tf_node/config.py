@@ -55,6 +55,9 @@ class LearnerConfig:
     """Publish a new parameter version for the actors every this many updates."""
     max_updates_per_s: float = 0.0
     """Cap on each learner's update rate; 0 = as fast as it can."""
+    cpus: List[int] = dataclasses.field(default_factory=list)
+    """Process mode: CPU cores the learner processes are pinned to (empty = wherever the OS puts them).
+    With ``actors.cpus`` this keeps a learner from evicting the actor's caches and time slices."""
     updates_per_step: int = 1
     """Serial mode only: learner updates run after each actor step."""
     start_learning: bool = True
@@ -74,6 +77,8 @@ class ActorConfig:
     namespaces: List[str] = dataclasses.field(default_factory=lambda: [""])
     """One entry per actor (m = the list's length): relative TF topics resolve inside that namespace,
     so actor i talks to world i. ``""`` means tf_node's own namespace."""
+    cpus: List[int] = dataclasses.field(default_factory=list)
+    """CPU cores the node's own process (the actors' threads) is pinned to (empty = no pinning)."""
     update_period_steps: int = 1
     """An actor refreshes its parameter snapshot when a new version exists, at most every this many steps."""
     pairing_window_s: float = 1.0

@@ -20,6 +20,7 @@ import torch
 
 from tf_node.config import NodeConfig
 from tf_node.core.actor import Actor, RejectCounter, SampleRejected
+from tf_node.core.affinity import pin_to_cpus
 from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, TEST_LOSS, UPDATES, VERSION, dataset_tensors,
                                   load_dataset)
 from tf_node.core.offline import OfflineReport, OfflineTrainer
@@ -105,6 +106,7 @@ class System:
     def start(self) -> None:
         """Start the replay memory, the learners, the transfer functions and the actors."""
         config = self.config
+        pin_to_cpus(config.actors.cpus)  # before the learners spawn, which then pin themselves
         process = config.learners.mode == "process"
         context = torch.multiprocessing.get_context("spawn") if process else None
         self.store = ParameterStore(self.model, shared=process, mp_context=context)

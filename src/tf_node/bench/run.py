@@ -90,6 +90,8 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
     """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window."""
     import rosparam
 
+    from tf_node.core.affinity import pin_to_cpus
+
     name = f"bench_node_{index}"
     namespaces = [f"/w{index}_{i}" for i in range(actors)]
     timing_path = os.path.join(workdir, f"timing_{index}.npz")
@@ -114,7 +116,9 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
             clients.append(subprocess.Popen(
                 [sys.executable, "-m", "tf_node.bench.world_client", "client", "--ns", ns, "--warmup", str(warmup),
                  "--steps", str(steps), "--seed", str(index * 10 + i), "--status", f"/{name}/get_status",
-                 "--timeout", "400", "--out", out], env=core.env, stdout=log, stderr=subprocess.STDOUT))
+                 "--timeout", "400", "--out", out], env=core.env, stdout=log, stderr=subprocess.STDOUT,
+                # World nodes share the actors' cores (config actors.cpus): the two take turns in the loop.
+                preexec_fn=lambda: pin_to_cpus(config["actors"].get("cpus", []))))
         for client in clients:
             client.wait(600)
     finally:

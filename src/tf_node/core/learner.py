@@ -17,6 +17,7 @@ import torch
 from torch import nn
 
 from tf_node.config import LearnerConfig
+from tf_node.core.affinity import pin_to_cpus
 from tf_node.core.parameters import ParameterStore
 from tf_node.core.replay import ReplayMemory
 
@@ -184,6 +185,7 @@ def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: Para
     """Body of a learner thread or process: update until STOP, serving commands on ``connection``."""
     if in_process:
         torch.set_num_threads(max(1, threads))
+        pin_to_cpus(config.cpus)
     evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
     learner = Learner(index, model, replay, store, config, seed, stats, evaluator,
                       evaluation["every"] if evaluation else 100, update_lock)
