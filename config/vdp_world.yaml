@@ -8,7 +8,7 @@ seed: 0                      # the one seed
 gravity: -9.81               # m/s^2 along world z
 mode: lockstep               # the study runs lockstep: a seed repeats a run
 fast: true                   # no wall-clock pacing
-lockstep_timeout: 0.5       # advance anyway while tf_node is not up yet (start-up only)
+lockstep_timeout: 0.5       # republish the first observation every 0.5 s until tf_node answers (it may subscribe late)
 publish_clock: true          # publish /clock (one world per ROS master)
 frame_prefix: ""             # prefix of every tf frame id
 robot_model: husky           # the robot among the models

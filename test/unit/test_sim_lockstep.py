@@ -50,10 +50,14 @@ def test_lockstep_advances_one_period_per_answer():
     world.close()
 
 
-def test_lockstep_timeout_advances_without_answer():
+def test_lockstep_timeout_advances_without_answer_once_the_controller_has_answered():
     world, loop, published, thread = make("lockstep", timeout=0.05)
     thread.start()
-    assert wait_for(lambda: world.step_count >= 10)
+    # Before any answer a timeout republishes the first observation and the world stays where it is.
+    assert wait_for(lambda: len(published) >= 4)
+    assert world.step_count == 0
+    loop.notify_command()
+    assert wait_for(lambda: world.step_count >= 10 * world.config.control_period_steps)
     loop.request_stop()
     thread.join(1.0)
     world.close()

@@ -6,7 +6,9 @@ Commands are applied at control-period boundaries in the loop's thread.
 
 Lockstep (``mode: lockstep``): publish the observation, then wait until a command arrives after that publish
 (``notify_command``), or ``lockstep_timeout`` wall seconds pass (if > 0), or ``step_now`` is called; then apply
-the commands, advance exactly one control period, publish again. Without ``fast`` an advance also waits until
+the commands, advance exactly one control period, publish again. Until the first command ever arrives, a
+timeout publishes the first observation again instead of advancing: a controller that connects late (its
+subscriber not yet up when the world first published) still starts from the same state, so a seed repeats. Without ``fast`` an advance also waits until
 one control period of wall time has passed since the previous one (never faster than real time). A paused world
 does not advance in either mode; ``step_now`` steps it anyway (like Gazebo's step while paused).
 
@@ -38,6 +40,7 @@ class SimLoop:
         self.wall_clock = wall_clock
         self._cond = threading.Condition()
         self._answered = False
+        self._ever_answered = False
         self._stop = False
         self.advances = 0
         """Number of control periods advanced by the loop (not counting step_now)."""
@@ -47,6 +50,7 @@ class SimLoop:
         """A command message arrived (call from the subscriber thread after queueing it)."""
         with self._cond:
             self._answered = True
+            self._ever_answered = True
             self._cond.notify_all()
 
     def request_stop(self) -> None:
@@ -137,7 +141,11 @@ class SimLoop:
                 waited_since = self.wall_clock()
                 while not (self._answered or self._stop):
                     if config.lockstep_timeout > 0 and self.wall_clock() - waited_since >= config.lockstep_timeout:
-                        break
+                        if self._ever_answered:
+                            break
+                        with self.lock:  # nobody has answered yet: say it again, do not advance
+                            self.publish(True)
+                        waited_since = self.wall_clock()
                     self._cond.wait(0.05)
                     if should_stop():
                         return
