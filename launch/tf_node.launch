@@ -1,14 +1,17 @@
 <launch>
   <!-- tf_node with a YAML config loaded into its private parameters.
-       roslaunch tf_node tf_node.launch config:=/abs/path.yaml tf_files:="[my_tfs.py]" -->
+       roslaunch tf_node tf_node.launch config:=/abs/path.yaml tf_files:="[my_tfs.py]" ns:=robot0 -->
   <arg name="config" default="$(find tf_node)/config/demo_linear.yaml"/>
   <arg name="tf_files" default="" doc="YAML list overriding transfer.files, e.g. [a.py, b.py]"/>
+  <arg name="ns" default="/" doc="namespace of the node: relative TF topics resolve inside it"/>
   <arg name="node_name" default="tf_node"/>
   <arg name="output" default="screen"/>
   <arg name="required" default="false"/>
-  <node pkg="tf_node" type="tf_node" name="$(arg node_name)" output="$(arg output)" required="$(arg required)">
-    <rosparam command="load" file="$(arg config)"/>
-    <param name="config_file" value="$(arg config)"/>
-    <rosparam if="$(eval tf_files != '')" param="transfer/files" subst_value="true">$(arg tf_files)</rosparam>
-  </node>
+  <group ns="$(arg ns)">
+    <node pkg="tf_node" type="tf_node" name="$(arg node_name)" output="$(arg output)" required="$(arg required)">
+      <rosparam command="load" file="$(arg config)"/>
+      <param name="config_file" value="$(arg config)"/>
+      <rosparam if="$(eval tf_files != '')" param="transfer/files" subst_value="true">$(arg tf_files)</rosparam>
+    </node>
+  </group>
 </launch>
