@@ -81,6 +81,8 @@ class ActorConfig:
     """CPU cores the node's own process (the actors' threads) is pinned to (empty = no pinning)."""
     update_period_steps: int = 1
     """An actor refreshes its parameter snapshot when a new version exists, at most every this many steps."""
+    update_period_s: float = 0.0
+    """... and at most every this many seconds (0 = no time limit): with a large model, a refresh copies it."""
     pairing_window_s: float = 1.0
     """A supervising signal without a header pairs with the latest world state at most this old."""
     pairing_slop_s: float = 0.0

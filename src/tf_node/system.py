@@ -118,7 +118,7 @@ class System:
         self.actors: List[Actor] = []
         for i, _ in enumerate(config.actors.namespaces):
             client = ParameterClient(self.store, clone_model(self.model, config.model.device),
-                                     config.actors.update_period_steps)
+                                     config.actors.update_period_steps, config.actors.update_period_s)
             self.actors.append(Actor(
                 i, (lambda i=i: self.transfer.functions(i)), client, self.replay, self.rejects,
                 Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),

@@ -142,3 +142,23 @@ def test_store_snapshot_size_matches_model():
     assert store.numel == _values(model).numel()
     with pytest.raises(RuntimeError):
         store.read_into(nn.Linear(100, 100))  # a model of another architecture cannot take the snapshot
+
+
+def test_client_refreshes_at_most_every_update_period_s():
+    from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
+    from tf_node.models.mlp import MLP
+
+    learner_model = MLP([[2]], [2], [4])
+    store = ParameterStore(learner_model)
+    now = [100.0]
+    client = ParameterClient(store, clone_model(learner_model), update_period_s=1.0, clock=lambda: now[0])
+    store.publish(learner_model)
+    now[0] += 0.5
+    assert not client.maybe_refresh()  # a new version, but too soon
+    assert client.version == 0
+    now[0] += 0.6
+    assert client.maybe_refresh()
+    assert client.version == 1
+    store.publish(learner_model)
+    now[0] += 0.1
+    assert not client.maybe_refresh()

@@ -11,6 +11,7 @@ With ``shared=True`` the snapshot, the version and the lock live in shared memor
 from __future__ import annotations
 
 import threading
+import time
 from typing import Iterable, List, Optional
 
 import torch
@@ -97,14 +98,19 @@ class ParameterStore:
 class ParameterClient:
     """All an actor knows about parameters (Acme's VariableClient): a local model refreshed from the store.
 
-    ``maybe_refresh()`` checks the version at most every ``update_period_steps`` calls; reading the
-    version is a single shared-memory load, so checking every step costs nothing measurable.
+    ``maybe_refresh()`` checks the version at most every ``update_period_steps`` calls and
+    ``update_period_s`` seconds; reading the version is a single shared-memory load, so checking every step
+    costs nothing measurable.
     """
 
-    def __init__(self, store: ParameterStore, model: nn.Module, update_period_steps: int = 1):
+    def __init__(self, store: ParameterStore, model: nn.Module, update_period_steps: int = 1,
+                 update_period_s: float = 0.0, clock=time.monotonic):
         self.store = store
         self.model = model
         self.update_period_steps = max(1, int(update_period_steps))
+        self.update_period_s = max(0.0, float(update_period_s))
+        self.clock = clock
+        self._last_refresh = clock()
         self._flat = _flatten(model)
         if self._flat.numel() != store.numel:
             raise ValueError(f"model has {self._flat.numel()} parameters, the store {store.numel}")
@@ -117,11 +123,17 @@ class ParameterClient:
             return False
         if self.store.version == self.version:
             return False
+        if self.update_period_s:
+            now = self.clock()
+            if now - self._last_refresh < self.update_period_s:
+                return False
+            self._last_refresh = now
         self.version = self.store.read_flat(self._flat)
         return True
 
     def refresh(self) -> None:
         self.version = self.store.read_flat(self._flat)
+        self._last_refresh = self.clock()
 
 
 def _flatten(model: nn.Module) -> torch.Tensor:
