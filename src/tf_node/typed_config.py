@@ -2,7 +2,9 @@
 
 ``from_mapping(Dataclass, mapping)`` builds nested dataclasses and checks every key against the type hints:
 an unknown key, a missing required key or a value of the wrong type raises :class:`ConfigError` naming the
-key by its dotted path (``ur10.camera.width``, ``models[0].name``).
+key by its dotted path (``ur10.camera.width``, ``models[0].name``). A nested dataclass given only in part
+keeps its field's default for the keys not given (so ``OnlineStage(respawn_every_steps=0)`` as a field
+default survives a YAML that sets only ``trials``).
 """
 from __future__ import annotations
 
@@ -31,8 +33,27 @@ def from_mapping(cls: type, data: Any, where: str = "") -> Any:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise ConfigError(f"missing required key {key}")
             continue
-        kwargs[name] = _convert(hints[name], data[name], key)
+        value = data[name]
+        if dataclasses.is_dataclass(hints[name]) and isinstance(value, Mapping):
+            default = _default_of(f)
+            if default is not None:
+                value = _merge(dataclasses.asdict(default), value)
+        kwargs[name] = _convert(hints[name], value, key)
     return cls(**kwargs)
+
+
+def _default_of(f: dataclasses.Field) -> Any:
+    if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+        return f.default_factory()  # type: ignore[misc]
+    return None if f.default is dataclasses.MISSING else f.default
+
+
+def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> Dict[str, Any]:
+    merged = dict(base)
+    for key, value in over.items():
+        merged[key] = _merge(merged[key], value) if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping) \
+            else value
+    return merged
 
 
 def _convert(tp: Any, value: Any, key: str) -> Any:

@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from typing import Any, Dict, List, Mapping
+from typing import List
 
 import yaml
 
 from tf_node.studies.vdp.launcher import package_path
+from tf_node.typed_config import from_mapping
 
 
 @dataclasses.dataclass
@@ -90,26 +91,7 @@ class StudyConfig:
         return value if os.path.isabs(value) else package_path(value)
 
 
-def _build(cls: type, values: Mapping[str, Any], where: str) -> Any:
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - set(fields))
-    if unknown:
-        raise ValueError(f"{where or 'study config'}: unknown key(s) {', '.join(unknown)}; "
-                         f"known: {', '.join(sorted(fields))}")
-    kwargs: Dict[str, Any] = {}
-    for name, value in values.items():
-        default = getattr(cls(), name)
-        if dataclasses.is_dataclass(default):
-            base = dataclasses.asdict(default)
-            base.update(value or {})
-            kwargs[name] = _build(type(default), base, f"{where}{name}.")
-        else:
-            kwargs[name] = type(default)(value) if isinstance(default, (int, float, str, bool)) and \
-                not isinstance(default, bool) else value
-    return cls(**kwargs)
-
-
 def load_study(path: str) -> StudyConfig:
     """Read a study YAML; keys not given keep the full study's defaults."""
     with open(path) as stream:
-        return _build(StudyConfig, yaml.safe_load(stream) or {}, "")
+        return from_mapping(StudyConfig, yaml.safe_load(stream) or {})
