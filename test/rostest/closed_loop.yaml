@@ -13,7 +13,7 @@ replay:
   capacity: 2000
   min_size: 300
 transfer:
-  files: [closed_loop_tfs.py]   # relative to this file's folder
+  files: [demo_linear.py, closed_loop_echo.py]   # this folder first, then transfer_functions/
   watch: true
   watch_period_s: 0.2
 stats_rate_hz: 10

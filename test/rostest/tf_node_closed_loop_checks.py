@@ -13,8 +13,8 @@ from std_msgs.msg import Float32
 from tf_node.msg import NodeStatus, TFError
 from tf_node.srv import Checkpoint, GetStatus
 
-TF_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "closed_loop_tfs.py")
-BROKEN_LINE = 12
+TF_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "closed_loop_echo.py")
+BROKEN_LINE = 11
 
 
 def wait_for(predicate, timeout, what):
@@ -31,9 +31,10 @@ class ClosedLoop(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("tf_node_closed_loop_checks")
         cls.lock = threading.Lock()
-        cls.states, cls.actions, cls.statuses, cls.errors, cls.action_errors = {}, {}, [], [], []
+        cls.states, cls.actions, cls.echoes, cls.statuses, cls.errors, cls.action_errors = {}, {}, {}, [], [], []
         rospy.Subscriber("/demo/state", Vector3Stamped, cls._keyed(cls.states), queue_size=100)
         rospy.Subscriber("/demo/action", Vector3Stamped, cls._keyed(cls.actions), queue_size=100)
+        rospy.Subscriber("/demo/action_echo", Vector3Stamped, cls._keyed(cls.echoes), queue_size=100)
         rospy.Subscriber("/tf_node/status", NodeStatus, cls._append(cls.statuses), queue_size=100)
         rospy.Subscriber("/tf_node/tf_errors", TFError, cls._append(cls.errors), queue_size=100)
         rospy.Subscriber("/demo/action_error", Float32, cls._append(cls.action_errors), queue_size=1000)
@@ -101,16 +102,18 @@ class ClosedLoop(unittest.TestCase):
 
     def test_3_broken_edit_keeps_old_version(self):
         lines = self.original.splitlines(keepends=True)
-        broken = "".join(lines[:BROKEN_LINE - 1]) + "    v = msg.vector +* 1\n" + "".join(lines[BROKEN_LINE:])
+        self.assertIn("reply = ", lines[BROKEN_LINE - 1])
+        broken = "".join(lines[:BROKEN_LINE - 1]) + "    reply = +* 1\n" + "".join(lines[BROKEN_LINE:])
         try:
             with open(TF_FILE, "w") as stream:
                 stream.write(broken)
             wait_for(lambda: any(e.kind == "compile" for e in list(self.errors)), 20, "a compile error on ~tf_errors")
             error = [e for e in list(self.errors) if e.kind == "compile"][-1]
-            self.assertEqual(os.path.basename(error.file), "closed_loop_tfs.py")
+            self.assertEqual(os.path.basename(error.file), "closed_loop_echo.py")
             self.assertEqual(error.line, BROKEN_LINE)
-            steps = self.get_status().status.actor_steps
-            wait_for(lambda: self.get_status().status.actor_steps > steps + 100, 10, "the old TFs to keep acting")
+            # The last good version of echo_action keeps publishing while the file on disk is broken.
+            echoed = len(self.echoes)
+            wait_for(lambda: len(self.echoes) > echoed + 100, 10, "the old echo_action to keep publishing")
             self.assertTrue(self.get_status().status.flawed)
         finally:
             with open(TF_FILE, "w") as stream:
