@@ -1,9 +1,9 @@
 <launch>
   <!-- Closed-loop reaching over ROS (docs/reach.md): the bullet UR10 world and tf_node acting only
        (learning off, trained checkpoint loaded) with transfer_functions/ur10_reach.py.
-       roslaunch tf_node reach_closed_loop.launch checkpoint:=$(pwd)/data/reach/uniform/next.pt
+       roslaunch tf_node reach_closed_loop.launch checkpoint:=$(pwd)/data/reach/uniform/step_dagger2.pt
        Move the sphere with the bullet node's set_model_state service (model "sphere"). -->
-  <arg name="checkpoint" default="$(find tf_node)/data/reach/uniform/next.pt"/>
+  <arg name="checkpoint" default="$(find tf_node)/data/reach/uniform/step_dagger2.pt"/>
   <arg name="loop" default="closed" doc="closed: next waypoint every image; open: goal joints (use goal.pt)"/>
   <arg name="gui" default="false"/>
   <arg name="fast" default="false"/>
@@ -18,5 +18,7 @@
     <param name="learners/start_learning" value="false"/>
     <param name="load_checkpoint" value="$(arg checkpoint)"/>
     <param name="transfer/params/loop" value="$(arg loop)"/>
+    <!-- the closed-loop nets predict the step: output = joints + head (the node builds the model from this config; loading a checkpoint does not change kwargs) -->
+    <param name="model/kwargs/residual" value="$(eval arg('loop') == 'closed')"/>
   </node>
 </launch>

@@ -44,7 +44,7 @@ def image_to_input(msg, joints, params):
     """Camera image + latest joint states -> (image (3, S, S), joints (6,)); skipped until joints arrive."""
     if joints is None:
         return None
-    image = preprocess_image(image_array(msg), int(params.get("image_size", 48)))
+    image = preprocess_image(image_array(msg), int(params.get("image_size", 64)))
     return torch.from_numpy(image), torch.from_numpy(joint_vector(joints))
 
 

@@ -68,3 +68,18 @@ def test_dedup_drops_near_duplicates_keeps_goal():
 def test_zero_motion_gives_only_goal():
     times, positions = waypoints(np.ones(6), np.ones(6), PlannerConfig())
     assert len(times) == 1
+
+
+def test_bounded_step_is_a_consistent_closed_loop_label():
+    import numpy as np
+
+    from tf_node.studies.reach.planner import bounded_step
+
+    q, goal = np.zeros(6), np.array([1.0, -0.5, 0.0, 0.0, 0.2, 0.0])
+    step = bounded_step(q, goal, 0.2)
+    np.testing.assert_allclose(step, goal * 0.2)             # direction kept, fastest joint moves 0.2 rad
+    np.testing.assert_allclose(bounded_step(goal - 0.05, goal, 0.2), goal)   # close: the goal itself
+    batch = bounded_step(np.stack([q, goal]), np.stack([goal, goal]), 0.2)   # batches; at the goal: stay
+    np.testing.assert_allclose(batch, np.stack([goal * 0.2, goal]))
+    # a pose reached along any path gets the same label (unlike the quintic's next waypoint)
+    np.testing.assert_allclose(bounded_step(step, goal, 0.2), step + 0.2 * goal)

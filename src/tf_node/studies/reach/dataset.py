@@ -253,18 +253,63 @@ def split_trajectories(trajectory: np.ndarray, test_fraction: float, seed: int) 
     return ~test, test
 
 
+def labels(data: Dict[str, np.ndarray], target: str, max_step: float = 0.2) -> np.ndarray:
+    """Targets of ``target``: ``goal`` (open loop: goal joints), ``step`` (closed loop: the bounded step from
+    the sample's joints toward its goal joints, :func:`.planner.bounded_step`, consistent wherever the pose came
+    from) or ``next`` (the previous engineer's closed-loop label: the next waypoint of the quintic planned once
+    from the trajectory's start pose)."""
+    from .planner import bounded_step
+
+    if target == "goal":
+        return data["goal_joints"].astype(np.float32)
+    if target == "next":
+        return data["next_waypoint"].astype(np.float32)
+    if target == "step":
+        return bounded_step(data["joints"], data["goal_joints"], max_step).astype(np.float32)
+    raise ValueError(f"target must be goal, step or next, got {target!r}")
+
+
 def export_offline(data: Dict[str, np.ndarray], target: str, size: int, train_path: str, test_path: str,
-                   test_fraction: float = 0.3, seed: int = 0) -> Dict[str, int]:
+                   test_fraction: float = 0.3, seed: int = 0, max_step: float = 0.2,
+                   extra_train: Optional[Dict[str, np.ndarray]] = None) -> Dict[str, int]:
     """tf_node offline .npz files (input_0 image (N, 3, size, size), input_1 joints, target) from samples;
-    ``target`` is ``goal`` (open loop: goal_joints) or ``next`` (closed loop: next_waypoint)."""
-    y = {"goal": data["goal_joints"], "next": data["next_waypoint"]}[target]
-    images = np.stack([preprocess_image(im, size) for im in data["image"]])
+    ``target`` as in :func:`labels`. ``extra_train`` (DAgger's aggregated samples) all go to the training
+    file, so the test file stays the held-out 30 % of the recorded trajectories."""
+    y = labels(data, target, max_step)
     train, test = split_trajectories(data["trajectory"], test_fraction, seed)
     os.makedirs(os.path.dirname(os.path.abspath(train_path)), exist_ok=True)
-    for mask, path in ((train, train_path), (test, test_path)):
-        np.savez(path, input_0=images[mask], input_1=data["joints"][mask], target=y[mask].astype(np.float32),
-                 trajectory=data["trajectory"][mask], goal_position=data["goal_position"][mask])
-    return {"train": int(train.sum()), "test": int(test.sum())}
+    parts = {"train": [(data, train, y)], "test": [(data, test, y)]}
+    if extra_train is not None and len(extra_train["step"]):
+        parts["train"].append((extra_train, np.ones(len(extra_train["step"]), bool),
+                               labels(extra_train, target, max_step)))
+    counts = {}
+    for name, path in (("train", train_path), ("test", test_path)):
+        cols = {k: [] for k in ("input_0", "input_1", "target", "trajectory", "goal_position")}
+        for d, mask, yy in parts[name]:
+            idx = np.flatnonzero(mask)
+            cols["input_0"].append(np.stack([preprocess_image(d["image"][i], size) for i in idx])
+                                   if len(idx) else np.zeros((0, 3, size, size), np.float32))
+            cols["input_1"].append(d["joints"][idx])
+            cols["target"].append(yy[idx])
+            cols["trajectory"].append(d["trajectory"][idx])
+            cols["goal_position"].append(d["goal_position"][idx])
+        arrays = {k: np.concatenate(v) for k, v in cols.items()}
+        np.savez(path, **arrays)
+        counts[name] = int(len(arrays["target"]))
+    return counts
+
+
+def save_samples(out_dir: str, rows: Dict[str, List]) -> Dict[str, np.ndarray]:
+    """Write samples (lists per FIELD) as one shard of a data set directory (atomic); returns the arrays."""
+    os.makedirs(out_dir, exist_ok=True)
+    out = {k: np.asarray(rows[k]) for k in FIELDS}
+    for k in ("joints", "next_waypoint", "goal_joints", "goal_position"):
+        out[k] = out[k].astype(np.float32).reshape(-1, 3 if k == "goal_position" else 6)
+    out["trajectory"] = out["trajectory"].astype(np.int32)
+    out["step"] = out["step"].astype(np.int16)
+    out["image"] = out["image"].astype(np.uint8)
+    _atomic_savez(os.path.join(out_dir, "shard_00000.npz"), out)
+    return out
 
 
 def main(argv=None) -> None:

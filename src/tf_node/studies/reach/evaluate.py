@@ -56,9 +56,13 @@ def _messages(world):
     return image, joints
 
 
-def act(world, model, tfs, params) -> Optional[np.ndarray]:
-    """One actor step through the TFs: observe, infer, send the trajectory to the world; returns the output."""
+def act(world, model, tfs, params, keep: Optional[Dict] = None) -> Optional[np.ndarray]:
+    """One actor step through the TFs: observe, infer, send the trajectory to the world; returns the output.
+    ``keep`` (a dict) receives the observation: ``rgb`` (H, W, 3) uint8 and ``joints`` (6,)."""
     image, joints = _messages(world)
+    if keep is not None:
+        keep["rgb"] = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3).copy()
+        keep["joints"] = np.asarray(joints.position, dtype=np.float32)
     inputs = tfs.image_to_input(image, joints=joints, params=params)
     if inputs is None:
         return None
@@ -132,11 +136,14 @@ def open_loop(checkpoint: str, test_npz: str, params: Dict, grid: Dict, sim_sphe
 
 
 def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout_s: float = 15.0,
-                tolerance_m: float = 0.05, moving: bool = False, start_mode: str = "uniform") -> Dict:
+                tolerance_m: float = 0.05, moving: bool = False, start_mode: str = "uniform",
+                record: Optional[List[Dict]] = None, traces: Optional[List[Dict]] = None) -> Dict:
     """Episodes from random start poses (the uniform recorder's start distribution, a held-out seed) to
     held-out spheres: every ``step_seconds`` the TFs turn the image and joints into the next waypoint, until
     ee_link is within ``tolerance_m`` of the sphere centre (success) or ``timeout_s`` sim seconds pass.
-    ``moving``: the sphere moves along y, y(t) = y0 + 0.15 sin(2 pi t / 10 s), clipped to the cuboid."""
+    ``moving``: the sphere moves along y, y(t) = y0 + 0.15 sin(2 pi t / 10 s), clipped to the cuboid.
+    ``record`` (DAgger) receives every observation the net acted on (``rgb``, ``joints``, ``sphere``,
+    ``episode``, ``step``); ``traces`` one dict per episode (times, distances, end-effector path, sphere)."""
     model = load_model(checkpoint)
     tfs = load_transfer_functions()
     p = dict(params, loop="closed")
@@ -157,19 +164,32 @@ def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout
         world.step(1)
         t0 = world.sim_time
         success, elapsed, closest = False, timeout_s, float("inf")
+        trace = {"t": [], "distance": [], "ee": [], "sphere": sphere0.tolist(), "success": False}
+        step = 0
         while world.sim_time - t0 < timeout_s:
             t = world.sim_time - t0
             sphere = sphere0.copy()
             if moving:
                 sphere[1] = float(np.clip(sphere0[1] + 0.15 * math.sin(2 * math.pi * t / 10.0), low[1], high[1]))
                 world.set_sphere_position(sphere)
-            distance = float(np.linalg.norm(world.ee_position() - sphere))
+            ee = world.ee_position()
+            distance = float(np.linalg.norm(ee - sphere))
             closest = min(closest, distance)
+            trace["t"].append(t)
+            trace["distance"].append(distance)
+            trace["ee"].append(ee.tolist())
             if distance < tolerance_m:
                 success, elapsed = True, t
                 break
-            act(world, model, tfs, p)
+            keep = {} if record is not None else None
+            act(world, model, tfs, p, keep)
+            if keep is not None:
+                record.append(dict(keep, sphere=sphere.copy(), episode=len(results), step=step))
+            step += 1
             world.step(per_act)
+        trace["success"] = success
+        if traces is not None:
+            traces.append(trace)
         results.append({"success": success, "seconds": elapsed, "closest_cm": closest * 100})
     ok = [r for r in results if r["success"]]
     return {"episodes": episodes, "success_rate": len(ok) / max(1, episodes),

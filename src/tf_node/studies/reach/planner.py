@@ -27,6 +27,8 @@ class PlannerConfig:
     """s between waypoints (roughly; the last interval may be shorter)."""
     dedup_tol: float = 0.01
     """rad (max over joints): a waypoint closer than this to the previous kept one is dropped."""
+    closed_loop_step: float = 0.2
+    """rad (max over joints): the closed-loop label's largest step per control period (see bounded_step)."""
 
 
 def quintic_profile(u: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -58,6 +60,21 @@ def waypoints(q0, q1, config: PlannerConfig) -> Tuple[np.ndarray, np.ndarray]:
     positions, _, _ = quintic(q0, q1, T, times)
     positions[-1] = np.asarray(q1, dtype=np.float64)
     return dedup(np.asarray(q0, dtype=np.float64), times, positions, config.dedup_tol)
+
+
+def bounded_step(q, goal, max_step: float) -> np.ndarray:
+    """The closed-loop label: the next waypoint from ``q`` toward ``goal`` in joint space, a straight step of
+    at most ``max_step`` rad on the fastest joint (the direction kept), the goal itself once it is that close.
+
+    Unlike the next waypoint of a quintic planned once from the start pose, this depends only on the current
+    pose and the goal, so the same (pose, sphere) always has the same label wherever the arm came from; it is
+    the first control period of a constant-speed trajectory re-planned from ``q`` (at ``max_step`` per period).
+    Works on single vectors (J,) and batches (N, J)."""
+    q, goal = np.asarray(q, dtype=np.float64), np.asarray(goal, dtype=np.float64)
+    d = goal - q
+    span = np.max(np.abs(d), axis=-1, keepdims=True)
+    scale = np.minimum(1.0, max_step / np.maximum(span, 1e-12))
+    return q + d * scale
 
 
 def dedup(q0: np.ndarray, times: np.ndarray, positions: np.ndarray, tol: float) -> Tuple[np.ndarray, np.ndarray]:

@@ -18,18 +18,21 @@ from typing import Dict
 import numpy as np
 import yaml
 
+from . import dagger
 from . import dataset as ds
 from .evaluate import closed_loop, open_loop
-from .plots import loss_plot
+from .plots import closed_loop_plots, loss_plot
 from .train import train
 
 DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_dir": "../results/reach",
             "trajectories": 2300, "per_shard": 100, "modes": ["same-start", "uniform"], "seed": 0,
-            "image_size": 48, "test_fraction": 0.3,
+            "image_size": 64, "test_fraction": 0.3,
             "open_loop": {"mode": "same-start", "epochs": 15, "residual": False, "sim_spheres": 50,
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
             "closed_loop": {"epochs": 15, "residual": True, "episodes": 100, "moving_episodes": 100,
-                            "timeout_s": 15.0, "step_seconds": 0.25}}
+                            "timeout_s": 15.0, "step_seconds": 0.25, "max_step": 0.2,
+                            "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 8.0,
+                                       "epochs": 4, "evaluate_rounds": True}}}
 
 
 def load_study(path: str) -> Dict:
@@ -47,8 +50,8 @@ def load_study(path: str) -> Dict:
 def main(argv=None) -> Dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", required=True)
-    parser.add_argument("--force", action="store_true", help="redo training and evaluation")
-    parser.add_argument("--stages", default="record,train,open,closed")
+    parser.add_argument("--force", action="store_true", help="redo export, training and evaluation")
+    parser.add_argument("--stages", default="record,train,dagger,open,closed")
     args = parser.parse_args(argv)
     study = load_study(args.config)
     stages = set(args.stages.split(","))
@@ -61,16 +64,29 @@ def main(argv=None) -> Dict:
             summary = json.load(f)
     timing = summary.setdefault("stage_seconds", {})
     summary["config"] = os.path.relpath(os.path.abspath(args.config))
+    study_started = time.monotonic()
 
     def save():
+        timing["total_this_run"] = round(time.monotonic() - study_started, 1)
         with open(summary_path, "w") as f:
             json.dump(summary, f, indent=2)
 
     with open(study["node_config"]) as f:
         params = (yaml.safe_load(f).get("transfer", {}) or {}).get("params", {})
-    params = dict(params, image_size=study["image_size"], step_seconds=study["closed_loop"]["step_seconds"])
+    cl = study["closed_loop"]
+    params = dict(params, image_size=study["image_size"], step_seconds=cl["step_seconds"])
     size = study["image_size"]
+    max_step = float(cl["max_step"])
     overrides = {"model": {"input_shapes": [[3, size, size], [6]]}, "transfer": {"params": params}}
+    summary["labels"] = {"open_loop": "goal joints (IK of the sphere, seeded from home)",
+                         "closed_loop": f"bounded step toward the goal joints, <= {max_step} rad per "
+                                        f"{cl['step_seconds']} s (planner.bounded_step)",
+                         "image_size": size}
+    ol = study["open_loop"]
+    om = ol["mode"]
+
+    def files(mode, target):
+        return tuple(os.path.join(data_dir, mode, f"{target}_{part}.npz") for part in ("train", "test"))
 
     datasets = summary.setdefault("datasets", {})
     for mode in study["modes"]:
@@ -83,73 +99,120 @@ def main(argv=None) -> Dict:
             datasets[mode] = s
             timing[f"record_{mode}"] = round(time.monotonic() - t, 1)
             save()
-        for target in ("goal", "next"):
-            tr, te = (os.path.join(mode_dir, f"{target}_{part}.npz") for part in ("train", "test"))
+        targets = ("goal", "step") if mode == om else ("step",)
+        data = None
+        for target in targets:
+            tr, te = files(mode, target)
             if not (os.path.isfile(tr) and os.path.isfile(te)) or args.force:
                 t = time.monotonic()
-                ds.export_offline(ds.read(mode_dir), target, size, tr, te, study["test_fraction"], study["seed"])
+                data = data if data is not None else ds.read(mode_dir)
+                ds.export_offline(data, target, size, tr, te, study["test_fraction"], study["seed"], max_step)
                 timing[f"export_{mode}_{target}"] = round(time.monotonic() - t, 1)
-    ol = study["open_loop"]
-    mode = ol["mode"]
-    summary["dataset"] = {"mode": mode, "trajectories": datasets.get(mode, {}).get("trajectories"),
-                          "samples": datasets.get(mode, {}).get("samples")}
-    runs = [("open", mode, "goal", ol["epochs"], ol["residual"])]
-    runs += [("closed", m, "next", study["closed_loop"]["epochs"], study["closed_loop"]["residual"])
-             for m in study["modes"]]
+        del data
+    summary["dataset"] = {"mode": om, "trajectories": datasets.get(om, {}).get("trajectories"),
+                          "samples": datasets.get(om, {}).get("samples")}
     training = summary.setdefault("training", {})
-    curves = {}
-    for loop, m, target, epochs, residual in runs:
-        mode_dir = os.path.join(data_dir, m)
-        ckpt = os.path.join(mode_dir, f"{target}.pt")
-        key = f"{loop}_{m}"
+
+    def run_train(key, mode, target, ckpt, epochs, residual, loop, train_npz=None, init=None):
         if "train" in stages and (args.force or not os.path.isfile(ckpt) or key not in training):
             t = time.monotonic()
-            report = train(study["node_config"], os.path.join(mode_dir, f"{target}_train.npz"),
-                           os.path.join(mode_dir, f"{target}_test.npz"), ckpt,
-                           os.path.join(mode_dir, f"{target}_offline.csv"), epochs, residual, loop, overrides)
+            tr, te = files(mode, target)
+            report = train(study["node_config"], train_npz or tr, te, ckpt,
+                           os.path.join(os.path.dirname(ckpt), f"{key}_offline.csv"), epochs, residual, loop,
+                           overrides, init_checkpoint=init)
             training[key] = report
             timing[f"train_{key}"] = round(time.monotonic() - t, 1)
             save()
-        if key in training:
-            h = np.array(training[key]["history"])
-            if len(h):
-                curves[f"{loop} loop, {m}"] = (h[:, 0], h[:, 4])
+
+    open_ckpt = os.path.join(data_dir, om, "goal.pt")
+    run_train(f"open_{om}", om, "goal", open_ckpt, ol["epochs"], ol["residual"], "open")
+    final = {}
+    for m in study["modes"]:
+        final[m] = os.path.join(data_dir, m, "step.pt")
+        run_train(f"closed_{m}", m, "step", final[m], cl["epochs"], cl["residual"], "closed")
+
+    # DAgger: the net's own closed-loop visits, labelled by the planner, aggregated, retrained (warm start)
+    dg = cl["dagger"]
+    dm = dg["mode"]
+    dagger_keys = []
+    if dg["rounds"] > 0 and dm in study["modes"]:
+        summary.setdefault("dagger", {})
+        extra = []
+        for r in range(int(dg["rounds"])):
+            key = f"closed_{dm}_dagger{r + 1}"
+            ckpt = os.path.join(data_dir, dm, f"step_dagger{r + 1}.pt")
+            round_dir = os.path.join(data_dir, dm, f"dagger{r + 1}")
+            if "dagger" in stages and (args.force or not os.path.isfile(os.path.join(round_dir, "shard_00000.npz"))):
+                t = time.monotonic()
+                summary["dagger"][f"round{r + 1}"] = dagger.collect(
+                    final[dm], params, round_dir, int(dg["episodes"]), study["seed"] + 300 + r, r,
+                    float(dg["timeout_s"]), max_step)
+                timing[f"dagger_collect{r + 1}"] = round(time.monotonic() - t, 1)
+                save()
+            if not os.path.isfile(os.path.join(round_dir, "shard_00000.npz")):
+                break
+            extra.append(ds.read(round_dir))
+            agg = os.path.join(data_dir, dm, f"step_dagger{r + 1}_train.npz")
+            if "train" in stages and (args.force or not os.path.isfile(ckpt) or key not in training):
+                t = time.monotonic()
+                recorded = ds.read(os.path.join(data_dir, dm))
+                extra_all = {k: np.concatenate([e[k] for e in extra]) for k in ds.FIELDS}
+                counts = ds.export_offline(recorded, "step", size, agg, agg + ".test-unused.npz",
+                                           study["test_fraction"], study["seed"], max_step, extra_train=extra_all)
+                os.remove(agg + ".test-unused.npz")
+                del recorded, extra_all
+                summary["dagger"][f"round{r + 1}"]["aggregated_train_samples"] = counts["train"]
+                timing[f"export_dagger{r + 1}"] = round(time.monotonic() - t, 1)
+            run_train(key, dm, "step", ckpt, dg["epochs"], cl["residual"], "closed", train_npz=agg, init=final[dm])
+            if os.path.isfile(ckpt):
+                dagger_keys.append((f"{dm}_before_dagger{r + 1}", final[dm]))
+                final[dm] = ckpt
+        summary["dagger"]["final_checkpoint"] = os.path.relpath(final[dm])
+
+    curves = {}
+    for key, report in training.items():
+        h = np.array(report.get("history", []))
+        if len(h):
+            curves[key.replace("_", " ")] = (h[:, 0], h[:, 4])
     if curves:
         loss_plot(os.path.join(out_dir, "test_mse.png"), curves)
     if "open" in stages:
         t = time.monotonic()
-        summary["open_loop"] = open_loop(os.path.join(data_dir, mode, "goal.pt"),
-                                         os.path.join(data_dir, mode, "goal_test.npz"), params, ol["heatmap"],
+        summary["open_loop"] = open_loop(open_ckpt, files(om, "goal")[1], params, ol["heatmap"],
                                          ol["sim_spheres"], study["seed"], out_dir)
-        summary["open_loop"]["mode"] = mode
+        summary["open_loop"]["mode"] = om
         timing["evaluate_open_loop"] = round(time.monotonic() - t, 1)
         save()
     if "closed" in stages:
-        cl = study["closed_loop"]
-        summary.setdefault("closed_loop", {})
-        for m in study["modes"]:
-            t = time.monotonic()
-            summary["closed_loop"][m] = closed_loop(os.path.join(data_dir, m, "next.pt"), params, cl["episodes"],
-                                                    study["seed"] + 100, cl["timeout_s"])
-            timing[f"evaluate_closed_{m}"] = round(time.monotonic() - t, 1)
-            save()
+        summary["closed_loop"] = {}
+        all_traces = {}
+        runs = [(m, final[m], "uniform", False, cl["episodes"], study["seed"] + 100) for m in study["modes"]]
+        if dg.get("evaluate_rounds", True):
+            runs += [(name, path, "uniform", False, cl["episodes"], study["seed"] + 100) for name, path in dagger_keys]
         if "same-start" in study["modes"]:
             # the thesis's own condition: the same-start net started from the one pose it was trained from
-            t = time.monotonic()
-            summary["closed_loop"]["same-start_from_home"] = closed_loop(
-                os.path.join(data_dir, "same-start", "next.pt"), params, cl["episodes"], study["seed"] + 100,
-                cl["timeout_s"], start_mode="same-start")
-            timing["evaluate_closed_same-start_from_home"] = round(time.monotonic() - t, 1)
-            save()
+            runs.append(("same-start_from_home", final["same-start"], "same-start", False, cl["episodes"],
+                         study["seed"] + 100))
         m = "uniform" if "uniform" in study["modes"] else study["modes"][0]
-        t = time.monotonic()
-        summary["moving_sphere"] = closed_loop(os.path.join(data_dir, m, "next.pt"), params, cl["moving_episodes"],
-                                               study["seed"] + 200, cl["timeout_s"], moving=True)
-        summary["moving_sphere"]["dataset_mode"] = m
-        timing["evaluate_moving"] = round(time.monotonic() - t, 1)
-        save()
+        runs.append(("moving_sphere", final[m], "uniform", True, cl["moving_episodes"], study["seed"] + 200))
+        for name, path, start, moving, episodes, seed in runs:
+            t = time.monotonic()
+            traces = []
+            result = closed_loop(path, params, episodes, seed, cl["timeout_s"], moving=moving, start_mode=start,
+                                 traces=traces)
+            result["checkpoint"] = os.path.relpath(path)
+            all_traces[name] = traces
+            if moving:
+                result["dataset_mode"] = m
+                summary["moving_sphere"] = result
+            else:
+                summary["closed_loop"][name] = result
+            timing[f"evaluate_closed_{name}"] = round(time.monotonic() - t, 1)
+            save()
+        closed_loop_plots(out_dir, summary, all_traces)
+    save()
     print(json.dumps({k: summary.get(k) for k in ("dataset", "open_loop", "closed_loop", "moving_sphere",
-                                                  "stage_seconds")}, indent=2))
+                                                  "dagger", "stage_seconds")}, indent=2))
     return summary
 
 

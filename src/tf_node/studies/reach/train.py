@@ -18,7 +18,9 @@ from tf_node.testing.fakes import FakeAdapter
 
 
 def train(node_config: str, train_path: str, test_path: str, checkpoint: str, log_csv: str, max_epochs: float,
-          residual: bool, loop: str, overrides: Optional[Dict] = None, log=print) -> Dict:
+          residual: bool, loop: str, overrides: Optional[Dict] = None, log=print,
+          init_checkpoint: Optional[str] = None) -> Dict:
+    """``init_checkpoint``: start from these parameters (DAgger retraining) instead of the seeded init."""
     values = {"offline": {"enabled": True, "dataset": os.path.abspath(train_path),
                           "test_dataset": os.path.abspath(test_path), "max_epochs": max_epochs,
                           "log_csv": os.path.abspath(log_csv)},
@@ -33,6 +35,10 @@ def train(node_config: str, train_path: str, test_path: str, checkpoint: str, lo
     # kwargs merge: keep the file's other kwargs
     started = time.monotonic()
     system = System(config, FakeAdapter(), log=log)
+    if init_checkpoint:
+        import torch
+
+        system.model.load_state_dict(torch.load(init_checkpoint, map_location="cpu", weights_only=True)["model"])
     report = system.run_offline()
     system.start()
     try:
