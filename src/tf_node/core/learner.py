@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import os
+import signal
 import time
 from typing import Any, Callable, Dict, Optional, Sequence
 
@@ -184,6 +185,8 @@ def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: Para
                  update_lock: Optional[Any] = None) -> None:
     """Body of a learner thread or process: update until STOP, serving commands on ``connection``."""
     if in_process:
+        # Ctrl-C reaches the whole process group: the node stops its learners itself (STOP, then terminate).
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         torch.set_num_threads(max(1, threads))
         pin_to_cpus(config.cpus)
     evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
