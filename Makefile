@@ -26,7 +26,7 @@ rostest: setup
 	  echo "== rostest $$t"; \
 	  $(RUN) rostest tf_node $$(basename $$t) || fails=$$((fails+1)); \
 	done; \
-	echo "rostest: $(words $(ROSTESTS)) files, $$fails failed"; test $$fails -eq 0
+	echo "rostest: $$(( $(words $(ROSTESTS)) - fails )) passed, $$fails failed"; test $$fails -eq 0
 
 vdp: setup
 	$(RUN) python -m tf_node.studies.vdp.run_all --config config/vdp_full.yaml
