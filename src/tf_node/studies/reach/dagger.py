@@ -21,11 +21,15 @@ TRAJECTORY_OFFSET = 1_000_000
 
 
 def collect(checkpoint: str, params: Dict, out_dir: str, episodes: int, seed: int, round_index: int,
-            timeout_s: float = 8.0, max_step: float = 0.2, start_mode: str = "uniform") -> Dict:
-    """One DAgger round's data: closed-loop episodes of the net at ``checkpoint``; returns a summary."""
+            timeout_s: float = 5.0, max_step: float = 0.2, start_mode: str = "uniform",
+            stop_on_success: bool = False) -> Dict:
+    """One DAgger round's data: closed-loop episodes of the net at ``checkpoint``; returns a summary.
+    Episodes run to ``timeout_s`` even after the end effector came within 5 cm (``stop_on_success=False``): the
+    poses where the net settles near the sphere, and their corrections, are what it most needs to learn."""
     started = time.monotonic()
     record = []
-    run = closed_loop(checkpoint, params, episodes, seed, timeout_s, start_mode=start_mode, record=record)
+    run = closed_loop(checkpoint, params, episodes, seed, timeout_s, start_mode=start_mode, record=record,
+                      stop_on_success=stop_on_success)
     world = ds.make_world()
     planner = Planner(world)
     goals = {}
@@ -44,4 +48,4 @@ def collect(checkpoint: str, params: Dict, out_dir: str, episodes: int, seed: in
     ds.save_samples(out_dir, rows)
     return {"round": round_index, "episodes": episodes, "samples": len(record),
             "policy_success_rate": run["success_rate"], "policy_closest_cm_median": run["closest_cm_median"],
-            "timeout_s": timeout_s, "seconds": round(time.monotonic() - started, 1)}
+            "timeout_s": timeout_s, "stop_on_success": stop_on_success, "seconds": round(time.monotonic() - started, 1)}

@@ -137,13 +137,15 @@ def open_loop(checkpoint: str, test_npz: str, params: Dict, grid: Dict, sim_sphe
 
 def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout_s: float = 15.0,
                 tolerance_m: float = 0.05, moving: bool = False, start_mode: str = "uniform",
-                record: Optional[List[Dict]] = None, traces: Optional[List[Dict]] = None) -> Dict:
+                record: Optional[List[Dict]] = None, traces: Optional[List[Dict]] = None,
+                stop_on_success: bool = True) -> Dict:
     """Episodes from random start poses (the uniform recorder's start distribution, a held-out seed) to
     held-out spheres: every ``step_seconds`` the TFs turn the image and joints into the next waypoint, until
     ee_link is within ``tolerance_m`` of the sphere centre (success) or ``timeout_s`` sim seconds pass.
     ``moving``: the sphere moves along y, y(t) = y0 + 0.15 sin(2 pi t / 10 s), clipped to the cuboid.
     ``record`` (DAgger) receives every observation the net acted on (``rgb``, ``joints``, ``sphere``,
-    ``episode``, ``step``); ``traces`` one dict per episode (times, distances, end-effector path, sphere)."""
+    ``episode``, ``step``); ``traces`` one dict per episode (times, distances, end-effector path, sphere).
+    ``stop_on_success=False`` (DAgger) runs every episode to the timeout, success still counted the same."""
     model = load_model(checkpoint)
     tfs = load_transfer_functions()
     p = dict(params, loop="closed")
@@ -178,9 +180,10 @@ def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout
             trace["t"].append(t)
             trace["distance"].append(distance)
             trace["ee"].append(ee.tolist())
-            if distance < tolerance_m:
+            if distance < tolerance_m and not success:
                 success, elapsed = True, t
-                break
+                if stop_on_success:
+                    break
             keep = {} if record is not None else None
             act(world, model, tfs, p, keep)
             if keep is not None:

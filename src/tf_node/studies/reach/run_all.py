@@ -31,8 +31,8 @@ DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
             "closed_loop": {"epochs": 15, "residual": True, "episodes": 100, "moving_episodes": 100,
                             "timeout_s": 15.0, "step_seconds": 0.25, "max_step": 0.2,
-                            "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 8.0,
-                                       "epochs": 4, "evaluate_rounds": True}}}
+                            "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 5.0,
+                                       "stop_on_success": False, "epochs": 4, "evaluate_rounds": True}}}
 
 
 def load_study(path: str) -> Dict:
@@ -109,6 +109,23 @@ def main(argv=None) -> Dict:
                 ds.export_offline(data, target, size, tr, te, study["test_fraction"], study["seed"], max_step)
                 timing[f"export_{mode}_{target}"] = round(time.monotonic() - t, 1)
         del data
+    # open loop: optionally more spheres for training from the other mode's recording (its own seed, so no sphere
+    # of the open-loop test split is in it); the test file stays the open-loop mode's held-out 30 %
+    extra_modes = [m for m in ol.get("extra_train_modes", []) if m != om and m in study["modes"]]
+    open_train = None
+    if extra_modes:
+        open_train = os.path.join(data_dir, om, "goal_plus_train.npz")
+        if not os.path.isfile(open_train) or args.force:
+            t = time.monotonic()
+            extra = [ds.read(os.path.join(data_dir, m)) for m in extra_modes]
+            extra = {k: np.concatenate([e[k] for e in extra]) for k in ds.FIELDS}
+            counts = ds.export_offline(ds.read(os.path.join(data_dir, om)), "goal", size, open_train,
+                                       open_train + ".test-unused.npz", study["test_fraction"], study["seed"],
+                                       max_step, extra_train=extra)
+            os.remove(open_train + ".test-unused.npz")
+            summary["open_loop_training_samples"] = {"train": counts["train"], "extra_modes": extra_modes}
+            timing["export_open_plus"] = round(time.monotonic() - t, 1)
+            del extra
     summary["dataset"] = {"mode": om, "trajectories": datasets.get(om, {}).get("trajectories"),
                           "samples": datasets.get(om, {}).get("samples")}
     training = summary.setdefault("training", {})
@@ -125,7 +142,7 @@ def main(argv=None) -> Dict:
             save()
 
     open_ckpt = os.path.join(data_dir, om, "goal.pt")
-    run_train(f"open_{om}", om, "goal", open_ckpt, ol["epochs"], ol["residual"], "open")
+    run_train(f"open_{om}", om, "goal", open_ckpt, ol["epochs"], ol["residual"], "open", train_npz=open_train)
     final = {}
     for m in study["modes"]:
         final[m] = os.path.join(data_dir, m, "step.pt")
@@ -146,7 +163,7 @@ def main(argv=None) -> Dict:
                 t = time.monotonic()
                 summary["dagger"][f"round{r + 1}"] = dagger.collect(
                     final[dm], params, round_dir, int(dg["episodes"]), study["seed"] + 300 + r, r,
-                    float(dg["timeout_s"]), max_step)
+                    float(dg["timeout_s"]), max_step, stop_on_success=bool(dg["stop_on_success"]))
                 timing[f"dagger_collect{r + 1}"] = round(time.monotonic() - t, 1)
                 save()
             if not os.path.isfile(os.path.join(round_dir, "shard_00000.npz")):
