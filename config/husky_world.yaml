@@ -1,6 +1,6 @@
 # Husky world of the bullet robot node (scripts/bullet_sim), loaded into its private parameters by
 # launch/husky_world.launch. Keys are the fields of tf_node.sim.config.WorldConfig (unknown keys are errors).
-# The launch args gui, mode, fast, seed override the same keys here.
+# The launch args gui, mode, fast, seed, lockstep_timeout, paused override the same keys here.
 world: husky                 # world kind: husky | ur10
 time_step: 0.004             # physics step, s
 control_period_steps: 5      # physics steps per control period (20 ms: 50 Hz control; one lockstep advance)
@@ -10,6 +10,7 @@ gravity: -9.81               # m/s^2 along world z
 mode: realtime               # realtime | lockstep
 fast: false                  # no pacing to the wall clock
 lockstep_timeout: 0.0        # lockstep: advance anyway after this many wall seconds without a command; 0 = wait
+paused: false                # start paused; lockstep publishes its first observation on unpause_physics
 publish_clock: true          # publish /clock (one world per ROS master)
 frame_prefix: ""             # prefix of every tf frame id
 robot_model: husky           # the robot among the models

@@ -1,5 +1,5 @@
 # Husky world of the VDP study (copy of husky_world.yaml, lockstep and fast). Keys: tf_node.sim.config.WorldConfig.
-# The launch args mode, fast, seed override the same keys here.
+# The launch args mode, fast, seed, lockstep_timeout, paused override the same keys here.
 world: husky                 # world kind: husky | ur10
 time_step: 0.004             # physics step, s
 control_period_steps: 5      # physics steps per control period (20 ms: 50 Hz control; one lockstep advance)
@@ -8,7 +8,8 @@ seed: 0                      # the one seed
 gravity: -9.81               # m/s^2 along world z
 mode: lockstep               # the study runs lockstep: a seed repeats a run
 fast: true                   # no wall-clock pacing
-lockstep_timeout: 0.5       # republish the first observation every 0.5 s until tf_node answers (it may subscribe late)
+lockstep_timeout: 0.0        # never advance without an answer (the launch arg lockstep_timeout overrides it: 0.5 by hand)
+paused: false                # the study launches paused:=true and unpauses once tf_node and the relay are connected
 publish_clock: true          # publish /clock (one world per ROS master)
 frame_prefix: ""             # prefix of every tf frame id
 robot_model: husky           # the robot among the models

@@ -9,6 +9,7 @@
   <arg name="publish_clock" default="true" doc="publish /clock (one world per master)"/>
   <arg name="lockstep_timeout" default="0.0" doc="lockstep: seconds to wait for a command; 0 = forever"/>
   <arg name="frame_prefix" default="" doc="prefix of the tf frame ids (e.g. robot0/ for a second world)"/>
+  <arg name="paused" default="false" doc="start paused (gazebo's paused:=true); lockstep publishes its first observation on unpause_physics"/>
   <arg name="use_sim_time" default="true" doc="set /use_sim_time so that other nodes follow /clock"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
@@ -21,6 +22,7 @@
       <param name="seed" value="$(arg seed)"/>
       <param name="publish_clock" value="$(arg publish_clock)"/>
       <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
+      <param name="paused" value="$(arg paused)"/>
       <param name="frame_prefix" value="$(arg frame_prefix)" type="str"/>
     </node>
   </group>

@@ -6,6 +6,10 @@
   <arg name="mode" default="lockstep"/>
   <arg name="fast" default="true"/>
   <arg name="gui" default="false"/>
+  <arg name="paused" default="false"
+       doc="start the world paused; the study unpauses it once tf_node and the relay are connected"/>
+  <arg name="lockstep_timeout" default="0.5"
+       doc="0: never advance without an answer (the study, with paused:=true); 0.5: an interactive run starts by itself"/>
   <arg name="seed" default="0"/>
   <arg name="starts" default="[[-2.3, 2.3, 0.0], [2.3, -2.3, 3.14159], [0.2, 0.1, 0.0], [-2.4, -0.8, 0.0]]"
        doc="start poses [x, y, yaw]"/>
@@ -21,7 +25,8 @@
       <arg name="fast" value="$(arg fast)"/>
       <arg name="gui" value="$(arg gui)"/>
       <arg name="seed" value="$(arg seed)"/>
-      <arg name="lockstep_timeout" value="0.5"/>
+      <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
+      <arg name="paused" value="$(arg paused)"/>
     </include>
   </group>
   <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true">

@@ -1,18 +1,24 @@
 <launch>
-  <!-- VDP study, online stage: the Husky world, tf_node learning online, and (explore:=true) the relay that
-       respawns the Husky at random poses every every_steps commands. -->
+  <!-- VDP study, online stage: the Husky world, tf_node learning online, and the relay between them
+       (explore:=true: it respawns the Husky at random poses every every_steps commands; false: it only forwards). -->
   <arg name="config" default="$(find tf_node)/config/vdp_online.yaml" doc="tf_node YAML"/>
   <arg name="world_config" default="$(find tf_node)/config/vdp_world.yaml" doc="bullet world YAML"/>
   <arg name="mode" default="lockstep" doc="lockstep | realtime"/>
   <arg name="fast" default="true" doc="no pacing to the wall clock"/>
   <arg name="gui" default="false"/>
+  <arg name="paused" default="false"
+       doc="start the world paused; the study unpauses it once tf_node and the relay are connected"/>
+  <arg name="lockstep_timeout" default="0.5"
+       doc="0: never advance without an answer (the study, with paused:=true); 0.5: an interactive run starts by itself"/>
   <arg name="seed" default="0" doc="seed of the world and of the respawn poses"/>
   <arg name="explore" default="true" doc="respawn the Husky at random poses (false: the thesis's run)"/>
   <arg name="every_steps" default="10" doc="commands between two respawns"/>
+  <arg name="max_steps" default="0"
+       doc="the relay forwards this many commands, then no more: the lockstep world stops there (0 = no end)"/>
 
   <group>
-    <!-- with the relay in between, the world listens on cmd_vel_applied -->
-    <remap if="$(arg explore)" from="cmd_vel" to="cmd_vel_applied"/>
+    <!-- the relay sits between tf_node (cmd_vel) and the world, which listens on cmd_vel_applied -->
+    <remap from="cmd_vel" to="cmd_vel_applied"/>
     <include file="$(find tf_node)/launch/husky_world.launch">
       <arg name="config" value="$(arg world_config)"/>
       <arg name="namespace" value="husky"/>
@@ -20,15 +26,17 @@
       <arg name="fast" value="$(arg fast)"/>
       <arg name="gui" value="$(arg gui)"/>
       <arg name="seed" value="$(arg seed)"/>
-      <arg name="lockstep_timeout" value="0.5"/>
+      <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
+      <arg name="paused" value="$(arg paused)"/>
     </include>
   </group>
-  <node if="$(arg explore)" ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen"
-        required="true">
-    <param name="mode" value="random"/>
+  <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true">
+    <param if="$(arg explore)" name="mode" value="random"/>
+    <param unless="$(arg explore)" name="mode" value="none"/>
     <param name="every_steps" value="$(arg every_steps)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="spawn_z" value="0.02"/>
+    <param name="max_steps" value="$(arg max_steps)"/>
   </node>
   <include file="$(find tf_node)/launch/tf_node.launch">
     <arg name="config" value="$(arg config)"/>

@@ -73,3 +73,53 @@ def test_realtime_is_paced_to_the_wall_clock():
     elapsed = time.monotonic() - start
     assert 0.5 * elapsed < world.sim_time < 1.2 * elapsed + 0.05
     world.close()
+
+
+def test_lockstep_started_paused_publishes_the_first_observation_on_unpause():
+    world = HuskyWorld(WorldConfig(world="husky", mode="lockstep", fast=True, paused=True))
+    published = []
+    loop = SimLoop(world, lambda observation: published.append((world.step_count, observation)), lambda: None)
+    assert world.paused  # paused: true in the config starts the world paused
+    thread = threading.Thread(target=loop.run, daemon=True)
+    thread.start()
+    loop.notify_command()  # an early command is no answer: nothing has been published yet
+    time.sleep(0.1)
+    assert published == [] and world.step_count == 0
+    world.paused = False
+    loop.wake()  # what unpause_physics does
+    assert wait_for(lambda: len(published) == 1)
+    assert published[0] == (0, True)
+    time.sleep(0.05)
+    assert world.step_count == 0  # the early command did not count as the answer
+    loop.notify_command()
+    assert wait_for(lambda: len(published) == 2)
+    assert world.step_count == world.config.control_period_steps
+    loop.request_stop()
+    thread.join(1.0)
+    assert not thread.is_alive()
+    world.close()
+
+
+def test_lockstep_without_timeout_never_advances_unanswered():
+    world, loop, published, thread = make("lockstep", timeout=0.0)
+    thread.start()
+    assert wait_for(lambda: len(published) == 1)
+    loop.notify_command()
+    assert wait_for(lambda: len(published) == 2)
+    time.sleep(0.3)
+    assert len(published) == 2 and world.step_count == world.config.control_period_steps
+    loop.request_stop()
+    thread.join(1.0)
+    world.close()
+
+
+def test_paused_start_stops_cleanly():
+    world = HuskyWorld(WorldConfig(world="husky", mode="lockstep", fast=True, paused=True))
+    loop = SimLoop(world, lambda observation: None, lambda: None)
+    thread = threading.Thread(target=loop.run, daemon=True)
+    thread.start()
+    time.sleep(0.05)
+    loop.request_stop()
+    thread.join(1.0)
+    assert not thread.is_alive()
+    world.close()

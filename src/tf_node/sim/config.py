@@ -125,6 +125,9 @@ class WorldConfig:
     """No pacing to the wall clock: lockstep advances as soon as answered, real time runs free."""
     lockstep_timeout: float = 0.0
     """Lockstep: wall seconds to wait for an answer before advancing anyway; 0 waits forever."""
+    paused: bool = False
+    """Start paused (Gazebo's ``paused:=true``): nothing advances until ``unpause_physics``; in lockstep the first
+    observation is published on unpause, so a supervisor can unpause once its controllers are connected."""
     publish_clock: bool = True
     """Publish the global ``/clock`` (only one world of several should)."""
     frame_prefix: str = ""

@@ -8,9 +8,16 @@ Lockstep (``mode: lockstep``): publish the observation, then wait until a comman
 (``notify_command``), or ``lockstep_timeout`` wall seconds pass (if > 0), or ``step_now`` is called; then apply
 the commands, advance exactly one control period, publish again. Until the first command ever arrives, a
 timeout publishes the first observation again instead of advancing: a controller that connects late (its
-subscriber not yet up when the world first published) still starts from the same state, so a seed repeats. Without ``fast`` an advance also waits until
-one control period of wall time has passed since the previous one (never faster than real time). A paused world
-does not advance in either mode; ``step_now`` steps it anyway (like Gazebo's step while paused).
+subscriber not yet up when the world first published) still starts from the same state. After that a timeout
+advances without an answer, so only ``lockstep_timeout: 0`` (wait forever) makes a run repeat exactly whatever the
+CPU load. Without ``fast`` an advance also waits until one control period of wall time has passed since the
+previous one (never faster than real time). A paused world does not advance in either mode; ``step_now`` steps
+it anyway (like Gazebo's step while paused).
+
+``paused: true`` starts the world paused (Gazebo's ``paused:=true``). In lockstep the first observation is then
+published only on unpause: a supervisor unpauses once every controller is connected, so that nothing is
+published into a connection that is not up yet, nothing needs republishing, and with ``lockstep_timeout: 0``
+the world never advances without an answer (the VDP study does this: docs/vdp.md).
 
 Everything that touches the world runs under ``lock`` so that services (other threads) can use it safely.
 """
@@ -42,6 +49,8 @@ class SimLoop:
         self._answered = False
         self._ever_answered = False
         self._stop = False
+        if world.config.paused:
+            world.paused = True
         self.advances = 0
         """Number of control periods advanced by the loop (not counting step_now)."""
 
@@ -132,6 +141,13 @@ class SimLoop:
 
     def _run_lockstep(self, should_stop: Callable[[], bool]) -> None:
         config = self.world.config
+        with self._cond:  # started paused: the first observation waits for unpause (wake) as well
+            while self.world.paused and not self._stop:
+                self._cond.wait(0.05)
+                if should_stop():
+                    return
+        if self._stopped(should_stop):
+            return
         with self.lock:
             self._clear_answer()
             self.publish(True)

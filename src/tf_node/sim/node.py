@@ -307,8 +307,9 @@ def main(argv=None) -> None:
         rospy.logfatal("bullet_sim: bad configuration: %s", exc)
         sys.exit(2)
     node = BulletSimNode(world)
-    rospy.loginfo("bullet_sim: %s world, %s mode%s, models %s", config.world, config.mode,
-                  " (fast)" if config.fast else "", world.model_names())
+    rospy.loginfo("bullet_sim: %s world, %s mode%s%s, models %s", config.world, config.mode,
+                  " (fast)" if config.fast else "",
+                  ", paused until unpause_physics" if config.paused else "", world.model_names())
     try:
         node.spin()
     finally:

@@ -13,9 +13,15 @@ Schedules (ROS-free, :class:`RespawnSchedule`):
   network-driven trajectories of figure 16). The relay records the pose each command answered and writes
   them to ``~record_csv`` (columns segment, step, sim_time, x, y, yaw) when the last start is done.
 
+With ``~max_steps`` > 0 the relay forwards that many commands and then no more (``~done`` becomes true): a
+lockstep world with ``lockstep_timeout: 0`` stops there, so an online trial ends after exactly so many actor
+steps and learner updates whatever the wall clock does (the study used to stop tf_node by polling its update
+count, which let a timing-dependent number of extra updates into the checkpoint). ``starts`` ends after the
+last start the same way.
+
 Private parameters: ``~mode`` (random | starts | none), ``~every_steps``, ``~half_width``, ``~seed``,
 ``~starts`` (list of [x, y, yaw]), ``~steps_per_start``, ``~record_csv``, ``~model_name`` (husky),
-``~spawn_z`` (0.15 m, the world's start height).
+``~spawn_z`` (0.15 m, the world's start height), ``~max_steps`` (0 = no limit).
 """
 from __future__ import annotations
 
@@ -95,6 +101,7 @@ def main(argv=None) -> None:
     record_csv = rospy.get_param("~record_csv", "")
     model_name = rospy.get_param("~model_name", "husky")
     spawn_z = float(rospy.get_param("~spawn_z", 0.15))
+    max_steps = int(rospy.get_param("~max_steps", 0))
     rospy.wait_for_service("set_model_state")
     set_state = rospy.ServiceProxy("set_model_state", SetModelState, persistent=True)
     out = rospy.Publisher("cmd_vel_applied", Twist, queue_size=10)
@@ -113,10 +120,13 @@ def main(argv=None) -> None:
         if state["finished"]:
             return
         if schedule.mode == "starts":
-            # the pose this command answered: the newest odom (lockstep: published just before the command)
+            # the pose this command answered: the newest odom (lockstep: published just before the command). It
+            # comes on another connection than the command and may be late under load: wait for it, or a run
+            # would record a stale pose now and then (a long wait only means that the world is not lockstep)
             with odom_arrived:
-                odom_arrived.wait_for(lambda: latest["odom"] is not None
-                                      and latest["odom"].header.stamp != state["recorded_stamp"], timeout=0.1)
+                if not odom_arrived.wait_for(lambda: latest["odom"] is not None
+                                             and latest["odom"].header.stamp != state["recorded_stamp"], timeout=5.0):
+                    rospy.logwarn("vdp_explorer: no new odom for command %d within 5 s", step)
                 odom = latest["odom"]
             if odom is not None and step > 0:
                 p, q = odom.pose.pose.position, odom.pose.pose.orientation
@@ -130,6 +140,12 @@ def main(argv=None) -> None:
                 rospy.set_param("~done", True)
                 rospy.loginfo("vdp_explorer: %d starts driven, poses in %s", len(schedule.starts), record_csv)
                 return
+        if 0 < max_steps <= step:
+            if not state["finished"]:
+                state["finished"] = True
+                rospy.set_param("~done", True)
+                rospy.loginfo("vdp_explorer: %d commands forwarded, no more (max_steps)", step)
+            return
         pose = schedule.respawn(step)
         if pose is not None:
             request = SetModelStateRequest(model_name=model_name, reference_frame="world")

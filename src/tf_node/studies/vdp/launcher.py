@@ -186,6 +186,50 @@ def call_service(name: str, service_class: type, timeout: float = 5.0, **request
     return rospy.ServiceProxy(name, service_class)(**request)
 
 
+def connected(publisher_node: str, topic: str, subscriber_node: str) -> bool:
+    """Whether ``publisher_node`` has an established connection to ``subscriber_node`` on ``topic``.
+
+    Asks the publisher itself (its slave API's getBusInfo, as ``rosnode info`` does): the master only knows who
+    registered, not whose TCP connection is up. rospy adds a publisher's outbound connection after the handshake,
+    so a message published from then on reaches that subscriber.
+    """
+    import xmlrpc.client
+
+    import rosgraph
+    import rosnode
+    try:
+        uri = rosnode.get_api_uri(rosgraph.Master("/vdp_study"), publisher_node, skip_cache=True)
+        if not uri:
+            return False
+        code, _, info = xmlrpc.client.ServerProxy(uri).getBusInfo("/vdp_study")
+    except Exception:  # the node is not up (yet)
+        return False
+    return code == 1 and any(c[2] == "o" and c[4] == topic and c[1] == subscriber_node and c[5] for c in info)
+
+
+def start_lockstep_world(links, world_ns: str, launch: Launch, timeout: float = 120.0) -> None:
+    """Unpause the lockstep world in ``world_ns`` (started with ``paused:=true``) once every link is connected.
+
+    ``links``: (publisher node, topic, subscriber node) for every hop of the control loop. The world then
+    publishes its first observation into connections that are all up: nothing is lost, nothing answered twice,
+    and with ``lockstep_timeout: 0`` nothing advances unanswered, so a seed repeats the run exactly.
+    """
+    from std_srvs.srv import Empty
+
+    wait_until(lambda: all(connected(*link) for link in links), timeout, "lockstep loop connections", launch)
+    if call_service(f"{world_ns}/unpause_physics", Empty, timeout=timeout) is None:
+        raise StageError(f"{world_ns}/unpause_physics did not appear ({launch.log_path}):\n{launch.tail()}")
+
+
+def husky_loop_links(ns: str = "/husky", node: str = "/tf_node", odom_to_relay: bool = False):
+    """The hops of the VDP loop: world odom -> tf_node cmd_vel -> relay cmd_vel_applied -> world."""
+    world, relay = f"{ns}/bullet_sim", f"{ns}/vdp_explorer"
+    links = [(world, f"{ns}/odom", node), (node, f"{ns}/cmd_vel", relay), (relay, f"{ns}/cmd_vel_applied", world)]
+    if odom_to_relay:
+        links.append((world, f"{ns}/odom", relay))
+    return links
+
+
 def temp_dir(parent: str, prefix: str) -> str:
     os.makedirs(parent, exist_ok=True)
     return tempfile.mkdtemp(prefix=prefix, dir=parent)

@@ -5,13 +5,21 @@
 With ``respawn_every_steps > 0`` the relay (``scripts/vdp_explorer``) respawns the Husky at a random pose
 every that many control periods (exploration); 0 is the thesis's run, where the robot only drives where
 the network takes it. Each trial writes ``<stage>/trial_i/{node.yaml, online_eval.csv, online.pt}``.
+
+Lockstep trials repeat exactly for a seed: the world starts paused and is unpaused only once the whole loop
+(world -> tf_node -> relay -> world) is connected, it never advances without an answer
+(``lockstep_timeout: 0``), and the relay forwards exactly ``max_steps`` commands, so that tf_node makes a fixed
+number of actor steps and learner updates (``updates``) before the world stops and the checkpoint is saved.
 """
 from __future__ import annotations
 
 import os
 from typing import Callable, Dict, List, Optional
 
-from tf_node.studies.vdp.launcher import RosSession, call_service, package_path, wait_until, write_node_config
+import yaml
+
+from tf_node.studies.vdp.launcher import (RosSession, call_service, husky_loop_links, start_lockstep_world,
+                                          wait_until, write_node_config)
 from tf_node.studies.vdp.study import OnlineStage, StudyConfig
 
 
@@ -33,22 +41,50 @@ def run_trial(session: RosSession, study: StudyConfig, stage_name: str, trial: i
         "transfer": {"params": {"mu": study.mu}},
         "evaluation": {"dataset": datasets["test"], "every_updates": stage.eval_every, "log_csv": paths["csv"]},
         "checkpoint_path": paths["checkpoint"]}, os.path.join(folder, "node.yaml"))
+    lockstep = study.mode == "lockstep"
     args = {"config": config, "world_config": study.path(study.world_config), "mode": study.mode,
             "fast": study.fast, "seed": seed, "explore": stage.respawn_every_steps > 0,
             "every_steps": max(1, stage.respawn_every_steps)}
+    if lockstep:
+        args.update(paused=True, lockstep_timeout=0.0, max_steps=lockstep_steps(config, stage.updates))
     with session.launch("vdp_online.launch", args, f"{stage_name}_{trial}.log") as launch:
+        if lockstep:
+            start_lockstep_world(husky_loop_links(), "/husky", launch)
+        last = {"updates": -1}
+
         def done() -> bool:
             response = call_service("/tf_node/get_status", GetStatus, timeout=0.2)
             updates = response.status.learner_updates if response is not None else 0
             if progress is not None:
                 progress(updates)
-            return updates >= stage.updates
+            if not lockstep:
+                return updates >= stage.updates
+            # lockstep: the relay stops after max_steps commands and the world with it; done once tf_node has
+            # finished its last step (the count no longer moves)
+            import rospy
+            stopped = rospy.get_param("/husky/vdp_explorer/done", False) and updates == last["updates"]
+            last["updates"] = updates
+            return stopped
         wait_until(done, stage.timeout_s, f"{stage_name} trial {trial}", launch, period=0.2)
         call_service("/tf_node/stop_learning", Trigger)
         response = call_service("/tf_node/save_checkpoint", Checkpoint, path=paths["checkpoint"])
         if response is None or not response.success:
             raise RuntimeError(f"{stage_name} trial {trial}: save_checkpoint failed: {response}")
     return paths
+
+
+def lockstep_steps(node_config: str, updates: int) -> int:
+    """Commands the relay forwards so that tf_node's serial learner makes exactly ``updates`` updates.
+
+    tf_node steps once per observation: the first one and one per advance (= per forwarded command), i.e.
+    ``steps + 1`` actor steps; the learner updates once per actor step from the step that fills the replay
+    memory to ``replay.min_size`` on (``learners.updates_per_step`` each).
+    """
+    with open(node_config) as stream:
+        values = yaml.safe_load(stream) or {}
+    min_size = int(values.get("replay", {}).get("min_size", 250))
+    per_step = int(values.get("learners", {}).get("updates_per_step", 1))
+    return -(-updates // per_step) + min_size - 2
 
 
 def main(argv: Optional[List[str]] = None) -> None:

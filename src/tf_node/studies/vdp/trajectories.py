@@ -10,7 +10,8 @@ from __future__ import annotations
 import os
 from typing import Callable, Dict, List, Optional
 
-from tf_node.studies.vdp.launcher import RosSession, wait_until, write_node_config
+from tf_node.studies.vdp.launcher import (RosSession, husky_loop_links, start_lockstep_world, wait_until,
+                                          write_node_config)
 from tf_node.studies.vdp.study import StudyConfig
 
 CONTROL_PERIOD_S = 0.02
@@ -32,7 +33,12 @@ def run(session: RosSession, study: StudyConfig, checkpoint: str,
     args = {"config": config, "world_config": study.path(study.world_config), "mode": study.mode,
             "fast": study.fast, "seed": study.seed, "starts": stage.starts, "steps_per_start": steps,
             "record_csv": record}
+    lockstep = study.mode == "lockstep"
+    if lockstep:  # as the online stage: unpause once the loop is connected, never advance unanswered
+        args.update(paused=True, lockstep_timeout=0.0)
     with session.launch("vdp_drive.launch", args, "drive.log") as launch:
+        if lockstep:
+            start_lockstep_world(husky_loop_links(odom_to_relay=True), "/husky", launch)
         wait_until(lambda: os.path.exists(record), stage.timeout_s, "drive", launch, period=0.2)
     return record
 
