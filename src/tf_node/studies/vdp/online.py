@@ -14,12 +14,16 @@ number of actor steps and learner updates (``updates``) before the world stops a
 from __future__ import annotations
 
 import os
+import time
 from typing import Callable, Dict, List, Optional
 
 import yaml
 
-from tf_node.studies.vdp.launcher import (RosSession, call_service, husky_loop_links, start_lockstep_world,
-                                          wait_until, write_node_config)
+from tf_node.studies.vdp.launcher import (RosSession, StageError, call_service, husky_loop_links,
+                                          start_lockstep_world, wait_until, write_node_config)
+
+STALL_S = 30.0
+"""Lockstep: a trial whose update count has not moved for this long (wall s) stopped answering: fail early."""
 from tf_node.studies.vdp.study import OnlineStage, StudyConfig
 
 
@@ -50,7 +54,7 @@ def run_trial(session: RosSession, study: StudyConfig, stage_name: str, trial: i
     with session.launch("vdp_online.launch", args, f"{stage_name}_{trial}.log") as launch:
         if lockstep:
             start_lockstep_world(husky_loop_links(), "/husky", launch)
-        last = {"updates": -1}
+        last = {"updates": -1, "since": time.monotonic()}
 
         def done() -> bool:
             response = call_service("/tf_node/get_status", GetStatus, timeout=0.2)
@@ -60,11 +64,17 @@ def run_trial(session: RosSession, study: StudyConfig, stage_name: str, trial: i
             if not lockstep:
                 return updates >= stage.updates
             # lockstep: the relay stops after max_steps commands and the world with it; done once tf_node has
-            # finished its last step (the count no longer moves)
+            # made its last update (the count has reached stage.updates and no longer moves)
             import rospy
-            stopped = rospy.get_param("/husky/vdp_explorer/done", False) and updates == last["updates"]
-            last["updates"] = updates
-            return stopped
+            finished = rospy.get_param("/husky/vdp_explorer/done", False)
+            if updates != last["updates"]:
+                last.update(updates=updates, since=time.monotonic())
+                return False
+            if not finished and updates > 0 and time.monotonic() - last["since"] > STALL_S:
+                raise StageError(f"{stage_name} trial {trial}: the lockstep loop stalled at {updates} updates "
+                                 f"(no answer to an observation for {STALL_S:.0f} s; {launch.log_path}):\n"
+                                 f"{launch.tail()}")
+            return finished and updates >= stage.updates  # lockstep_steps makes it exactly stage.updates
         wait_until(done, stage.timeout_s, f"{stage_name} trial {trial}", launch, period=0.2)
         call_service("/tf_node/stop_learning", Trigger)
         response = call_service("/tf_node/save_checkpoint", Checkpoint, path=paths["checkpoint"])
