@@ -162,3 +162,21 @@ def test_client_refreshes_at_most_every_update_period_s():
     store.publish(learner_model)
     now[0] += 0.1
     assert not client.maybe_refresh()
+
+
+def test_client_skips_a_refresh_while_a_learner_holds_the_store():
+    from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
+    from tf_node.models.mlp import MLP
+
+    learner_model = MLP([[2]], [2], [4])
+    store = ParameterStore(learner_model)
+    client = ParameterClient(store, clone_model(learner_model))
+    store.publish(learner_model)
+    store._lock.acquire()  # a learner publishing right now
+    try:
+        assert not client.maybe_refresh()
+        assert client.version == 0
+    finally:
+        store._lock.release()
+    assert client.maybe_refresh()
+    assert client.version == 1

@@ -174,3 +174,17 @@ def test_concurrent_add_and_sample_keep_counts_consistent():
     assert memory.counts() == {"size": capacity, "capacity": capacity, "inserted": inserted,
                                "sampled": samplers * per_sampler * batch, "dropped": inserted - capacity}
     assert len(set(_targets(memory))) == capacity
+
+
+def test_try_add_many_never_waits_for_a_held_lock():
+    memory = ReplayMemory([[2]], [1], capacity=10)
+    samples = [([torch.tensor([1.0, 2.0])], torch.tensor([3.0])), ([torch.tensor([4.0, 5.0])], torch.tensor([6.0]))]
+    memory._lock.acquire()  # a learner sampling right now
+    try:
+        assert memory.try_add_many(samples) is False
+        assert len(memory) == 0
+    finally:
+        memory._lock.release()
+    assert memory.try_add_many(samples) is True
+    assert len(memory) == 2 and memory.counts()["inserted"] == 2
+    assert memory.state_dict()["target"].flatten().tolist() == [3.0, 6.0]

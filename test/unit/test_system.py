@@ -333,3 +333,22 @@ def test_process_mode_learns_and_saves(tmp_path, systems):
     assert state["learners"][0]["updates"] >= 1500
     # The learner process keeps learning after the save: the version only moves on.
     assert 1500 <= state["parameter_version"] <= system.store.version
+
+
+def test_actor_keeps_samples_while_a_learner_holds_the_replay_lock(tmp_path):
+    from std_msgs.msg import Float32MultiArray
+
+    # bench_loop.py's supervisor reads the world-state message itself: the pair is complete in the actor.
+    system = System(make_config(tmp_path, count=0, files=("bench_loop.py",)), FakeAdapter(), log=lambda m: None)
+    system.start()
+    state = Float32MultiArray(data=[0.1, 0.2, 0.3])
+    system.replay._lock.acquire()  # as a learner process does while it samples
+    try:
+        assert system.adapter.deliver("/bench/state", state) == 1
+        assert len(system.replay) == 0 and len(system.actors[0]._backlog) == 1
+        assert len(system.adapter.published("/bench/action")) == 1  # the action went out all the same
+    finally:
+        system.replay._lock.release()
+    system.adapter.deliver("/bench/state", state)
+    assert len(system.replay) == 2 and not system.actors[0]._backlog
+    system.shutdown()

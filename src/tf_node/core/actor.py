@@ -4,9 +4,11 @@ One :meth:`Actor.on_world_state` call is one control step, run in the thread tha
 (in ROS, the topic's subscriber thread, so there is no hand-off between threads on the hot path):
 
     receive  the world-state transfer function turns the message into model inputs (checked)
-    compute  refresh the parameter snapshot if a new version exists; forward pass without gradients
+    compute  refresh the parameter snapshot if a new version exists (unless a learner is publishing right
+             now: next step then); forward pass without gradients
     publish  the action transfer functions turn the output into messages, which are published
-    save     the inputs wait for their supervising signal; a complete pair goes into the replay memory
+    save     the inputs wait for their supervising signal; a complete pair goes into the replay memory,
+             without waiting for a learner that holds its lock (the pair is kept for the next step then)
     others   from the end of one step to the start of the next (idle, interpreter lock, interrupts)
 
 The actor knows nothing of ROS: the transfer layer hands it :class:`StepFunctions`.
@@ -81,6 +83,9 @@ def stamp_of(msg: Any) -> Optional[float]:
 class Actor:
     """One actor-world pair's control loop (m of them per node)."""
 
+    MAX_BACKLOG = 64
+    """Samples an actor holds back while the replay memory is locked before it waits for the lock."""
+
     def __init__(self, index: int, functions: Callable[[], StepFunctions], parameters: ParameterClient,
                  replay: ReplayMemory, rejects: RejectCounter, pairer: Optional[Pairer] = None,
                  timing: Optional[TimingLog] = None, on_reject: Optional[Callable[[SampleRejected], None]] = None,
@@ -96,6 +101,8 @@ class Actor:
         self.after_step = after_step
         self.device = torch.device(device)
         self.stored = 0
+        # Samples waiting for the replay memory's lock (held by a learner when the actor came to save).
+        self._backlog: list = []
         self._last_end: Optional[float] = None
         # One step at a time per actor: a world may publish faster than we compute.
         self._lock = threading.Lock()
@@ -152,14 +159,20 @@ class Actor:
             except SampleRejected as error:
                 self._reject(error)
                 return
-            if target is not None:
-                self.replay.add(inputs, target)
-                self.stored += 1
-            return
-        pair = self.pairer.add_state(stamp_of(msg), tuple(inputs))
+            pair = (inputs, target) if target is not None else None
+        else:
+            pair = self.pairer.add_state(stamp_of(msg), tuple(inputs))
         if pair is not None:
-            self.replay.add(*pair)
+            self._backlog.append(pair)
             self.stored += 1
+        if self._backlog:
+            # Without waiting if a learner holds the lock; a long backlog (a learner stuck) waits after all.
+            if len(self._backlog) >= self.MAX_BACKLOG:
+                for held_inputs, held_target in self._backlog:
+                    self.replay.add(held_inputs, held_target)
+                self._backlog.clear()
+            elif self.replay.try_add_many(self._backlog):
+                self._backlog.clear()
 
     def on_supervisor(self, msg: Any) -> None:
         """A supervising signal on its own topic: pair it with its world state, store the pair."""

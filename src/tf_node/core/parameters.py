@@ -79,6 +79,16 @@ class ParameterStore:
             flat.copy_(self._snapshot)
             return int(self._version[0])
 
+    def try_read_flat(self, flat: torch.Tensor) -> Optional[int]:
+        """:meth:`read_flat` if the lock is free right now, else None (a learner is publishing)."""
+        if not self._lock.acquire(False):
+            return None
+        try:
+            flat.copy_(self._snapshot)
+            return int(self._version[0])
+        finally:
+            self._lock.release()
+
     def read_into(self, model: nn.Module) -> int:
         """Copy the snapshot into ``model``; returns the version copied."""
         tensors = _tensors(model)
@@ -127,8 +137,12 @@ class ParameterClient:
             now = self.clock()
             if now - self._last_refresh < self.update_period_s:
                 return False
-            self._last_refresh = now
-        self.version = self.store.read_flat(self._flat)
+        # Never wait for a learner that holds the lock (it may be preempted mid-publish): next step then.
+        version = self.store.try_read_flat(self._flat)
+        if version is None:
+            return False
+        self.version = version
+        self._last_refresh = self.clock() if self.update_period_s else self._last_refresh
         return True
 
     def refresh(self) -> None:

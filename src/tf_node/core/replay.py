@@ -72,18 +72,36 @@ class ReplayMemory:
 
     def add(self, inputs: Sequence[torch.Tensor], target: torch.Tensor) -> None:
         """Store one sample (no batch dimension); shapes were checked by the transfer layer."""
-        counts = self._counts
         with self._lock:
-            slot = int(counts[self.CURSOR])
-            for array, value in zip(self._input_arrays, inputs):
-                array[slot] = value.numpy()
-            self._target_array[slot] = target.numpy()
-            counts[self.CURSOR] = (slot + 1) % self.capacity
-            counts[self.INSERTED] += 1
-            if counts[self.SIZE] == self.capacity:
-                counts[self.DROPPED] += 1
-            else:
-                counts[self.SIZE] += 1
+            self._insert(inputs, target)
+
+    def try_add_many(self, samples: Sequence[Tuple[Sequence[torch.Tensor], torch.Tensor]]) -> bool:
+        """Store ``samples`` only if the lock is free right now; False (nothing stored) if a learner holds it.
+
+        The actor's path: a learner process that is preempted while holding the lock (sampling) must not
+        stall the control loop for a time slice; the actor keeps the samples and tries again next step.
+        """
+        if not self._lock.acquire(False):
+            return False
+        try:
+            for inputs, target in samples:
+                self._insert(inputs, target)
+        finally:
+            self._lock.release()
+        return True
+
+    def _insert(self, inputs: Sequence[torch.Tensor], target: torch.Tensor) -> None:
+        counts = self._counts
+        slot = int(counts[self.CURSOR])
+        for array, value in zip(self._input_arrays, inputs):
+            array[slot] = value.numpy()
+        self._target_array[slot] = target.numpy()
+        counts[self.CURSOR] = (slot + 1) % self.capacity
+        counts[self.INSERTED] += 1
+        if counts[self.SIZE] == self.capacity:
+            counts[self.DROPPED] += 1
+        else:
+            counts[self.SIZE] += 1
 
     def sample(self, batch_size: int, generator: Optional[torch.Generator] = None) -> Batch:
         """A uniform random mini-batch (with replacement) of copies; raises if the memory is empty."""
