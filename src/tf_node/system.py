@@ -69,7 +69,6 @@ class System:
         self._reject_seen: Dict[str, int] = {}
         self.offline_report: Optional[OfflineReport] = None
         self._last_watch = 0.0
-        self._started = time.monotonic()
         self._save_lock = threading.Lock()
         self.store: Optional[ParameterStore] = None
         self.saved_version = 0

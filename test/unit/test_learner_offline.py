@@ -1,6 +1,5 @@
 """Learner (one update, serial learning) and OfflineTrainer (stop conditions, CSV, n learners, data sets)."""
 import csv
-import dataclasses
 
 import numpy as np
 import pytest

@@ -4,7 +4,6 @@ The world is played by the test: each step delivers a stamped state on demo/stat
 signal A @ state on demo/target with the same stamp (what scripts/demo_world does over ROS).
 """
 import os
-import shutil
 import time
 
 import pytest

@@ -9,7 +9,7 @@ import textwrap
 import pytest
 import torch
 from geometry_msgs.msg import Vector3, Vector3Stamped
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64
 
 from tf_node.core.actor import Actor, RejectCounter
 from tf_node.core.pairing import Pairer

@@ -12,7 +12,7 @@ import copy
 import dataclasses
 import threading
 import time
-from typing import Callable, List, Optional, Sequence
+from typing import Callable, List, Optional
 
 import torch
 from torch import nn

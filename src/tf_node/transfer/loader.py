@@ -10,7 +10,6 @@ version fails to load or raises at run time. Subscribers and publishers are crea
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import inspect
 import itertools
 import os
