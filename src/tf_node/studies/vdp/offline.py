@@ -6,7 +6,6 @@ Each trial writes ``offline/trial_i/{node.yaml, offline.csv, offline.pt}`` under
 """
 from __future__ import annotations
 
-import argparse
 import os
 from typing import Callable, Dict, List, Optional
 
@@ -53,7 +52,7 @@ def _last_update(csv_path: str) -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> None:
-    from tf_node.studies.vdp.run_all import prepare_data, stage_main
+    from tf_node.studies.vdp.run_all import stage_main
     stage_main("offline", argv)
 
 

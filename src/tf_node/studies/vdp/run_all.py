@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import time
 from typing import Any, Dict, List, Optional
 

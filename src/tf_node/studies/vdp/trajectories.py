@@ -8,7 +8,7 @@ Husky at each start in turn and records the poses into ``trajectories/husky.csv`
 from __future__ import annotations
 
 import os
-from typing import Callable, Dict, List, Optional
+from typing import Callable, List, Optional
 
 from tf_node.studies.vdp.launcher import (RosSession, husky_loop_links, start_lockstep_world, wait_until,
                                           write_node_config)
