@@ -3,7 +3,7 @@
     python -m tf_node.studies.vdp.evaluate --config config/vdp_full.yaml
 
 reads what the stages left in the study's work_dir and writes figures and ``summary.json`` to results_dir
-(``wall_seconds`` is then the evaluation's own time).
+(keeping the full run's ``wall_seconds``; the evaluation's own time goes to ``evaluate_seconds``).
 """
 from __future__ import annotations
 
@@ -143,10 +143,13 @@ def trajectory_summary(trajectories: List[np.ndarray], starts: Sequence[Sequence
 
 
 def write_summary(path: str, summary: Dict[str, Any]) -> str:
+    """Atomically (a temp file, then rename): a crash never leaves half a summary."""
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    with open(path, "w") as stream:
+    temporary = path + ".tmp"
+    with open(temporary, "w") as stream:
         json.dump(summary, stream, indent=2)
         stream.write("\n")
+    os.replace(temporary, path)
     return path
 
 

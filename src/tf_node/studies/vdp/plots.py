@@ -34,11 +34,13 @@ def mse_decay(curves: Dict[str, Dict[str, np.ndarray]], path: str, title: str) -
         mean, std = curve["test_loss"].mean(axis=0), curve["test_loss"].std(axis=0)
         ax.plot(curve["updates"], mean, color=COLOURS.get(name), label=f"{LABELS.get(name, name)} "
                 f"({curve['test_loss'].shape[0]} trials)")
-        ax.fill_between(curve["updates"], np.maximum(mean - std, 1e-6), mean + std, color=COLOURS.get(name),
-                        alpha=0.25)
+        # mean - std is often below zero, which a log axis cannot show: the band's lower edge stops at the
+        # best trial's value instead of plunging to the axis floor.
+        lower = np.maximum(mean - std, curve["test_loss"].min(axis=0))
+        ax.fill_between(curve["updates"], lower, mean + std, color=COLOURS.get(name), alpha=0.25)
     ax.set_yscale("log")
     ax.set_xlabel("iteration (parameter update, batch 5)")
-    ax.set_ylabel("test MSE (100 random test samples)")
+    ax.set_ylabel("test MSE (100 random test samples)\nmean, band ± std (lower edge ≥ best trial)")
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)

@@ -14,6 +14,7 @@ Every stage runs on its own too: ``python -m tf_node.studies.vdp.{dataset,offlin
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from typing import Any, Dict, List, Optional
@@ -68,9 +69,10 @@ def drive_checkpoint(study: StudyConfig, runs: Dict[str, List[Dict[str, str]]]) 
 
 
 def evaluate_and_plot(study: StudyConfig, data: Dict[str, str], runs: Dict[str, List[Dict[str, str]]],
-                      record_csv: Optional[str], started: float) -> Dict[str, Any]:
+                      record_csv: Optional[str], started: float, alone: bool = False) -> Dict[str, Any]:
     """Figures and summary.json from the stages' logs; returns the summary. ``wall_seconds`` counts from
-    ``started`` (time.monotonic) to the end of the evaluation."""
+    ``started`` (time.monotonic) to the end of the evaluation; run ``alone``, the evaluation keeps the
+    previous summary's ``wall_seconds`` (the full run's) and writes its own time as ``evaluate_seconds``."""
     out = study.path(study.results_dir)
     os.makedirs(out, exist_ok=True)
     summary: Dict[str, Any] = {"mu": study.mu}
@@ -106,8 +108,18 @@ def evaluate_and_plot(study: StudyConfig, data: Dict[str, str], runs: Dict[str, 
         summary["trajectories_network"] = stage.network
     summary["steering"] = constants.__dict__
     summary["mode"] = study.mode
-    summary["wall_seconds"] = round(time.monotonic() - started, 1)
-    evaluate.write_summary(os.path.join(out, "summary.json"), summary)
+    seconds = round(time.monotonic() - started, 1)
+    summary_path = os.path.join(out, "summary.json")
+    previous = {}
+    if alone and os.path.isfile(summary_path):
+        with open(summary_path) as stream:
+            previous = json.load(stream)
+    if "wall_seconds" in previous:
+        summary["wall_seconds"] = previous["wall_seconds"]
+        summary["evaluate_seconds"] = seconds
+    else:
+        summary["wall_seconds"] = seconds
+    evaluate.write_summary(summary_path, summary)
     return summary
 
 
@@ -188,7 +200,7 @@ def stage_main(stage: str, argv: Optional[List[str]] = None) -> None:
     if stage == "evaluate":
         started = time.monotonic()
         runs, record = collected_runs(study)
-        print_summary(study, evaluate_and_plot(study, prepare_data(study), runs, record, started))
+        print_summary(study, evaluate_and_plot(study, prepare_data(study), runs, record, started, alone=True))
         return
     data = prepare_data(study)
     session = RosSession(os.path.join(study.path(study.work_dir), "ros"))
