@@ -1,7 +1,7 @@
 # The reaching study at the thesis's size (make reach, ~20 min on 2 shared cores): 2,300 trajectories per
 # data-set mode (~14,000 samples for same-start), 70/30 split by trajectory, Adam 1e-3, batch 10, MSE; the full
 # 64 x 64 camera image as net input; closed loop labelled with the bounded step toward the IK goal and refined
-# by two DAgger rounds; 100 held-out spheres per closed-loop condition. docs/reach.md has the numbers.
+# by three DAgger rounds; 100 held-out spheres per closed-loop condition. docs/reach.md has the numbers.
 node_config: reach_node.yaml
 data_dir: ../data/reach
 out_dir: ../results/reach
@@ -13,12 +13,14 @@ image_size: 64               # the camera's full resolution (the sphere is ~3 px
 test_fraction: 0.3
 open_loop:
   mode: same-start          # the thesis: every trajectory from one pose
-  epochs: 15
+  epochs: 15                # Adam 1e-3 (the thesis), then
+  finetune: {epochs: 3, learning_rate: 1.0e-4}   # a second stage at 1e-4, warm-started (a step lr schedule)
   residual: false
   sim_spheres: 50
   heatmap: {nx: 10, ny: 20, zs: [0.25, 0.45, 0.65]}
 closed_loop:
   epochs: 10
+  finetune: {epochs: 2, learning_rate: 1.0e-4}   # same-start net (the uniform net gets DAgger instead)
   residual: true            # the net predicts the step from the current joints
   max_step: 0.2             # rad per control period on the fastest joint (label: planner.bounded_step)
   episodes: 100
@@ -27,8 +29,10 @@ closed_loop:
   step_seconds: 0.25
   dagger:                   # uniform net only; the same-start net stays the thesis's behaviour cloning
     mode: uniform
-    rounds: 2
-    episodes: 150           # fresh spheres (seed + 300 + round), random start poses
-    timeout_s: 8.0
-    epochs: 3               # warm-started retraining on recorded train split + all DAgger samples so far
+    rounds: 3
+    episodes: 200           # fresh spheres (seed + 300 + round), random start poses
+    timeout_s: 5.0          # every episode runs to it (stop_on_success: false): where the net settles is labelled
+    stop_on_success: false
+    epochs: 3               # warm-started retraining on recorded train split + all DAgger samples so far,
+    learning_rates: [1.0e-3, 3.0e-4, 1.0e-4]   # one per round (a step lr schedule across the rounds)
     evaluate_rounds: true   # also evaluate the nets before each round on the same 100 held-out spheres

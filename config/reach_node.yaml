@@ -30,4 +30,4 @@ offline:
   max_epochs: 10
   eval_every: 200
   log_csv: ../data/reach/uniform/closed_uniform_offline.csv
-checkpoint_path: ../data/reach/uniform/step_dagger2.pt
+checkpoint_path: ../data/reach/uniform/step_dagger3.pt

@@ -28,11 +28,14 @@ DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_
             "trajectories": 2300, "per_shard": 100, "modes": ["same-start", "uniform"], "seed": 0,
             "image_size": 64, "test_fraction": 0.3,
             "open_loop": {"mode": "same-start", "epochs": 15, "residual": False, "sim_spheres": 50,
+                          "finetune": {"epochs": 3, "learning_rate": 1e-4},
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
             "closed_loop": {"epochs": 15, "residual": True, "episodes": 100, "moving_episodes": 100,
                             "timeout_s": 15.0, "step_seconds": 0.25, "max_step": 0.2,
+                            "finetune": {"epochs": 2, "learning_rate": 1e-4},
                             "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 5.0,
-                                       "stop_on_success": False, "epochs": 4, "evaluate_rounds": True}}}
+                                       "stop_on_success": False, "epochs": 3,
+                                       "learning_rates": [1e-3, 3e-4, 1e-4], "evaluate_rounds": True}}}
 
 
 def load_study(path: str) -> Dict:
@@ -53,6 +56,11 @@ def main(argv=None) -> Dict:
     parser.add_argument("--force", action="store_true", help="redo export, training and evaluation")
     parser.add_argument("--stages", default="record,train,dagger,open,closed")
     args = parser.parse_args(argv)
+    # one torch thread, as the node config's model.threads: on the 2 shared cores a multi-threaded torch made the
+    # single-image inference of DAgger and the evaluation several times slower
+    import torch
+
+    torch.set_num_threads(1)
     study = load_study(args.config)
     stages = set(args.stages.split(","))
     out_dir, data_dir = study["out_dir"], study["data_dir"]
@@ -130,23 +138,38 @@ def main(argv=None) -> Dict:
                           "samples": datasets.get(om, {}).get("samples")}
     training = summary.setdefault("training", {})
 
-    def run_train(key, mode, target, ckpt, epochs, residual, loop, train_npz=None, init=None):
+    def run_train(key, mode, target, ckpt, epochs, residual, loop, train_npz=None, init=None, lr=None):
         if "train" in stages and (args.force or not os.path.isfile(ckpt) or key not in training):
             t = time.monotonic()
             tr, te = files(mode, target)
+            o = overrides if lr is None else dict(overrides, learners={"learning_rate": float(lr)})
             report = train(study["node_config"], train_npz or tr, te, ckpt,
                            os.path.join(os.path.dirname(ckpt), f"{key}_offline.csv"), epochs, residual, loop,
-                           overrides, init_checkpoint=init)
+                           o, init_checkpoint=init)
+            report["learning_rate"] = lr
             training[key] = report
             timing[f"train_{key}"] = round(time.monotonic() - t, 1)
             save()
 
+    def finetuned(key, mode, target, ckpt, spec, residual, loop, train_npz=None):
+        """A second offline stage at a lower learning rate, warm-started (a step schedule); returns its ckpt."""
+        if not spec or not spec.get("epochs"):
+            return ckpt
+        out = ckpt[:-3] + "_ft.pt"
+        run_train(f"{key}_ft", mode, target, out, spec["epochs"], residual, loop, train_npz, init=ckpt,
+                  lr=spec["learning_rate"])
+        return out if os.path.isfile(out) else ckpt
+
     open_ckpt = os.path.join(data_dir, om, "goal.pt")
     run_train(f"open_{om}", om, "goal", open_ckpt, ol["epochs"], ol["residual"], "open", train_npz=open_train)
+    open_ckpt = finetuned(f"open_{om}", om, "goal", open_ckpt, ol.get("finetune"), ol["residual"], "open",
+                          open_train)
     final = {}
     for m in study["modes"]:
         final[m] = os.path.join(data_dir, m, "step.pt")
         run_train(f"closed_{m}", m, "step", final[m], cl["epochs"], cl["residual"], "closed")
+        if m != cl["dagger"]["mode"] or not cl["dagger"]["rounds"]:
+            final[m] = finetuned(f"closed_{m}", m, "step", final[m], cl.get("finetune"), cl["residual"], "closed")
 
     # DAgger: the net's own closed-loop visits, labelled by the planner, aggregated, retrained (warm start)
     dg = cl["dagger"]
@@ -180,7 +203,9 @@ def main(argv=None) -> Dict:
                 del recorded, extra_all
                 summary["dagger"][f"round{r + 1}"]["aggregated_train_samples"] = counts["train"]
                 timing[f"export_dagger{r + 1}"] = round(time.monotonic() - t, 1)
-            run_train(key, dm, "step", ckpt, dg["epochs"], cl["residual"], "closed", train_npz=agg, init=final[dm])
+            lrs = dg.get("learning_rates") or [None]
+            run_train(key, dm, "step", ckpt, dg["epochs"], cl["residual"], "closed", train_npz=agg, init=final[dm],
+                      lr=lrs[min(r, len(lrs) - 1)])
             if os.path.isfile(ckpt):
                 dagger_keys.append((f"{dm}_before_dagger{r + 1}", final[dm]))
                 final[dm] = ckpt
