@@ -50,6 +50,24 @@ def load_study(path: str) -> Dict:
     return study
 
 
+def training_curves(training: Dict) -> Dict:
+    """{label: (updates, test MSE)}; a warm-started stage (``_ft``, ``_daggerN``) continues the x axis of the
+    stage it started from."""
+    curves, ends = {}, {}
+    for key, report in training.items():
+        h = np.array(report.get("history", []))
+        if not len(h):
+            continue
+        base = key[:-3] if key.endswith("_ft") else key.rsplit("_dagger", 1)[0] if "_dagger" in key else None
+        if base and "_dagger" in key:
+            r = int(key.rsplit("_dagger", 1)[1])
+            base = f"{base}_dagger{r - 1}" if r > 1 else base
+        offset = ends.get(base, 0.0)
+        ends[key] = offset + float(h[-1, 0])
+        curves[key.replace("_", " ")] = (h[:, 0] + offset, h[:, 4])
+    return curves
+
+
 def main(argv=None) -> Dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", required=True)
@@ -211,11 +229,7 @@ def main(argv=None) -> Dict:
                 final[dm] = ckpt
         summary["dagger"]["final_checkpoint"] = os.path.relpath(final[dm])
 
-    curves = {}
-    for key, report in training.items():
-        h = np.array(report.get("history", []))
-        if len(h):
-            curves[key.replace("_", " ")] = (h[:, 0], h[:, 4])
+    curves = training_curves(training)
     if curves:
         loss_plot(os.path.join(out_dir, "test_mse.png"), curves)
     if "open" in stages:
