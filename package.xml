@@ -24,8 +24,7 @@
 
   <exec_depend>rospy</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
-  <exec_depend>message_filters</exec_depend>
-  <exec_depend>cv_bridge</exec_depend>
+  <test_depend>cv_bridge</test_depend>   <!-- the UR10 rostest checks images with it -->
   <exec_depend>python3-yaml</exec_depend>
   <!-- torch, pybullet, opencv-python-headless: pinned in requirements.txt (pip, see tools/setup.sh). -->
 

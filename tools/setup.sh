@@ -10,7 +10,7 @@ WS=$ROOT/.catkin_ws
 APT_PACKAGES=(
   ros-core catkin ros-message-generation python3-genpy python3-nose
   python3-rospy python3-roslaunch python3-rostopic python3-rostest python3-rosbag python3-rosservice
-  python3-tf2-ros python3-tf2-msgs ros-tf2-msgs python3-tf2-geometry-msgs python3-message-filters
+  python3-tf2-ros python3-tf2-msgs ros-tf2-msgs python3-tf2-geometry-msgs
   ros-std-msgs ros-std-srvs ros-sensor-msgs ros-geometry-msgs ros-nav-msgs ros-trajectory-msgs ros-rosgraph-msgs
   python3-std-msgs python3-std-srvs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
   python3-trajectory-msgs python3-rosgraph-msgs python3-cv-bridge librostest-dev
