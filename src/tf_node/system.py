@@ -220,7 +220,8 @@ class System:
             self.store.publish(self.model)
             self.store.set_version(int(state["parameter_version"]))
             for actor in self.actors:
-                actor.parameters.refresh()
+                with actor._lock:  # not in the middle of an actor's forward pass on these weights
+                    actor.parameters.refresh()
             self.replay.load_state_dict(state["replay"])
             learner_states = state["learners"]
             if len(learner_states) == self.learners.count:

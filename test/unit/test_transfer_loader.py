@@ -481,3 +481,22 @@ def test_shutdown_unsubscribes(tmp_path):
     harness.manager.shutdown()
     assert harness.adapter.subscribed_topics() == []
     assert harness.deliver("/state", state(1.0)) == 0
+
+
+def test_falling_back_to_a_version_on_another_topic_wires_that_topic_again(tmp_path):
+    path = write(tmp_path, "moved.py", GOOD)
+    harness = Harness([path])
+    harness.deliver("/state", state(1.0, 2.0, 3.0))
+    assert len(harness.published()) == 1
+    # The edit moves the world state to another topic, and the new function raises when it runs.
+    moved = GOOD.replace('@world_state("state"', '@world_state("moved_state"').replace(
+        "    return torch.tensor([v.x, v.y, v.z])", "    raise RuntimeError('broken')")
+    assert moved != GOOD and "moved_state" in moved and "broken" in moved
+    write(tmp_path, "moved.py", moved, bump=1)
+    assert harness.manager.check_for_changes() == []
+    assert "/moved_state" in harness.adapter.subscribed_topics()
+    harness.deliver("/moved_state", state(1.0, 2.0, 3.0))
+    # The previous version runs again, on its own topic.
+    assert "/state" in harness.adapter.subscribed_topics() and "/moved_state" not in harness.adapter.subscribed_topics()
+    harness.deliver("/state", state(1.0, 2.0, 3.0))
+    assert len(harness.published()) == 2

@@ -162,9 +162,11 @@ class Learner:
         row[LOSS] = value
         row[LOSS_EMA] = value if self.updates == 1 else 0.95 * float(row[LOSS_EMA]) + 0.05 * value
         if self.updates % max(1, self.config.publish_every) == 0:
-            row[VERSION] = self.store.publish(self.model)
+            with self.update_lock:  # a whole update of every thread learner, never half of one
+                row[VERSION] = self.store.publish(self.model)
         if self.evaluator is not None and self.updates % self.evaluate_every == 0:
-            test_loss = self.evaluator.evaluate(self.model)
+            with self.update_lock:
+                test_loss = self.evaluator.evaluate(self.model)
             row[TEST_LOSS] = test_loss
             row[EVALS] += 1
             self.evaluator.log(self.updates, round(time.monotonic() - self._started, 4), test_loss)
@@ -192,29 +194,34 @@ def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: Para
     evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
     learner = Learner(index, model, replay, store, config, seed, stats, evaluator,
                       evaluation["every"] if evaluation else 100, update_lock)
-    connection.send(("ready", None))
+    connection.send(("ready", None, 0))
     min_interval = 1.0 / config.max_updates_per_s if config.max_updates_per_s > 0 else 0.0
     held = False
     next_time = time.monotonic()
     while not int(control[STOP]):
         if connection.poll():
-            command, argument = connection.recv()
-            if command == "hold":
-                held = True
-                connection.send(("ok", None))
-            elif command == "resume":
-                held = False
-                connection.send(("ok", None))
-            elif command == "get_state":
-                connection.send(("ok", learner.state_dict()))
-            elif command == "set_state":
-                learner.load_state_dict(argument)
-                connection.send(("ok", None))
-            elif command == "stop":
-                connection.send(("ok", None))
-                break
+            # Each command carries a sequence number that the reply repeats, so the pool can tell a late
+            # reply to an earlier, timed-out command from the answer it waits for.
+            command, argument, sequence = connection.recv()
+            try:
+                if command == "hold":
+                    held, value = True, None
+                elif command == "resume":
+                    held, value = False, None
+                elif command == "get_state":
+                    value = learner.state_dict()
+                elif command == "set_state":
+                    learner.load_state_dict(argument)
+                    value = None
+                elif command == "stop":
+                    connection.send(("ok", None, sequence))
+                    break
+                else:
+                    raise ValueError(f"unknown learner command {command!r}")
+            except Exception as error:  # noqa: BLE001 - reported to the pool, the learner goes on
+                connection.send(("error", f"{type(error).__name__}: {error}", sequence))
             else:
-                connection.send(("error", f"unknown learner command {command!r}"))
+                connection.send(("ok", value, sequence))
             continue
         if held or not int(control[LEARNING]) or not replay.ready:
             connection.poll(0.002)  # idle without spinning, but wake at once for a command

@@ -39,7 +39,9 @@ class OfflineTrainer:
         self.model = model
         self.config = config
         self.learner_config = learner_config
-        self.train_inputs, self.train_target = train
+        device = next(model.parameters()).device
+        self.train_inputs = [x.to(device) for x in train[0]]
+        self.train_target = train[1].to(device)
         self.evaluator = Evaluator(*test, loss=learner_config.loss, batch=config.test_batch, seed=seed + 1,
                                    log_csv=config.log_csv,
                                    columns=("update", "epoch", "seconds", "train_loss", "test_loss"))
@@ -80,7 +82,9 @@ class OfflineTrainer:
         def evaluate() -> bool:
             """Log one row; True when a stop condition is met."""
             nonlocal best, since_best
-            test_loss = self.evaluator.evaluate(self.model)
+            with self._update_lock:  # not between another learner thread's forward and optimizer step
+                test_loss = self.evaluator.evaluate(self.model)
+                best_candidate = copy.deepcopy(self.model.state_dict()) if config.early_stopping_patience else None
             with self._lock:
                 train_loss = sum(train_losses) / len(train_losses) if train_losses else float("nan")
                 train_losses.clear()
@@ -91,7 +95,7 @@ class OfflineTrainer:
             if progress is not None:
                 progress(self.updates, train_loss, test_loss)
             if test_loss < best[0]:
-                best = (test_loss, copy.deepcopy(self.model.state_dict()) if config.early_stopping_patience else None)
+                best = (test_loss, best_candidate)
                 since_best = 0
             else:
                 since_best += 1

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
+import time
 from typing import Any, Dict, Iterator, List, Optional
 
 import torch
@@ -45,6 +46,8 @@ class LearnerPool:
         self._workers: List[Any] = []
         self._connections: List[Any] = []
         self._lock = threading.Lock()  # one command exchange at a time
+        self._serial_lock = threading.RLock()  # serial mode: one learner update at a time, held() excludes them
+        self._sequence = 0
         self.started = False
 
     def start(self) -> None:
@@ -94,19 +97,31 @@ class LearnerPool:
         """Serial mode: ``updates_per_step`` updates of each learner (called after each actor step)."""
         if not self.learning:
             return
-        for learner in self._serial:
-            for _ in range(self.config.updates_per_step):
-                learner.step()
+        # Several actors (subscriber threads) may call this at once: one update at a time on the shared model.
+        with self._serial_lock:
+            for learner in self._serial:
+                for _ in range(self.config.updates_per_step):
+                    learner.step()
 
-    def _command(self, command: str, argument: Any = None) -> List[Any]:
+    def _command(self, command: str, arguments: Optional[List[Any]] = None, timeout: float = 30.0) -> List[Any]:
+        """Send ``command`` to every learner (``arguments[i]`` to learner i) and collect the replies."""
         replies = []
         with self._lock:
-            for connection in self._connections:
-                connection.send((command, argument))
+            self._sequence += 1
             for i, connection in enumerate(self._connections):
-                if not connection.poll(30.0):
-                    raise TimeoutError(f"learner {i} did not answer {command!r} within 30 s")
-                status, value = connection.recv()
+                connection.send((command, arguments[i] if arguments else None, self._sequence))
+            for i, connection in enumerate(self._connections):
+                deadline = time.monotonic() + timeout
+                while True:
+                    if int(self.control[STOP]) or not self._workers[i].is_alive():
+                        raise RuntimeError(f"learner {i} is stopped; {command!r} not done")
+                    if not connection.poll(min(0.5, max(0.0, deadline - time.monotonic()))):
+                        if time.monotonic() >= deadline:
+                            raise TimeoutError(f"learner {i} did not answer {command!r} within {timeout:.0f} s")
+                        continue
+                    status, value, sequence = connection.recv()
+                    if sequence == self._sequence:
+                        break  # older sequence numbers: late replies to timed-out commands
                 if status != "ok":
                     raise RuntimeError(f"learner {i}: {value}")
                 replies.append(value)
@@ -116,13 +131,16 @@ class LearnerPool:
     def held(self) -> Iterator[None]:
         """No learner updates inside the block (each finishes its current step first)."""
         if self.mode == "serial" or not self._connections:
-            yield
+            with self._serial_lock:
+                yield
             return
-        self._command("hold")
         try:
+            self._command("hold")
             yield
         finally:
-            self._command("resume")
+            # Also after a failed hold: the learners that did take it must not stay held.
+            if not int(self.control[STOP]):
+                self._command("resume")
 
     def get_states(self) -> List[Dict[str, Any]]:
         if self.mode == "serial":
@@ -136,13 +154,7 @@ class LearnerPool:
             for learner, state in zip(self._serial, states):
                 learner.load_state_dict(state)
             return
-        with self._lock:
-            for connection, state in zip(self._connections, states):
-                connection.send(("set_state", state))
-            for i, connection in enumerate(self._connections):
-                if not connection.poll(30.0):
-                    raise TimeoutError(f"learner {i} did not take its optimizer state within 30 s")
-                connection.recv()
+        self._command("set_state", list(states))
 
     def alive(self) -> List[bool]:
         if self.mode == "serial":

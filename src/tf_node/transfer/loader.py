@@ -104,7 +104,8 @@ def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
 
 def _as_tensor(value: Any, what: str) -> torch.Tensor:
     if isinstance(value, torch.Tensor):
-        tensor = value.detach()
+        # On the CPU: the replay memory stores through numpy views, and the actor moves inputs to the device.
+        tensor = value.detach().cpu()
         return tensor if tensor.dtype == torch.float32 else tensor.float()
     try:
         return torch.as_tensor(np.asarray(value, dtype=np.float32))
@@ -299,6 +300,8 @@ class TransferManager:
             if slot.good is not None and slot.good is not function:
                 slot.current = slot.good
                 record = dataclasses.replace(record, message=record.message + "; the previous version keeps running")
+                if _wiring(slot.good) != _wiring(function):
+                    self._rewire()  # the previous version reads or writes other topics: wire those again
         # Report the first failure and then every 100th, so a broken function does not flood the topic.
         if slot.failures == 1 or slot.failures % 100 == 0:
             self.report(record)
@@ -398,6 +401,10 @@ class TransferManager:
                     actions.append((slot, self._publishers[pub_key]))
                 self._active[i] = ActorFunctions(self, namespace, world_state, supervisor, actions)
             return problems
+
+
+def _wiring(function: TransferFunction) -> tuple:
+    return function.kind, function.topic, function.msg_type, function.bindings
 
 
 def _mtime(path: str) -> float:
