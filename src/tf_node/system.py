@@ -169,6 +169,8 @@ class System:
         """Write a checkpoint atomically (a temp file in the same folder, then rename)."""
         path = os.path.abspath(path or self.config.resolve(self.config.checkpoint_path))
         with self._save_lock, self.learners.held():
+            for actor in self.actors:
+                actor.flush_backlog()  # every sample an actor has stored goes into the checkpoint
             state = {
                 "format": CHECKPOINT_FORMAT,
                 "model_config": dataclasses.asdict(self.config.model),

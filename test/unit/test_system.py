@@ -351,3 +351,21 @@ def test_actor_keeps_samples_while_a_learner_holds_the_replay_lock(tmp_path):
     system.adapter.deliver("/bench/state", state)
     assert len(system.replay) == 2 and not system.actors[0]._backlog
     system.shutdown()
+
+
+def test_a_checkpoint_holds_the_samples_an_actor_kept_back(tmp_path):
+    from std_msgs.msg import Float32MultiArray
+
+    system = System(make_config(tmp_path, count=0, files=("bench_loop.py",)), FakeAdapter(), log=lambda m: None)
+    system.start()
+    system.replay._lock.acquire()
+    try:
+        system.adapter.deliver("/bench/state", Float32MultiArray(data=[0.1, 0.2, 0.3]))
+    finally:
+        system.replay._lock.release()
+    assert len(system.actors[0]._backlog) == 1
+    path = system.save(str(tmp_path / "backlog.pt"))
+    assert not system.actors[0]._backlog
+    state = torch.load(path, weights_only=True)
+    assert state["replay"]["input_0"].tolist() == [pytest.approx([0.1, 0.2, 0.3])]
+    system.shutdown()

@@ -174,6 +174,15 @@ class Actor:
             elif self.replay.try_add_many(self._backlog):
                 self._backlog.clear()
 
+    def flush_backlog(self) -> int:
+        """Store the samples still waiting for the replay lock (before a checkpoint, at shutdown)."""
+        with self._lock:
+            held = len(self._backlog)
+            for inputs, target in self._backlog:
+                self.replay.add(inputs, target)
+            self._backlog.clear()
+            return held
+
     def on_supervisor(self, msg: Any) -> None:
         """A supervising signal on its own topic: pair it with its world state, store the pair."""
         try:
