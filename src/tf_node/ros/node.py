@@ -49,6 +49,7 @@ class TfNode:
         self._last_evals = 0
         self._last_updates: Dict[int, int] = {}
         self._last_stats_time = time.monotonic()
+        self._dead_learners_reported = set()
 
     # -- errors --------------------------------------------------------------------------------------------
     def publish_error(self, record: FlawedRecord) -> None:
@@ -125,6 +126,10 @@ class TfNode:
         status = self.status_message()
         self.status_pub.publish(status)
         self.replay_pub.publish(UInt32(status.replay_size))
+        for i, alive in enumerate(self.system.learners.alive()):
+            if not alive and i not in self._dead_learners_reported:
+                self._dead_learners_reported.add(i)  # once: the actors go on with the last parameters
+                rospy.logerr(f"tf_node: learner {i} has stopped; the actors keep acting on the last parameters")
         self.version_pub.publish(UInt64(status.parameter_version))
         stamp = rospy.Time.now()
         learners = self.system.learner_stats()
