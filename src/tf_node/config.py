@@ -12,7 +12,7 @@ from typing import Any, Dict, List, Mapping, Optional
 
 import yaml
 
-from tf_node.typed_config import ConfigError, from_mapping
+from tf_node.typed_config import ConfigError, from_mapping, merge  # noqa: F401 - merge is re-exported
 
 
 @dataclasses.dataclass
@@ -241,14 +241,3 @@ def load_config_file(path: str, overrides: Optional[Mapping[str, Any]] = None) -
             raise ConfigError(f"{path}: not valid YAML: {error}") from error
     values = merge(values, overrides or {})
     return load_config(values, config_dir=os.path.dirname(os.path.abspath(path)))
-
-
-def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> Dict[str, Any]:
-    """Nested merge of two mappings, ``overrides`` winning."""
-    merged = dict(base)
-    for key, value in overrides.items():
-        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
-            merged[key] = merge(merged[key], value)
-        else:
-            merged[key] = value
-    return merged

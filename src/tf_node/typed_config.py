@@ -37,7 +37,7 @@ def from_mapping(cls: type, data: Any, where: str = "") -> Any:
         if dataclasses.is_dataclass(hints[name]) and isinstance(value, Mapping):
             default = _default_of(f)
             if default is not None:
-                value = _merge(dataclasses.asdict(default), value)
+                value = merge(dataclasses.asdict(default), value)
         kwargs[name] = _convert(hints[name], value, key)
     return cls(**kwargs)
 
@@ -48,11 +48,14 @@ def _default_of(f: dataclasses.Field) -> Any:
     return None if f.default is dataclasses.MISSING else f.default
 
 
-def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> Dict[str, Any]:
+def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> Dict[str, Any]:
+    """Nested merge of two mappings, ``overrides`` winning."""
     merged = dict(base)
-    for key, value in over.items():
-        merged[key] = _merge(merged[key], value) if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping) \
-            else value
+    for key, value in overrides.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = merge(merged[key], value)
+        else:
+            merged[key] = value
     return merged
 
 

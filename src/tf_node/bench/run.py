@@ -29,6 +29,7 @@ import numpy as np
 import yaml
 
 from tf_node.bench import floors
+from tf_node.typed_config import merge
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 BASE_CONFIG = os.path.join(PACKAGE_DIR, "config", "bench.yaml")
@@ -78,13 +79,6 @@ class Roscore:
         self._log.close()
 
 
-def _merge(base: Dict[str, Any], over: Dict[str, Any]) -> Dict[str, Any]:
-    out = dict(base)
-    for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
                     mode: str, warmup: int, steps: int, variant: str = "") -> Dict[str, Any]:
     """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window."""
@@ -97,7 +91,7 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
     timing_path = os.path.join(workdir, f"timing_{index}.npz")
     with open(BASE_CONFIG) as stream:
         config = yaml.safe_load(stream)
-    config = _merge(config, {"model": {"hidden": list(hidden)},
+    config = merge(config, {"model": {"hidden": list(hidden)},
                              "learners": {"count": learners, "mode": mode},
                              "actors": {"namespaces": namespaces, "timing_log_size": 4 * (warmup + steps) + 1000},
                              "timing_log": timing_path,
