@@ -4,6 +4,7 @@ The world is played by the test: each step delivers a stamped state on demo/stat
 signal A @ state on demo/target with the same stamp (what scripts/demo_world does over ROS).
 """
 import os
+import threading
 import time
 
 import pytest
@@ -349,6 +350,26 @@ def test_actor_keeps_samples_while_a_learner_holds_the_replay_lock(tmp_path):
     finally:
         system.replay._lock.release()
     system.adapter.deliver("/bench/state", state)
+    assert len(system.replay) == 2 and not system.actors[0]._backlog
+    system.shutdown()
+
+
+def test_supervisor_topic_never_waits_for_a_held_replay_lock(tmp_path):
+    # demo_linear.py: the target comes on its own topic and is paired by stamp in the supervisor's thread.
+    system = System(make_config(tmp_path, count=0), FakeAdapter(), log=lambda m: None)
+    system.start()
+    world = World(system)
+    system.replay._lock.acquire()  # as a learner process does while it samples
+    try:
+        # state + target: the pair completes in on_supervisor, in a thread here, so that blocking fails
+        stepper = threading.Thread(target=world.step, daemon=True)
+        stepper.start()
+        stepper.join(5.0)
+        assert not stepper.is_alive(), "the supervisor path waited for the replay lock"
+        assert len(system.replay) == 0 and len(system.actors[0]._backlog) == 1
+    finally:
+        system.replay._lock.release()
+    world.step()
     assert len(system.replay) == 2 and not system.actors[0]._backlog
     system.shutdown()
 

@@ -165,14 +165,19 @@ class Actor:
         if pair is not None:
             self._backlog.append(pair)
             self.stored += 1
-        if self._backlog:
-            # Without waiting if a learner holds the lock; a long backlog (a learner stuck) waits after all.
-            if len(self._backlog) >= self.MAX_BACKLOG:
-                for held_inputs, held_target in self._backlog:
-                    self.replay.add(held_inputs, held_target)
-                self._backlog.clear()
-            elif self.replay.try_add_many(self._backlog):
-                self._backlog.clear()
+        self._store_backlog()
+
+    def _store_backlog(self) -> None:
+        """Move the backlog into the replay memory (caller holds ``self._lock``): without waiting if a learner
+        holds the memory's lock; a long backlog (a learner stuck) waits after all."""
+        if not self._backlog:
+            return
+        if len(self._backlog) >= self.MAX_BACKLOG:
+            for held_inputs, held_target in self._backlog:
+                self.replay.add(held_inputs, held_target)
+            self._backlog.clear()
+        elif self.replay.try_add_many(self._backlog):
+            self._backlog.clear()
 
     def flush_backlog(self) -> int:
         """Store the samples still waiting for the replay lock (before a checkpoint, at shutdown)."""
@@ -184,7 +189,8 @@ class Actor:
             return held
 
     def on_supervisor(self, msg: Any) -> None:
-        """A supervising signal on its own topic: pair it with its world state, store the pair."""
+        """A supervising signal on its own topic: pair it with its world state, store the pair (through the
+        backlog, as the control step does: this subscriber thread never waits on a learner's replay lock)."""
         try:
             target = self.functions().to_target(msg)
         except SampleRejected as error:
@@ -192,7 +198,9 @@ class Actor:
             return
         if target is None:
             return
-        pair = self.pairer.add_target(stamp_of(msg), target)
-        if pair is not None:
-            self.replay.add(*pair)
-            self.stored += 1
+        with self._lock:  # the backlog is the actor's; a control step holds this lock for well under 1 ms
+            pair = self.pairer.add_target(stamp_of(msg), target)
+            if pair is not None:
+                self._backlog.append(pair)
+                self.stored += 1
+            self._store_backlog()
