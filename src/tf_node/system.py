@@ -21,8 +21,8 @@ import torch
 from tf_node.config import NodeConfig
 from tf_node.core.actor import Actor, RejectCounter, SampleRejected
 from tf_node.core.affinity import pin_to_cpus
-from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, TEST_LOSS, UPDATES, VERSION, dataset_tensors,
-                                  load_dataset)
+from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, SKIPPED, TEST_LOSS, UPDATES, VERSION,
+                                  dataset_tensors, load_dataset)
 from tf_node.core.offline import OfflineReport, OfflineTrainer
 from tf_node.core.pairing import Pairer
 from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
@@ -242,7 +242,8 @@ class System:
         stats = self.learners.stats.clone()
         return [{"learner": i, "updates": int(row[UPDATES]), "loss": float(row[LOSS]),
                  "loss_ema": float(row[LOSS_EMA]), "test_loss": float(row[TEST_LOSS]),
-                 "evaluations": int(row[EVALS]), "parameter_version": int(row[VERSION])}
+                 "evaluations": int(row[EVALS]), "parameter_version": int(row[VERSION]),
+                 "skipped_updates": int(row[SKIPPED])}
                 for i, row in enumerate(stats[:self.learners.count])]
 
     def status(self) -> Dict[str, Any]:

@@ -6,8 +6,9 @@ import pytest
 import torch
 
 from tf_node.config import LearnerConfig, OfflineConfig
-from tf_node.core.learner import (LOSS, UPDATES, VERSION, Evaluator, Learner, dataset_tensors, load_dataset,
-                                  make_loss, make_optimizer)
+from tf_node.core.learner import (LEARNING, LOSS, MAX_CONSECUTIVE_FAILURES, SKIPPED, STOP, UPDATES, VERSION,
+                                  Evaluator, Learner, dataset_tensors, learner_loop, load_dataset, make_loss,
+                                  make_optimizer)
 from tf_node.core.offline import OfflineTrainer
 from tf_node.core.parameters import ParameterStore
 from tf_node.core.replay import ReplayMemory
@@ -56,6 +57,76 @@ def test_step_returns_none_below_min_size():
     replay.add([x[3]], y[3])
     assert isinstance(learner.step(), float)
     assert learner.updates == 1 and store.version == 1
+
+
+def test_a_non_finite_loss_is_skipped_and_counted_not_applied():
+    model = _model()
+    with torch.no_grad():
+        model.layers[-1].bias[0] = float("inf")
+    replay = _filled_replay(16)
+    store = ParameterStore(model)
+    learner = Learner(0, model, replay, store, LearnerConfig(batch_size=4), seed=0)
+    before = [p.clone() for p in model.parameters()]
+    assert learner.step() is None
+    assert all(torch.equal(a, b) for a, b in zip(before, model.parameters()))
+    assert learner.updates == 0 and int(learner.stats[0, SKIPPED]) == 1 and store.version == 0
+
+
+class _FailingModel(torch.nn.Module):
+    """An MLP whose forward raises for the first ``failures`` training calls (a passing fault, e.g. an OOM)."""
+
+    def __init__(self, failures):
+        super().__init__()
+        self.inner = _model()
+        self.failures = failures
+
+    def forward(self, x):
+        if self.training and self.failures > 0:
+            self.failures -= 1
+            raise RuntimeError("out of memory (simulated)")
+        return self.inner(x)
+
+
+def _run_loop(model, until, timeout=20.0):
+    import multiprocessing
+    import threading
+    import time
+
+    replay = _filled_replay(32)
+    stats = torch.zeros(1, 7, dtype=torch.float64)
+    control = torch.zeros(2, dtype=torch.int64)
+    control[LEARNING] = 1
+    ours, theirs = multiprocessing.Pipe()
+    errors = []
+
+    def body():
+        try:
+            learner_loop(0, model, replay, ParameterStore(model), LearnerConfig(batch_size=4), 0, stats, control,
+                         theirs)
+        except Exception as error:  # noqa: BLE001 - the test looks at it
+            errors.append(error)
+
+    thread = threading.Thread(target=body, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + timeout
+    while thread.is_alive() and not until(stats) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    control[STOP] = 1
+    thread.join(5.0)
+    ours.close()
+    return stats, errors
+
+
+def test_learner_loop_skips_updates_that_raise_and_goes_on():
+    stats, errors = _run_loop(_FailingModel(3), until=lambda s: s[0, UPDATES] >= 20)
+    assert not errors
+    assert int(stats[0, SKIPPED]) == 3 and int(stats[0, UPDATES]) >= 20
+
+
+def test_learner_loop_stops_when_every_update_raises():
+    stats, errors = _run_loop(_FailingModel(10 ** 9), until=lambda s: False, timeout=20.0)
+    assert len(errors) == 1 and "out of memory" in str(errors[0])
+    assert int(stats[0, SKIPPED]) == MAX_CONSECUTIVE_FAILURES and int(stats[0, UPDATES]) == 0
 
 
 def test_loss_falls_on_a_learnable_linear_problem():

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import math
 import os
 import signal
 import time
@@ -26,8 +27,10 @@ LOSSES: Dict[str, Callable[[], nn.Module]] = {"mse": nn.MSELoss, "l1": nn.L1Loss
 OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD, "rmsprop": torch.optim.RMSprop}
 
 # Columns of the shared stats tensor, one row per learner (shared memory in process mode).
-UPDATES, LOSS, LOSS_EMA, TEST_LOSS, VERSION, EVALS = range(6)
-STATS_COLUMNS = 6
+UPDATES, LOSS, LOSS_EMA, TEST_LOSS, VERSION, EVALS, SKIPPED = range(7)
+STATS_COLUMNS = 7
+MAX_CONSECUTIVE_FAILURES = 100
+"""A learner whose update raises this many times in a row stops (the node reports it); fewer are skipped."""
 # Control flags, one shared int tensor for all learners.
 STOP, LEARNING = range(2)
 
@@ -149,15 +152,19 @@ class Learner:
         inputs, target = self.replay.sample(self.config.batch_size, self.generator)
         if self.device.type != "cpu":
             inputs, target = [x.to(self.device) for x in inputs], target.to(self.device)
+        row = self.stats[self.row]
         with self.update_lock:
             self.model.train()
             self.optimizer.zero_grad(set_to_none=True)
             loss = self.loss(self.model(*inputs), target)
+            value = float(loss.detach())
+            if not math.isfinite(value):
+                # A diverging batch must not write NaN into the shared weights every actor runs: skip it.
+                row[SKIPPED] += 1
+                return None
             loss.backward()
             self.optimizer.step()
-        value = float(loss.detach())
         self.updates += 1
-        row = self.stats[self.row]
         row[UPDATES] = self.updates
         row[LOSS] = value
         row[LOSS_EMA] = value if self.updates == 1 else 0.95 * float(row[LOSS_EMA]) + 0.05 * value
@@ -197,6 +204,7 @@ def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: Para
     connection.send(("ready", None, 0))
     min_interval = 1.0 / config.max_updates_per_s if config.max_updates_per_s > 0 else 0.0
     held = False
+    failures = 0
     next_time = time.monotonic()
     while not int(control[STOP]):
         if connection.poll():
@@ -232,4 +240,11 @@ def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: Para
                 connection.poll(next_time - now)
                 continue
             next_time = max(next_time + min_interval, now - min_interval)
-        learner.step()
+        try:
+            learner.step()
+            failures = 0
+        except Exception:  # noqa: BLE001 - e.g. a CUDA out-of-memory on one batch: skip it, count it
+            failures += 1
+            learner.stats[learner.row, SKIPPED] += 1
+            if failures >= MAX_CONSECUTIVE_FAILURES:
+                raise  # not a passing fault: stop, and the node reports the learner as stopped

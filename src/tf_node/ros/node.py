@@ -138,7 +138,8 @@ class TfNode:
             self._last_updates[stats["learner"]] = stats["updates"]
             msg = LearnerStats(learner=stats["learner"], updates=stats["updates"], loss=_finite(stats["loss"]),
                                loss_ema=_finite(stats["loss_ema"]), updates_per_s=(stats["updates"] - previous) / elapsed,
-                               parameter_version=stats["parameter_version"])
+                               parameter_version=stats["parameter_version"],
+                               skipped_updates=stats["skipped_updates"])
             msg.header.stamp = stamp
             self.learner_pub.publish(msg)
         if learners and learners[0]["updates"]:
