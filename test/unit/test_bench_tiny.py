@@ -30,7 +30,7 @@ def test_tiny_sweep_writes_the_json(tmp_path):
     assert result["configs"] and result["scaling"]
     for config in result["configs"]:
         for key in ("width", "depth", "params", "learner_updates_per_s", "bare_learner_updates_per_s",
-                    "roundtrip_ratio"):
+                    "roundtrip_ratio", "roundtrip_ratio_placed"):
             assert np.isfinite(config[key]), key
         for key in ("actor_loop_ms", "roundtrip_ms"):
             assert set(config[key]) >= {"median", "p99", "max"}
@@ -38,6 +38,7 @@ def test_tiny_sweep_writes_the_json(tmp_path):
         for stage in STAGES:
             assert set(config["stages_ms"][stage]) >= {"median", "p99"}
         assert set(config["floor_rospy_roundtrip_ms"]) >= {"median", "p99"}
+        assert set(config["floor_rospy_placed_roundtrip_ms"]) >= {"median", "p99"}
         assert "median" in config["floor_forward_ms"]
         assert config["steps_measured"] > 0
         loop = config["actor_loop_ms"]["median"]

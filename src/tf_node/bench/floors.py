@@ -5,7 +5,8 @@
 ``training_floor``  a bare Adam + MSE step on one fixed batch of the learner's size, in a loop alone
                     (the learner's ceiling: no replay sampling, no parameter publication)
 ``rospy_floor``     a bare rospy ping-pong of the benchmark's message with an echo node: the world client
-                    of the closed loop against :func:`tf_node.bench.world_client.echo` (no node logic)
+                    of the closed loop against :func:`tf_node.bench.world_client.echo` (no node logic);
+                    unpinned, and again placed as the closed loop places the world node and the actor
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import os
 import subprocess
 import sys
 import time
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 import torch
@@ -77,21 +78,43 @@ def training_floor(hidden: List[int], batch_size: int = 5, seconds: float = 2.0,
     return count / (time.perf_counter() - start)
 
 
+def world_placement(cpus: List[int], batch: bool) -> None:
+    """In a world node's child process before exec: pin it to ``cpus``; ``batch``: SCHED_BATCH.
+
+    Where the world node shares the actor's core, a world node woken by the action would preempt the actor in
+    the middle of its publish and save stages, which then count the world's work as the actor's (3x50: publish
+    0.071 -> 0.021 ms, save 0.054 -> 0.034 ms). SCHED_BATCH never preempts a running task on wake-up; it runs
+    when the actor blocks for the next state. It needs no privileges.
+    """
+    from tf_node.core.affinity import pin_to_cpus
+
+    pin_to_cpus(cpus)
+    if batch and hasattr(os, "SCHED_BATCH"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+        except OSError:
+            pass
+
+
 def rospy_floor(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,
-                queue_size: int = 1) -> Dict[str, float]:
-    """Round trips (ms) of the world client against a bare echo node, both in their own processes."""
+                queue_size: int = 1, cpus: Optional[List[int]] = None) -> Dict[str, float]:
+    """Round trips (ms) of the world client against a bare echo node, both in their own processes;
+    ``cpus``: both on these cores, the client SCHED_BATCH, as the closed loop places a world node beside the
+    actor (default: wherever the scheduler puts them)."""
+    echo_placement = (lambda: world_placement(cpus, batch=False)) if cpus else None  # in the actor's place
+    client_placement = (lambda: world_placement(cpus, batch=True)) if cpus else None
     out = os.path.join(workdir, "floor_rospy.npz")
     if os.path.exists(out):
         os.unlink(out)
     ns = "/floor"
     echo = subprocess.Popen([sys.executable, "-m", "tf_node.bench.world_client", "echo", "--ns", ns,
                              "--queue-size", str(queue_size)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=echo_placement)
     try:
         subprocess.run([sys.executable, "-m", "tf_node.bench.world_client", "client", "--ns", ns,
                         "--warmup", str(warmup), "--steps", str(steps), "--queue-size", str(queue_size),
                         "--timeout", "120", "--out", out], env=env, check=True, timeout=180,
-                       stdout=subprocess.DEVNULL)
+                       stdout=subprocess.DEVNULL, preexec_fn=client_placement)
     finally:
         echo.terminate()
         try:

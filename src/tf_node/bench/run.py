@@ -81,16 +81,20 @@ class Roscore:
 
 def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
                     mode: str, warmup: int, steps: int, variant: str = "") -> Dict[str, Any]:
-    """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window."""
+    """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window.
+
+    The world nodes share the actors' cores (config actors.cpus), SCHED_BATCH (:func:`floors.world_placement`): the two
+    take turns in the loop. Variant ``world_on_learner_core`` puts them on the learners' cores instead, at the
+    normal class, which gives the actor a core of its own and the learner a share of one."""
     import rosparam
 
-    from tf_node.core.affinity import pin_to_cpus
-
     name = f"bench_node_{index}"
+    beside_learner = variant == "world_on_learner_core"
     namespaces = [f"/w{index}_{i}" for i in range(actors)]
     timing_path = os.path.join(workdir, f"timing_{index}.npz")
     with open(BASE_CONFIG) as stream:
         config = yaml.safe_load(stream)
+    world_cpus = config["learners" if beside_learner else "actors"].get("cpus", [])
     config = merge(config, {"model": {"hidden": list(hidden)},
                              "learners": {"count": learners, "mode": mode},
                              "actors": {"namespaces": namespaces, "timing_log_size": 4 * (warmup + steps) + 1000},
@@ -111,8 +115,7 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
                 [sys.executable, "-m", "tf_node.bench.world_client", "client", "--ns", ns, "--warmup", str(warmup),
                  "--steps", str(steps), "--seed", str(index * 10 + i), "--status", f"/{name}/get_status",
                  "--timeout", "400", "--out", out], env=core.env, stdout=log, stderr=subprocess.STDOUT,
-                # World nodes share the actors' cores (config actors.cpus): the two take turns in the loop.
-                preexec_fn=lambda: pin_to_cpus(config["actors"].get("cpus", []))))
+                preexec_fn=lambda: floors.world_placement(world_cpus, batch=not beside_learner)))
         for client in clients:
             client.wait(600)
     finally:
@@ -171,6 +174,7 @@ def plan(tiny: bool) -> Dict[str, Any]:
     configs += [([500] * 20, "process", 1, ["largest"])]
     configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"]),
                 ([50] * 3, "process", 1, ["learner_design"], "queued_publish"),
+                ([50] * 3, "process", 1, ["placement"], "world_on_learner_core"),
                 ([50] * 3, "thread", 1, ["learner_design"], "queued_publish")]
     return {"configs": configs, "scaling": [(m, n) for n in (1, 2) for m in (1, 2, 4)],
             "warmup": 1000, "steps": 5000, "floor_steps": 3000, "train_s": 2.0, "rerun_key": True}
@@ -183,6 +187,8 @@ def key_checks(entry: Dict[str, Any]) -> Dict[str, Any]:
             "actor_loop_p99_ms": [loop["p99"], loop["p99"] <= TARGETS["actor_loop_p99_ms"]],
             "actor_loop_max_ms": [loop["max"], loop["max"] <= TARGETS["actor_loop_max_ms"]],
             "roundtrip_ratio": [entry["roundtrip_ratio"], entry["roundtrip_ratio"] <= TARGETS["roundtrip_ratio"]],
+            "roundtrip_ratio_placed": [entry["roundtrip_ratio_placed"],
+                                       entry["roundtrip_ratio_placed"] <= TARGETS["roundtrip_ratio"]],
             "learner_fraction": [fraction, fraction >= TARGETS["learner_fraction"]]}
 
 
@@ -204,6 +210,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     from tqdm import tqdm
 
     spec = plan(args.tiny)
+    with open(BASE_CONFIG) as stream:
+        actor_cpus = (yaml.safe_load(stream).get("actors") or {}).get("cpus", [])
     steps = args.steps or spec["steps"]
     out_dir = os.path.abspath(args.out)
     workdir = os.path.join(out_dir, "tmp")
@@ -230,6 +238,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                 forward = floors.forward_floor(hidden)
                 bare = floors.training_floor(hidden, seconds=spec["train_s"])
                 ping = floors.rospy_floor(core.env, workdir, steps=spec["floor_steps"])
+                ping_placed = floors.rospy_floor(core.env, workdir, steps=spec["floor_steps"],
+                                                 cpus=actor_cpus) if actor_cpus else ping
                 bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: closed loop")
                 entry = {"width": width, "depth": depth, "params": sum(p.numel() for p in model.parameters()),
                          "learner_mode": mode if learners else "none", "learners": learners, "actors": 1,
@@ -238,6 +248,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                 entry["floor_rospy_roundtrip_ms"] = ping
                 entry["floor_forward_ms"] = forward
                 entry["roundtrip_ratio"] = entry["roundtrip_ms"]["median"] / (ping["median"] + forward["median"])
+                # the same ratio against a ping-pong placed like the loop (world node and actor on one core)
+                entry["floor_rospy_placed_roundtrip_ms"] = ping_placed
+                entry["roundtrip_ratio_placed"] = entry["roundtrip_ms"]["median"] / (ping_placed["median"]
+                                                                                      + forward["median"])
                 entry["bare_learner_updates_per_s"] = bare
                 entry["learner_fraction"] = entry["learner_updates_per_s"] / bare if learners else None
                 bar.update(1)
@@ -270,6 +284,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                         "others": "end of one step to the receipt of the next (waiting for the world)",
                         "roundtrip_ms": "world node: state published -> action received",
                         "roundtrip_ratio": "round-trip median / (rospy floor median + forward floor median)",
+                        "roundtrip_ratio_placed": "the same with the rospy floor placed as the loop's world node "
+                                                  "and actor: both on actors.cpus, the world SCHED_BATCH",
+                        "world_nodes": "on actors.cpus, SCHED_BATCH (variant world_on_learner_core: on "
+                                       "learners.cpus, normal class)",
                         "learner_updates_per_s": "learner updates during the measured window (get_status)"},
         "thesis": THESIS, "targets": TARGETS,
         "key_config": {"width": 50, "depth": 3, "checks": key_checks(key),
@@ -299,8 +317,8 @@ def _f(value: Optional[float], digits: int = 3) -> str:
 def write_table(result: Dict[str, Any], out_dir: str) -> str:
     """``table.md``: every configuration's figures (the README's tables are copied from it)."""
     lines = ["| config | learner | params | loop median / p99 / max [ms] | receive / compute / publish / save "
-             "median [ms] | round trip median / p99 [ms] | rospy floor [ms] | forward floor [ms] | ratio | "
-             "learner upd/s | bare upd/s |", "|" + "---|" * 11]
+             "median [ms] | round trip median / p99 [ms] | rospy floor / placed [ms] | forward floor [ms] | "
+             "ratio / placed | learner upd/s | bare upd/s |", "|" + "---|" * 11]
     for c in result["configs"] + ([result["key_rerun"]] if result.get("key_rerun") else []):
         loop, st, rt = c["actor_loop_ms"], c["stages_ms"], c["roundtrip_ms"]
         learner = c["learner_mode"] + ("" if c.get("variant", "default") == "default" else f", {c['variant']}")
@@ -309,8 +327,10 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
         lines.append(
             f"| {c['depth']}×{c['width']} | {learner} | {c['params']:,} | {_f(loop['median'])} / {_f(loop['p99'])} / "
             f"{_f(loop['max'], 2)} | {' / '.join(_f(st[s]['median']) for s in STAGES[:4])} | {_f(rt['median'])} / "
-            f"{_f(rt['p99'], 2)} | {_f(c['floor_rospy_roundtrip_ms']['median'])} | "
-            f"{_f(c['floor_forward_ms']['median'])} | {_f(c['roundtrip_ratio'], 2)} | "
+            f"{_f(rt['p99'], 2)} | {_f(c['floor_rospy_roundtrip_ms']['median'])} / "
+            f"{_f(c.get('floor_rospy_placed_roundtrip_ms', {}).get('median'))} | "
+            f"{_f(c['floor_forward_ms']['median'])} | {_f(c['roundtrip_ratio'], 2)} / "
+            f"{_f(c.get('roundtrip_ratio_placed'), 2)} | "
             f"{c['learner_updates_per_s']:,.0f} | {c['bare_learner_updates_per_s']:,.0f} |")
     lines += ["", "| actors m | learners n | actor steps/s (all) | learner updates/s (all) | loop median [ms] | "
               "round trip median [ms] |", "|---|---|---|---|---|---|"]
