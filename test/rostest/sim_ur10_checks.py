@@ -69,6 +69,16 @@ class Ur10Checks(unittest.TestCase):
         self.assertEqual(info.header.frame_id, image.header.frame_id)
         self.assertAlmostEqual(info.K[2], 31.5)
 
+    def test_1_depth_image(self):
+        depth_msg = rospy.wait_for_message("camera/depth/image_raw", Image, timeout=10.0)
+        info = rospy.wait_for_message("camera/depth/camera_info", CameraInfo, timeout=10.0)
+        self.assertEqual(depth_msg.encoding, "32FC1")
+        self.assertEqual(depth_msg.header.frame_id, info.header.frame_id)
+        depth = CvBridge().imgmsg_to_cv2(depth_msg, desired_encoding="32FC1")
+        self.assertEqual(depth.shape, (64, 64))
+        # metres along the optical axis: the workspace centre lies about 1.4 m from the camera
+        self.assertTrue(1.0 < float(depth[32, 32]) < 1.8, f"depth at the image centre {depth[32, 32]} m")
+
     def test_2_trajectory_reaches_goal(self):
         self.reset()
         rospy.sleep(0.2)

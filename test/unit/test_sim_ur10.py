@@ -86,6 +86,22 @@ def test_camera_sees_cuboid_and_sphere(world):
     np.testing.assert_allclose(cam.link_rotation @ R, cam.optical_rotation, atol=1e-9)
 
 
+def test_depth_image_measures_distance_along_the_optical_axis(world):
+    world.reset()
+    cam = world.camera
+    sphere = np.array([0.6, 0.2, 0.4])
+    world.set_sphere_position(sphere)
+    rgb, depth = world.camera_rgbd()
+    np.testing.assert_array_equal(rgb, world.camera_image())  # the same render
+    assert depth.shape == (64, 64) and depth.dtype == np.float32
+    u, v = np.round(cam.project([sphere])[0]).astype(int)
+    z_centre = ((sphere - np.asarray(cam.position)) @ cam.optical_rotation)[2]
+    # the ray through the centre pixel hits the sphere's near side: about a radius (5 cm) before its centre
+    assert z_centre - 0.08 < depth[v, u] < z_centre - 0.02
+    # the sphere stands out from what lies behind it, and nothing is nearer than the near plane
+    assert depth[v, u] < np.median(depth) and depth.min() >= cam.config.near
+
+
 def test_sphere_moves_and_reset_restores_start(world):
     world.reset()
     start_q, start_sphere = world.joint_positions(), world.sphere_position()

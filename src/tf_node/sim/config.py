@@ -75,6 +75,9 @@ class CameraConfig:
     """Far clipping plane, metres."""
     rate: float = 10.0
     """Image and CameraInfo rate in Hz in real-time mode (lockstep publishes one per control period)."""
+    depth: bool = True
+    """Also publish the depth image of the same render (``camera/depth/image_raw``, 32FC1, metres along the
+    optical axis, as gazebo_ros's depth camera): an RGB-D camera such as a Kinect or a RealSense."""
 
 
 @dataclass

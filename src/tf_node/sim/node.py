@@ -11,6 +11,7 @@ import sys
 import threading
 from typing import Deque, List, Tuple
 
+import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import Pose, PoseStamped, TransformStamped, Twist
@@ -82,6 +83,10 @@ class BulletSimNode:
         if isinstance(world, Ur10World):
             self.image_pub = rospy.Publisher("camera/image_raw", Image, queue_size=2)
             self.info_pub = rospy.Publisher("camera/camera_info", CameraInfo, queue_size=2)
+            self.depth_pub = self.depth_info_pub = None
+            if self.config.ur10.camera.depth:
+                self.depth_pub = rospy.Publisher("camera/depth/image_raw", Image, queue_size=2)
+                self.depth_info_pub = rospy.Publisher("camera/depth/camera_info", CameraInfo, queue_size=2)
             self.sphere_pub = rospy.Publisher("sphere_pose", PoseStamped, queue_size=10)
             self.static_tf = tf2_ros.StaticTransformBroadcaster()
             self._publish_camera_frames()
@@ -196,7 +201,10 @@ class BulletSimNode:
         ])
 
     def _publish_camera(self, stamp) -> None:
-        rgb = self.world.camera_image()
+        if self.depth_pub is not None:
+            rgb, depth = self.world.camera_rgbd()
+        else:
+            rgb, depth = self.world.camera_image(), None
         k = self.world.camera.intrinsics
         image = Image(height=k.height, width=k.width, encoding="rgb8", is_bigendian=0, step=3 * k.width,
                       data=rgb.tobytes())
@@ -205,6 +213,15 @@ class BulletSimNode:
         info = CameraInfo(height=k.height, width=k.width, distortion_model="plumb_bob", D=[0.0] * 5, K=k.K,
                           R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], P=k.P)
         info.header = image.header
+        if depth is not None:
+            # Depth first: a subscriber that binds the latest depth to each colour image (ur10_reach.py) then
+            # usually has this render's depth when the colour image arrives.
+            little = sys.byteorder == "little"
+            depth_image = Image(height=k.height, width=k.width, encoding="32FC1", is_bigendian=int(not little),
+                                step=4 * k.width, data=depth.astype(np.float32).tobytes())
+            depth_image.header = image.header
+            self.depth_pub.publish(depth_image)
+            self.depth_info_pub.publish(info)
         self.image_pub.publish(image)
         self.info_pub.publish(info)
 

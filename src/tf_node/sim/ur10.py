@@ -148,10 +148,19 @@ class Camera:
 
     def render(self, client) -> np.ndarray:
         """RGB image (height, width, 3) uint8 from a BulletClient, ER_TINY_RENDERER (no GPU or display)."""
+        return self.render_rgbd(client)[0]
+
+    def render_rgbd(self, client) -> Tuple[np.ndarray, np.ndarray]:
+        """RGB (height, width, 3) uint8 and depth (height, width) float32 metres along the optical axis, of one
+        render. Where nothing is hit the depth is ``far``."""
         c = self.config
-        _, _, rgba, _, _ = client.getCameraImage(c.width, c.height, self.view_matrix, self.projection_matrix,
-                                                 renderer=pybullet.ER_TINY_RENDERER)
-        return np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4)[:, :, :3].copy()
+        _, _, rgba, zbuffer, _ = client.getCameraImage(c.width, c.height, self.view_matrix, self.projection_matrix,
+                                                       renderer=pybullet.ER_TINY_RENDERER)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4)[:, :, :3].copy()
+        # OpenGL's depth buffer is non-linear in [0, 1]; this inverts the perspective projection's z mapping.
+        z = np.asarray(zbuffer, dtype=np.float64).reshape(c.height, c.width)
+        depth = c.far * c.near / (c.far - (c.far - c.near) * z)
+        return rgb, depth.astype(np.float32)
 
 
 class Ur10World(World):
@@ -316,6 +325,10 @@ class Ur10World(World):
     def camera_image(self) -> np.ndarray:
         """RGB image (height, width, 3) uint8 of the workspace camera."""
         return self.camera.render(self.client)
+
+    def camera_rgbd(self) -> Tuple[np.ndarray, np.ndarray]:
+        """RGB image (uint8) and depth image (float32 m along the optical axis) of one render of the camera."""
+        return self.camera.render_rgbd(self.client)
 
     def link_poses(self) -> List[Tuple[str, str, Tuple[float, ...], Tuple[float, ...]]]:
         """(parent link, child link, position, quaternion) of every link relative to its parent (for tf),
