@@ -1,7 +1,8 @@
 # The reaching study at the thesis's size (make reach, ~20 min on 2 shared cores): 2,300 trajectories per
 # data-set mode (~14,000 samples for same-start), 70/30 split by trajectory, Adam 1e-3, batch 10, MSE; the full
-# 64 x 64 camera image as net input; closed loop labelled with the bounded step toward the IK goal and refined
-# by three DAgger rounds; 100 held-out spheres per closed-loop condition. docs/reach.md has the numbers.
+# 64 x 64 camera image and its depth as net input; closed loop labelled with the bounded step toward the IK
+# goal and refined by four DAgger rounds; 100 held-out spheres per closed-loop condition. docs/reach.md has
+# the numbers.
 node_config: reach_node.yaml
 data_dir: ../data/reach
 out_dir: ../results/reach
@@ -10,10 +11,14 @@ per_shard: 100
 modes: [same-start, uniform]
 seed: 0
 image_size: 64               # the camera's full resolution (the sphere is ~3 px wide; 48 px blurs it to ~2)
+inputs: rgbd                 # colour + depth of the one camera; rgb is the thesis's colour-only input, which left
+                             # 4.8 cm open-loop error, mostly along the line of sight (docs/reach.md)
 test_fraction: 0.3
 open_loop:
-  mode: same-start          # the thesis: every trajectory from one pose
-  epochs: 15                # Adam 1e-3 (the thesis), then
+  mode: same-start          # the thesis: every trajectory from one pose; its held-out 30 % is the test set
+  extra_train_modes: [uniform]   # + the uniform recording's spheres (their own seed) for training: with depth
+                            # the net overfits 1,610 training spheres (train MSE 0.0002, test 0.00075)
+  epochs: 12                # Adam 1e-3 (the thesis), then
   finetune: {epochs: 3, learning_rate: 1.0e-4}   # a second stage at 1e-4, warm-started (a step lr schedule)
   residual: false
   sim_spheres: 50
@@ -29,10 +34,10 @@ closed_loop:
   step_seconds: 0.25
   dagger:                   # uniform net only; the same-start net stays the thesis's behaviour cloning
     mode: uniform
-    rounds: 3
+    rounds: 4
     episodes: 200           # fresh spheres (seed + 300 + round), random start poses
     timeout_s: 5.0          # every episode runs to it (stop_on_success: false): where the net settles is labelled
     stop_on_success: false
     epochs: 3               # warm-started retraining on recorded train split + all DAgger samples so far,
-    learning_rates: [1.0e-3, 3.0e-4, 1.0e-4]   # one per round (a step lr schedule across the rounds)
+    learning_rates: [1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5]   # one per round (a step lr schedule across the rounds)
     evaluate_rounds: true   # also evaluate the nets before each round on the same 100 held-out spheres

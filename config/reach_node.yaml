@@ -3,7 +3,7 @@
 seed: 0
 model:
   kind: reach_cnn
-  input_shapes: [[3, 64, 64], [6]]   # preprocessed image (params.image_size), joint states
+  input_shapes: [[4, 64, 64], [6]]   # preprocessed colour + depth image (params.image_size), joint states
   output_shape: [6]                  # goal joints (open loop) or next waypoint = joints + bounded step (closed loop)
   kwargs: {channels: [16, 32, 32], kernel: 5, stride: 2, hidden: [128, 64], residual: false}
   threads: 1
@@ -20,7 +20,7 @@ actors:
 transfer:
   files: [ur10_reach.py]
   watch: false
-  params: {image_size: 64, loop: closed, step_seconds: 0.25, goal_seconds: 3.0}
+  params: {image_size: 64, depth: true, loop: closed, step_seconds: 0.25, goal_seconds: 3.0}
 offline:
   enabled: true
   dataset: ../data/reach/uniform/step_train.npz
@@ -30,4 +30,4 @@ offline:
   max_epochs: 10
   eval_every: 200
   log_csv: ../data/reach/uniform/closed_uniform_offline.csv
-checkpoint_path: ../data/reach/uniform/step_dagger3.pt
+checkpoint_path: ../data/reach/uniform/closed_final.pt

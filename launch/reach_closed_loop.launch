@@ -1,9 +1,9 @@
 <launch>
   <!-- Closed-loop reaching over ROS (docs/reach.md): the bullet UR10 world and tf_node acting only
        (learning off, trained checkpoint loaded) with transfer_functions/ur10_reach.py.
-       roslaunch tf_node reach_closed_loop.launch checkpoint:=$(pwd)/data/reach/uniform/step_dagger3.pt
+       roslaunch tf_node reach_closed_loop.launch checkpoint:=$(pwd)/data/reach/uniform/closed_final.pt
        Move the sphere with the bullet node's set_model_state service (model "sphere"). -->
-  <arg name="checkpoint" default="$(find tf_node)/data/reach/uniform/step_dagger3.pt"/>
+  <arg name="checkpoint" default="$(find tf_node)/data/reach/uniform/closed_final.pt"/>
   <arg name="loop" default="closed" doc="closed: next waypoint every image; open: goal joints (use goal.pt)"/>
   <arg name="gui" default="false"/>
   <arg name="fast" default="false"/>

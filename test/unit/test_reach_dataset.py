@@ -5,8 +5,8 @@ import os
 import numpy as np
 import pytest
 
-from tf_node.studies.reach.dataset import (FIELDS, RecorderConfig, export_offline, preprocess_image, read,
-                                           record, split_trajectories)
+from tf_node.studies.reach.dataset import (FIELDS, RecorderConfig, export_offline, net_input, preprocess_depth,
+                                           preprocess_image, read, record, split_trajectories)
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +28,8 @@ def test_round_trip_and_sample_contents(tmp_path, world):
     n = len(data["step"])
     assert all(len(data[k]) == n for k in FIELDS) and summary["samples"] == n
     assert data["image"].dtype == np.uint8 and data["image"].shape[1:] == (64, 64, 3)
+    assert data["depth"].dtype == np.uint16 and data["depth"].shape[1:] == (64, 64)
+    assert 500 < np.median(data["depth"]) < 5000  # millimetres: the scene lies 0.5 to 5 m from the camera
     first = data["trajectory"] == 0
     home = np.asarray(world.config.ur10.home_positions)
     np.testing.assert_allclose(data["joints"][first][0], home, atol=1e-4)  # same-start: from home
@@ -59,6 +61,29 @@ def test_mode_mismatch_refused(tmp_path, world):
         record(out, RecorderConfig(mode="uniform", trajectories=1), progress=False, world=world)
 
 
+def test_format_1_data_set_refused_for_recording(tmp_path, world):
+    out = str(tmp_path / "old")
+    record(out, RecorderConfig(mode="same-start", trajectories=1), progress=False, world=world)
+    with open(os.path.join(out, "meta.json")) as f:
+        meta = json.load(f)
+    meta["format"] = 1
+    with open(os.path.join(out, "meta.json"), "w") as f:
+        json.dump(meta, f)
+    with pytest.raises(ValueError, match="format=1"):
+        record(out, RecorderConfig(mode="same-start", trajectories=2), progress=False, world=world)
+
+
+def test_depth_input_and_missing_depth(tmp_path):
+    d = preprocess_depth(np.array([[0.1, 1.5], [np.nan, 9.0]], np.float32), 2)
+    assert d.shape == (1, 2, 2) and d.dtype == np.float32
+    np.testing.assert_allclose(d[0], [[-2.0, 0.0], [3.0, 3.0]])  # clipped to 0.5..3 m, (d - 1.5) / 0.5
+    rgb = np.zeros((64, 64, 3), np.uint8)
+    assert net_input(rgb, np.full((64, 64), 1500, np.uint16), 64, True).shape == (4, 64, 64)
+    assert net_input(rgb, None, 64, False).shape == (3, 64, 64)
+    with pytest.raises(ValueError, match="no depth images"):
+        net_input(rgb, None, 64, True)
+
+
 def test_preprocess_and_export(tmp_path, world):
     x = preprocess_image(np.full((64, 64, 3), 255, np.uint8), 48)
     assert x.shape == (3, 48, 48) and x.dtype == np.float32 and np.allclose(x, 2.0)
@@ -70,5 +95,9 @@ def test_preprocess_and_export(tmp_path, world):
     with np.load(tmp_path / "tr.npz") as tr, np.load(tmp_path / "te.npz") as te:
         assert tr["input_0"].shape[1:] == (3, 32, 32) and tr["target"].shape[1:] == (6,)
         assert not set(tr["trajectory"]) & set(te["trajectory"])
+    export_offline(data, "goal", 64, str(tmp_path / "trd.npz"), str(tmp_path / "ted.npz"), 0.3, use_depth=True)
+    with np.load(tmp_path / "trd.npz") as tr:
+        assert tr["input_0"].shape[1:] == (4, 64, 64)
+        np.testing.assert_allclose(tr["input_0"][:, 3].max(), 3.0)  # the far background, clipped at 3 m
     train, test = split_trajectories(np.repeat(np.arange(10), 3), 0.3, 0)
     assert test.sum() == 9 and (train ^ test).all()

@@ -28,6 +28,8 @@ def test_reach_small_end_to_end(tmp_path):
         assert summary["open_loop"][key] >= 0
     assert set(summary["closed_loop"]) == {"same-start", "uniform", "uniform_before_dagger1", "same-start_from_home"}
     assert summary["closed_loop"]["uniform"]["checkpoint"].endswith("step_dagger1.pt")
+    assert (tmp_path / "data" / "uniform" / "closed_final.pt").read_bytes() == \
+        (tmp_path / "data" / "uniform" / "step_dagger1.pt").read_bytes()
     assert summary["dagger"]["round1"]["samples"] >= 1
     assert 0 <= summary["moving_sphere"]["success_rate"] <= 1
     for name in ("test_mse.png", "open_loop_heatmaps.png", "closed_loop.png"):

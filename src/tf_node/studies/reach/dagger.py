@@ -39,6 +39,7 @@ def collect(checkpoint: str, params: Dict, out_dir: str, episodes: int, seed: in
         if e not in goals:
             goals[e] = planner.goal_joints(r["sphere"])[0]
         rows["image"].append(r["rgb"])
+        rows["depth"].append(r["depth"])
         rows["joints"].append(r["joints"])
         rows["goal_joints"].append(goals[e])
         rows["next_waypoint"].append(bounded_step(r["joints"], goals[e], max_step))

@@ -8,10 +8,12 @@ records exactly what an uninterrupted one would):
 2. a start pose: the home pose (mode ``same-start``, the thesis) or, mode ``uniform``, the IK of a point drawn
    in a larger box around the cuboid plus small joint noise, so that the waypoints cover the workspace;
 3. the planner (:mod:`.planner`): IK to the goal, quintic trajectory, time-equidistant waypoints, dedup;
-4. the arm is put at the start and at each waypoint in turn, and the camera image is saved there.
+4. the arm is put at the start and at each waypoint in turn, and the camera's colour and depth images of one
+   render are saved there.
 
 A sample (one per arm pose, the goal pose included, whose next waypoint is the goal itself): ``image``
-(H, W, 3) uint8 RGB, ``goal_position`` (3) world m, ``joints`` (6) measured rad, ``next_waypoint`` (6),
+(H, W, 3) uint8 RGB, ``depth`` (H, W) uint16 millimetres along the optical axis (the 16UC1 convention of ROS
+depth images), ``goal_position`` (3) world m, ``joints`` (6) measured rad, ``next_waypoint`` (6),
 ``goal_joints`` (6), ``trajectory`` (index), ``step`` (index in its trajectory).
 
 On disk (``out_dir``): ``meta.json`` (mode, seed, sizes, planner, camera), ``shard_NNNNN.npz`` (compressed
@@ -36,8 +38,13 @@ import numpy as np
 from .planner import Planner, PlannerConfig
 
 MODES = ("same-start", "uniform")
-FIELDS = ("image", "goal_position", "joints", "next_waypoint", "goal_joints", "trajectory", "step")
+FIELDS = ("image", "depth", "goal_position", "joints", "next_waypoint", "goal_joints", "trajectory", "step")
+FORMAT = 2
+"""Data-set format: 2 added ``depth``; a format-1 set (colour only) is still read, without it."""
 IMAGE_MEAN, IMAGE_STD = 0.5, 0.25
+DEPTH_RANGE_M = (0.5, 3.0)
+"""Depth is clipped to this range (the workspace lies 1.0 to 1.9 m from the camera; beyond is floor and sky)."""
+DEPTH_MEAN_M, DEPTH_STD_M = 1.5, 0.5
 
 
 def preprocess_image(rgb: np.ndarray, size: int) -> np.ndarray:
@@ -46,6 +53,31 @@ def preprocess_image(rgb: np.ndarray, size: int) -> np.ndarray:
         rgb = cv2.resize(rgb, (size, size), interpolation=cv2.INTER_AREA)
     x = (rgb.astype(np.float32) / 255.0 - IMAGE_MEAN) / IMAGE_STD
     return np.ascontiguousarray(x.transpose(2, 0, 1))
+
+
+def preprocess_depth(depth_m: np.ndarray, size: int) -> np.ndarray:
+    """Depth float (H, W) metres -> float32 (1, size, size): OpenCV resize (nearest: no depth between an edge's
+    two sides), clipped to DEPTH_RANGE_M, normalised. NaN (no return) counts as far."""
+    d = np.nan_to_num(np.asarray(depth_m, dtype=np.float32), nan=DEPTH_RANGE_M[1])
+    if d.shape[0] != size or d.shape[1] != size:
+        d = cv2.resize(d, (size, size), interpolation=cv2.INTER_NEAREST)
+    d = (np.clip(d, *DEPTH_RANGE_M) - DEPTH_MEAN_M) / DEPTH_STD_M
+    return np.ascontiguousarray(d[None].astype(np.float32))
+
+
+def depth_to_mm(depth_m: np.ndarray) -> np.ndarray:
+    """Depth in metres -> uint16 millimetres, as stored in the data set."""
+    return np.clip(np.round(np.asarray(depth_m, dtype=np.float64) * 1000.0), 0, 65535).astype(np.uint16)
+
+
+def net_input(rgb: np.ndarray, depth_mm: Optional[np.ndarray], size: int, use_depth: bool) -> np.ndarray:
+    """The image input of the net: (3, S, S) colour, or (4, S, S) colour + depth (``use_depth``)."""
+    x = preprocess_image(rgb, size)
+    if not use_depth:
+        return x
+    if depth_mm is None:
+        raise ValueError("the net takes depth (inputs: rgbd) but the data set has no depth images: record it again")
+    return np.concatenate([x, preprocess_depth(depth_mm.astype(np.float32) / 1000.0, size)])
 
 
 @dataclasses.dataclass
@@ -90,7 +122,9 @@ def record_trajectory(world, planner: Planner, config: RecorderConfig, index: in
     for step, q in enumerate(poses):
         world.set_joint_positions(q)
         world.step(1)
-        rows["image"].append(world.camera_image())
+        rgb, depth = world.camera_rgbd()
+        rows["image"].append(rgb)
+        rows["depth"].append(depth_to_mm(depth))
         rows["joints"].append(world.joint_positions())
         rows["next_waypoint"].append(poses[min(step + 1, len(poses) - 1)])
         rows["goal_joints"].append(goal)
@@ -103,6 +137,7 @@ def record_trajectory(world, planner: Planner, config: RecorderConfig, index: in
     out["trajectory"] = out["trajectory"].astype(np.int32)
     out["step"] = out["step"].astype(np.int16)
     out["image"] = out["image"].astype(np.uint8)
+    out["depth"] = out["depth"].astype(np.uint16)
     return out
 
 
@@ -112,8 +147,10 @@ def _atomic_savez(path: str, arrays: Dict[str, np.ndarray]) -> None:
     os.replace(tmp, path)
 
 
-def _concat(parts: Sequence[Dict[str, np.ndarray]]) -> Dict[str, np.ndarray]:
-    return {k: np.concatenate([p[k] for p in parts]) for k in FIELDS}
+def concat(parts: Sequence[Dict[str, np.ndarray]]) -> Dict[str, np.ndarray]:
+    """Sample-aligned concatenation of the FIELDS every part has (a format-1 part has no ``depth``)."""
+    keys = [k for k in FIELDS if all(k in p for p in parts)]
+    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
 
 
 def _load(path: str) -> Dict[str, np.ndarray]:
@@ -142,7 +179,7 @@ def _pack(out_dir: str, shard_index: int) -> None:
     pending = _pending_paths(out_dir)
     if not pending:
         return
-    _atomic_savez(os.path.join(out_dir, f"shard_{shard_index:05d}.npz"), _concat([_load(p) for p in pending]))
+    _atomic_savez(os.path.join(out_dir, f"shard_{shard_index:05d}.npz"), concat([_load(p) for p in pending]))
     for p in pending:
         os.remove(p)
 
@@ -155,14 +192,14 @@ def record(out_dir: str, config: RecorderConfig, progress: bool = True, world=No
         raise ValueError(f"mode must be one of {MODES}, got {config.mode!r}")
     os.makedirs(os.path.join(out_dir, "pending"), exist_ok=True)
     meta_path = os.path.join(out_dir, "meta.json")
-    meta = {"format": 1, "mode": config.mode, "seed": config.seed, "trajectories": config.trajectories,
+    meta = {"format": FORMAT, "mode": config.mode, "seed": config.seed, "trajectories": config.trajectories,
             "trajectories_per_shard": config.trajectories_per_shard, "fields": list(FIELDS),
             "recorder": dataclasses.asdict(config)}
     if os.path.isfile(meta_path):
         with open(meta_path) as f:
             old = json.load(f)
-        for key in ("mode", "seed", "trajectories_per_shard"):
-            if old.get(key) != meta[key]:
+        for key in ("format", "mode", "seed", "trajectories_per_shard"):
+            if old.get(key, 1) != meta[key]:
                 raise ValueError(f"{out_dir}: existing data set has {key}={old.get(key)!r}, config says {meta[key]!r}")
     world = world or make_world()
     planner = Planner(world, config.planner)
@@ -213,7 +250,7 @@ def read(out_dir: str) -> Dict[str, np.ndarray]:
     parts = [_load(p) for p in _shard_paths(out_dir) + _pending_paths(out_dir)]
     if not parts:
         raise FileNotFoundError(f"{out_dir}: no shards")
-    return _concat(parts)
+    return concat(parts)
 
 
 def summarize(out_dir: str, world=None, plot: bool = True) -> Dict:
@@ -234,6 +271,7 @@ def summarize(out_dir: str, world=None, plot: bool = True) -> Dict:
     summary = {"mode": meta["mode"], "trajectories": int(trajectories), "samples": int(len(data["step"])),
                "samples_per_trajectory_mean": round(len(data["step"]) / max(1, trajectories), 2),
                "shards": len(_shard_paths(out_dir)), "image_shape": list(data["image"].shape[1:]),
+               "depth": "depth" in data,
                "poses_in_workspace_fraction": round(float(inside.mean()), 3),
                "workspace_cell_coverage_5x10x5": round(coverage, 3),
                "ik_error_mm_max": round(float(goal_err.max() * 1000), 3)}
@@ -271,10 +309,11 @@ def labels(data: Dict[str, np.ndarray], target: str, max_step: float = 0.2) -> n
 
 def export_offline(data: Dict[str, np.ndarray], target: str, size: int, train_path: str, test_path: str,
                    test_fraction: float = 0.3, seed: int = 0, max_step: float = 0.2,
-                   extra_train: Optional[Dict[str, np.ndarray]] = None) -> Dict[str, int]:
-    """tf_node offline .npz files (input_0 image (N, 3, size, size), input_1 joints, target) from samples;
-    ``target`` as in :func:`labels`. ``extra_train`` (DAgger's aggregated samples) all go to the training
-    file, so the test file stays the held-out 30 % of the recorded trajectories."""
+                   extra_train: Optional[Dict[str, np.ndarray]] = None, use_depth: bool = False) -> Dict[str, int]:
+    """tf_node offline .npz files (input_0 image (N, 3 or 4, size, size) as :func:`net_input`, input_1
+    joints, target) from samples; ``target`` as in :func:`labels`. ``extra_train`` (DAgger's aggregated
+    samples) all go to the training file, so the test file stays the held-out 30 % of the recorded
+    trajectories."""
     y = labels(data, target, max_step)
     train, test = split_trajectories(data["trajectory"], test_fraction, seed)
     os.makedirs(os.path.dirname(os.path.abspath(train_path)), exist_ok=True)
@@ -287,8 +326,11 @@ def export_offline(data: Dict[str, np.ndarray], target: str, size: int, train_pa
         cols = {k: [] for k in ("input_0", "input_1", "target", "trajectory", "goal_position")}
         for d, mask, yy in parts[name]:
             idx = np.flatnonzero(mask)
-            cols["input_0"].append(np.stack([preprocess_image(d["image"][i], size) for i in idx])
-                                   if len(idx) else np.zeros((0, 3, size, size), np.float32))
+            depth = d.get("depth")
+            channels = 4 if use_depth else 3
+            cols["input_0"].append(
+                np.stack([net_input(d["image"][i], None if depth is None else depth[i], size, use_depth)
+                          for i in idx]) if len(idx) else np.zeros((0, channels, size, size), np.float32))
             cols["input_1"].append(d["joints"][idx])
             cols["target"].append(yy[idx])
             cols["trajectory"].append(d["trajectory"][idx])
@@ -308,6 +350,7 @@ def save_samples(out_dir: str, rows: Dict[str, List]) -> Dict[str, np.ndarray]:
     out["trajectory"] = out["trajectory"].astype(np.int32)
     out["step"] = out["step"].astype(np.int16)
     out["image"] = out["image"].astype(np.uint8)
+    out["depth"] = out["depth"].astype(np.uint16)
     _atomic_savez(os.path.join(out_dir, "shard_00000.npz"), out)
     return out
 

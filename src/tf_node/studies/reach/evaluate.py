@@ -1,9 +1,9 @@
 """Evaluation of the reaching networks: open loop (numbers, heat maps, reach in sim) and closed loop in sim.
 
 Both loops go through the study's transfer functions (transfer_functions/ur10_reach.py): the world's camera
-image and joint states are packed into the same sensor_msgs the bullet node publishes (Image rgb8,
-JointState), the world-state TF turns them into the model input, and the action TF's JointTrajectory is
-executed by the world with ros_control semantics. This runs ROS-free against :class:`Ur10World` (the
+images and joint states are packed into the same sensor_msgs the bullet node publishes (Image rgb8, Image
+32FC1 depth, JointState), the world-state TF turns them into the model input, and the action TF's
+JointTrajectory is executed by the world with ros_control semantics. This runs ROS-free against :class:`Ur10World` (the
 simulation the bullet node wraps): no roscore, no tf2; the end-effector position is the world's ``ee_link``
 position, the frame the node publishes on /tf.
 """
@@ -46,24 +46,38 @@ def load_model(checkpoint: str):
 
 
 def _messages(world):
+    """(Image rgb8, Image 32FC1 depth, JointState) of the world now, as the bullet node publishes them."""
+    import sys
+
     from sensor_msgs.msg import Image, JointState
 
-    rgb = world.camera_image()
+    rgb, depth = world.camera_rgbd()
     image = Image(height=rgb.shape[0], width=rgb.shape[1], encoding="rgb8", step=rgb.shape[1] * 3,
                   data=rgb.tobytes())
+    depth_image = Image(height=depth.shape[0], width=depth.shape[1], encoding="32FC1",
+                        is_bigendian=int(sys.byteorder != "little"), step=depth.shape[1] * 4,
+                        data=depth.astype(np.float32).tobytes())
     positions, velocities, efforts = world.joint_states()
     joints = JointState(name=world.joint_names(), position=positions, velocity=velocities, effort=efforts)
-    return image, joints
+    return image, depth_image, joints
+
+
+def _input(tfs, params, image, depth, joints):
+    return tfs.image_to_input(image, joints=joints, depth=depth, params=params)
 
 
 def act(world, model, tfs, params, keep: Optional[Dict] = None) -> Optional[np.ndarray]:
     """One actor step through the TFs: observe, infer, send the trajectory to the world; returns the output.
-    ``keep`` (a dict) receives the observation: ``rgb`` (H, W, 3) uint8 and ``joints`` (6,)."""
-    image, joints = _messages(world)
+    ``keep`` (a dict) receives the observation: ``rgb`` (H, W, 3) uint8, ``depth`` (H, W) uint16 mm and
+    ``joints`` (6,)."""
+    from .dataset import depth_to_mm
+
+    image, depth, joints = _messages(world)
     if keep is not None:
         keep["rgb"] = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3).copy()
+        keep["depth"] = depth_to_mm(np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width))
         keep["joints"] = np.asarray(joints.position, dtype=np.float32)
-    inputs = tfs.image_to_input(image, joints=joints, params=params)
+    inputs = _input(tfs, params, image, depth, joints)
     if inputs is None:
         return None
     with torch.no_grad():
@@ -110,8 +124,8 @@ def open_loop(checkpoint: str, test_npz: str, params: Dict, grid: Dict, sim_sphe
         for j, y in enumerate(ys):
             for i, x in enumerate(xs):
                 world.set_sphere_position([x, y, z])
-                image, js = _messages(world)
-                inputs = tfs.image_to_input(image, joints=js, params=p)
+                image, depth, js = _messages(world)
+                inputs = _input(tfs, p, image, depth, js)
                 with torch.no_grad():
                     q = model(*[t.unsqueeze(0) for t in inputs])[0].numpy()
                 maps[k, j, i] = np.linalg.norm(world.forward_kinematics(q)[0] - np.array([x, y, z])) * 100

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import time
 from typing import Dict
 
@@ -26,7 +27,7 @@ from .train import train
 
 DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_dir": "../results/reach",
             "trajectories": 2300, "per_shard": 100, "modes": ["same-start", "uniform"], "seed": 0,
-            "image_size": 64, "test_fraction": 0.3,
+            "image_size": 64, "inputs": "rgbd", "test_fraction": 0.3,
             "open_loop": {"mode": "same-start", "epochs": 15, "residual": False, "sim_spheres": 50,
                           "finetune": {"epochs": 3, "learning_rate": 1e-4},
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
@@ -100,14 +101,18 @@ def main(argv=None) -> Dict:
     with open(study["node_config"]) as f:
         params = (yaml.safe_load(f).get("transfer", {}) or {}).get("params", {})
     cl = study["closed_loop"]
-    params = dict(params, image_size=study["image_size"], step_seconds=cl["step_seconds"])
+    if study["inputs"] not in ("rgb", "rgbd"):
+        raise ValueError(f"{args.config}: inputs must be rgb (the thesis's colour camera) or rgbd, "
+                         f"got {study['inputs']!r}")
+    use_depth = study["inputs"] == "rgbd"
+    params = dict(params, image_size=study["image_size"], step_seconds=cl["step_seconds"], depth=use_depth)
     size = study["image_size"]
     max_step = float(cl["max_step"])
-    overrides = {"model": {"input_shapes": [[3, size, size], [6]]}, "transfer": {"params": params}}
+    overrides = {"model": {"input_shapes": [[4 if use_depth else 3, size, size], [6]]}, "transfer": {"params": params}}
     summary["labels"] = {"open_loop": "goal joints (IK of the sphere, seeded from home)",
                          "closed_loop": f"bounded step toward the goal joints, <= {max_step} rad per "
                                         f"{cl['step_seconds']} s (planner.bounded_step)",
-                         "image_size": size}
+                         "image_size": size, "inputs": study["inputs"]}
     ol = study["open_loop"]
     om = ol["mode"]
 
@@ -132,7 +137,8 @@ def main(argv=None) -> Dict:
             if not (os.path.isfile(tr) and os.path.isfile(te)) or args.force:
                 t = time.monotonic()
                 data = data if data is not None else ds.read(mode_dir)
-                ds.export_offline(data, target, size, tr, te, study["test_fraction"], study["seed"], max_step)
+                ds.export_offline(data, target, size, tr, te, study["test_fraction"], study["seed"], max_step,
+                                  use_depth=use_depth)
                 timing[f"export_{mode}_{target}"] = round(time.monotonic() - t, 1)
         del data
     # open loop: optionally more spheres for training from the other mode's recording (its own seed, so no sphere
@@ -144,10 +150,10 @@ def main(argv=None) -> Dict:
         if not os.path.isfile(open_train) or args.force:
             t = time.monotonic()
             extra = [ds.read(os.path.join(data_dir, m)) for m in extra_modes]
-            extra = {k: np.concatenate([e[k] for e in extra]) for k in ds.FIELDS}
+            extra = ds.concat(extra)
             counts = ds.export_offline(ds.read(os.path.join(data_dir, om)), "goal", size, open_train,
                                        open_train + ".test-unused.npz", study["test_fraction"], study["seed"],
-                                       max_step, extra_train=extra)
+                                       max_step, extra_train=extra, use_depth=use_depth)
             os.remove(open_train + ".test-unused.npz")
             summary["open_loop_training_samples"] = {"train": counts["train"], "extra_modes": extra_modes}
             timing["export_open_plus"] = round(time.monotonic() - t, 1)
@@ -214,9 +220,10 @@ def main(argv=None) -> Dict:
             if "train" in stages and (args.force or not os.path.isfile(ckpt) or key not in training):
                 t = time.monotonic()
                 recorded = ds.read(os.path.join(data_dir, dm))
-                extra_all = {k: np.concatenate([e[k] for e in extra]) for k in ds.FIELDS}
+                extra_all = ds.concat(extra)
                 counts = ds.export_offline(recorded, "step", size, agg, agg + ".test-unused.npz",
-                                           study["test_fraction"], study["seed"], max_step, extra_train=extra_all)
+                                           study["test_fraction"], study["seed"], max_step, extra_train=extra_all,
+                                           use_depth=use_depth)
                 os.remove(agg + ".test-unused.npz")
                 del recorded, extra_all
                 summary["dagger"][f"round{r + 1}"]["aggregated_train_samples"] = counts["train"]
@@ -228,6 +235,12 @@ def main(argv=None) -> Dict:
                 dagger_keys.append((f"{dm}_before_dagger{r + 1}", final[dm]))
                 final[dm] = ckpt
         summary["dagger"]["final_checkpoint"] = os.path.relpath(final[dm])
+    # One name for the net the closed loop ends with, whatever the number of rounds (launch files use it).
+    for m in study["modes"]:
+        if os.path.isfile(final[m]):
+            stable = os.path.join(data_dir, m, "closed_final.pt")
+            shutil.copyfile(final[m], stable + ".tmp")
+            os.replace(stable + ".tmp", stable)
 
     curves = training_curves(training)
     if curves:
