@@ -17,6 +17,7 @@ add_service_files(FILES
   Checkpoint.srv
   GetStatus.srv
   SetModelState.srv
+  SetModelConfiguration.srv
   GetModelState.srv
   SpawnModel.srv
   DeleteModel.srv
@@ -31,6 +32,7 @@ catkin_install_python(PROGRAMS
   scripts/tf_node
   scripts/demo_world
   scripts/bullet_sim
+  scripts/reach_eval_ros
   scripts/vdp_explorer
   test/rostest/vdp_small_check
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

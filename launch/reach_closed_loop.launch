@@ -7,8 +7,11 @@
   <arg name="loop" default="closed" doc="closed: next waypoint every image; open: goal joints (use goal.pt)"/>
   <arg name="gui" default="false"/>
   <arg name="fast" default="false"/>
+  <arg name="camera_rate" default="4.0"
+       doc="images per second: one per step of the net (transfer.params.step_seconds, 0.25 s), as it was trained"/>
   <include file="$(find tf_node)/launch/ur10_world.launch">
     <arg name="gui" value="$(arg gui)"/>
+    <arg name="camera_rate" value="$(arg camera_rate)"/>
     <arg name="fast" value="$(arg fast)"/>
   </include>
   <node pkg="tf_node" type="tf_node" name="tf_node" output="screen">

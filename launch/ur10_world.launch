@@ -10,6 +10,7 @@
   <arg name="lockstep_timeout" default="0.0" doc="lockstep: seconds to wait for a command; 0 = forever"/>
   <arg name="frame_prefix" default="" doc="prefix of the tf frame ids (e.g. robot0/ for a second world)"/>
   <arg name="use_sim_time" default="true" doc="set /use_sim_time so that other nodes follow /clock"/>
+  <arg name="camera_rate" default="10.0" doc="camera images per second in real-time mode"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <group ns="$(arg namespace)">
@@ -22,6 +23,7 @@
       <param name="publish_clock" value="$(arg publish_clock)"/>
       <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
       <param name="frame_prefix" value="$(arg frame_prefix)" type="str"/>
+      <param name="ur10/camera/rate" value="$(arg camera_rate)"/>
     </node>
   </group>
 </launch>

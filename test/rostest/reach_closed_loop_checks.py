@@ -3,7 +3,8 @@
 points of the workspace cuboid (set_model_state) one after the other, the arm starting wherever the previous
 reach left it; tf_node's TFs turn camera images + joint states into one-point JointTrajectories, and the
 end effector (world -> ee_link over tf2) must come within 5 cm of the sphere within 12 s for at least two of
-the three (the ROS-free evaluation of the same net: ~90 % of held-out spheres, docs/reach.md)."""
+the three (the ROS-free evaluation of the same net: ~90 % of held-out spheres, docs/reach.md). A second test
+runs the first three episodes of the ROS evaluation (tf_node.studies.reach.ros_eval)."""
 import sys
 import time
 import unittest
@@ -67,6 +68,17 @@ class ReachClosedLoopChecks(unittest.TestCase):
             print(f"reach_closed_loop: sphere {xyz}: closest {100 * closest:.1f} cm, {seconds:.1f} s wall")
         hits = sum(closest < TOLERANCE_M for closest, _ in results)
         self.assertGreaterEqual(hits, 2, f"reached {hits}/3 spheres: {[(round(100 * c, 1)) for c, _ in results]} cm")
+
+    def test_the_ros_evaluation_runs_episodes(self):
+        # The evaluator of `roslaunch tf_node reach_eval_ros.launch` (its first 3 held-out episodes): it teleports
+        # arm and sphere, tf_node drives the arm, tf2 gives the end effector.
+        from tf_node.studies.reach.ros_eval import run
+
+        summary = run(3, 100, TIMEOUT_S, TOLERANCE_M, "")
+        print(f"reach_closed_loop: ROS evaluation, 3 episodes: {summary['success_rate']:.0%}, closest "
+              f"{[round(r['closest_cm'], 1) for r in summary['episode_results']]} cm")
+        self.assertEqual(len(summary["episode_results"]), 3)
+        self.assertGreaterEqual(summary["success_rate"], 2 / 3, summary["episode_results"])
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import Empty
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from tf_node.srv import GetModelState, SetModelState
+from tf_node.srv import GetModelState, SetModelConfiguration, SetModelState
 
 PKG = "tf_node"
 JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
@@ -34,11 +34,12 @@ class Ur10Checks(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("sim_ur10_checks")
-        for name in ("reset_world", "get_model_state", "set_model_state"):
+        for name in ("reset_world", "get_model_state", "set_model_state", "set_model_configuration"):
             rospy.wait_for_service(name, timeout=20.0)
         cls.reset = rospy.ServiceProxy("reset_world", Empty)
         cls.get_state = rospy.ServiceProxy("get_model_state", GetModelState)
         cls.set_state = rospy.ServiceProxy("set_model_state", SetModelState)
+        cls.set_joints = rospy.ServiceProxy("set_model_configuration", SetModelConfiguration)
         cls.cmd = rospy.Publisher("arm_controller/command", JointTrajectory, queue_size=10)
         cls.joints = None
         rospy.Subscriber("joint_states", JointState, cls._on_joints, queue_size=1)
@@ -132,6 +133,24 @@ class Ur10Checks(unittest.TestCase):
                               ("world", "camera_optical_frame")):
             tf = self.tf_buffer.lookup_transform(parent, child, rospy.Time(0), rospy.Duration(3.0))
             self.assertIsNotNone(tf)
+
+
+    def test_6_set_model_configuration_teleports_the_arm(self):
+        self.reset()
+        goal = HOME + np.array([0.3, -0.2, 0.25, 0.0, 0.1, -0.4])
+        self.cmd.publish(trajectory(JOINTS, [(HOME - 0.3, 2.0)]))  # a running trajectory, cancelled below
+        rospy.sleep(0.2)
+        reply = self.set_joints("ur10", JOINTS, list(goal))
+        self.assertTrue(reply.success, reply.status_message)
+        rospy.sleep(0.5)
+        self.assertLess(np.abs(self.positions() - goal).max(), 0.01, "the arm holds the teleported pose")
+        for model, names, values, culprit in (("ur10", ["gripper_joint"], [0.0], "gripper_joint"),
+                                              ("sphere", JOINTS, list(goal), "sphere"),
+                                              ("ur10", JOINTS[:2], [0.0], "2 joint names but 1 positions")):
+            bad = self.set_joints(model, names, values)
+            self.assertFalse(bad.success)
+            self.assertIn(culprit, bad.status_message)
+        self.reset()
 
 
 if __name__ == "__main__":

@@ -21,7 +21,8 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import Empty, EmptyResponse
 from trajectory_msgs.msg import JointTrajectory
 
-from tf_node.srv import (DeleteModel, DeleteModelResponse, GetModelState, GetModelStateResponse, SetModelState,
+from tf_node.srv import (DeleteModel, DeleteModelResponse, GetModelState, GetModelStateResponse,
+                         SetModelConfiguration, SetModelConfigurationResponse, SetModelState,
                          SetModelStateResponse, SpawnModel, SpawnModelResponse, StepWorld, StepWorldResponse)
 
 from . import make_world
@@ -97,6 +98,7 @@ class BulletSimNode:
         rospy.Service("unpause_physics", Empty, self._srv_unpause)
         rospy.Service("get_model_state", GetModelState, self._srv_get_model_state)
         rospy.Service("set_model_state", SetModelState, self._srv_set_model_state)
+        rospy.Service("set_model_configuration", SetModelConfiguration, self._srv_set_model_configuration)
         rospy.Service("spawn_model", SpawnModel, self._srv_spawn_model)
         rospy.Service("delete_model", DeleteModel, self._srv_delete_model)
         rospy.Service("step_world", StepWorld, self._srv_step_world)
@@ -265,6 +267,34 @@ class BulletSimNode:
         res.success = True
         res.status_message = "GetModelState: got properties"
         return res
+
+    def _srv_set_model_configuration(self, req):
+        def refuse(message):
+            rospy.logwarn("set_model_configuration: %s", message)
+            return SetModelConfigurationResponse(False, message)
+
+        if not isinstance(self.world, Ur10World):
+            return refuse("only the UR10 world has configurable joints")
+        if req.model_name != self.config.robot_model:
+            return refuse(f"model {req.model_name!r}: only the robot {self.config.robot_model!r} has joints")
+        if len(req.joint_names) != len(req.joint_positions):
+            return refuse(f"{len(req.joint_names)} joint names but {len(req.joint_positions)} positions")
+        with self.lock:
+            names = self.world.joint_names()
+            q = list(self.world.joint_positions())
+            for name, value in zip(req.joint_names, req.joint_positions):
+                if name not in names:
+                    return refuse(f"unknown joint {name!r} (joints: {', '.join(names)})")
+                q[names.index(name)] = value
+            try:
+                self.world.set_joint_positions(q)
+            except WorldError as exc:
+                return refuse(str(exc))
+            # A trajectory queued before the teleport was planned from the old pose: drop it.
+            kept = [c for c in self._pending if c[0] != "trajectory"]
+            self._pending.clear()
+            self._pending.extend(kept)
+        return SetModelConfigurationResponse(True, "")
 
     def _srv_set_model_state(self, req):
         if req.reference_frame not in ("", WORLD_FRAME):

@@ -31,7 +31,7 @@ DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_
             "open_loop": {"mode": "same-start", "epochs": 15, "residual": False, "sim_spheres": 50,
                           "finetune": {"epochs": 3, "learning_rate": 1e-4},
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
-            "closed_loop": {"epochs": 15, "residual": True, "episodes": 100, "moving_episodes": 100,
+            "closed_loop": {"epochs": 15, "residual": True, "episodes": 100, "moving_episodes": 100, "ros_episodes": 0,
                             "timeout_s": 15.0, "step_seconds": 0.25, "max_step": 0.2,
                             "finetune": {"epochs": 2, "learning_rate": 1e-4},
                             "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 5.0,
@@ -67,6 +67,32 @@ def training_curves(training: Dict) -> Dict:
         ends[key] = offset + float(h[-1, 0])
         curves[key.replace("_", " ")] = (h[:, 0] + offset, h[:, 4])
     return curves
+
+
+def closed_loop_over_ros(checkpoint: str, episodes: int, seed: int, timeout_s: float, out: str, log: str) -> Dict:
+    """The closed loop over ROS (:mod:`.ros_eval`): ``roslaunch tf_node reach_eval_ros.launch`` on a private
+    master (a free port, so it cannot meet a user's roscore); returns its results without the episode list."""
+    import socket
+    import subprocess
+
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        port = sock.getsockname()[1]
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
+    if os.path.exists(out):
+        os.remove(out)
+    command = ["roslaunch", "-p", str(port), "tf_node", "reach_eval_ros.launch",
+               f"checkpoint:={os.path.abspath(checkpoint)}", f"episodes:={episodes}", f"seed:={seed}",
+               f"timeout_s:={timeout_s}", f"out:={os.path.abspath(out)}"]
+    with open(log, "w") as stream:
+        subprocess.run(command, env=env, stdout=stream, stderr=subprocess.STDOUT,
+                       timeout=episodes * (timeout_s + 5) + 120)
+    if not os.path.isfile(out):
+        raise RuntimeError(f"the evaluation over ROS wrote no results; see {log}")
+    with open(out) as stream:
+        result = json.load(stream)
+    result.pop("episode_results", None)
+    return result
 
 
 def main(argv=None) -> Dict:
@@ -279,6 +305,14 @@ def main(argv=None) -> Dict:
             timing[f"evaluate_closed_{name}"] = round(time.monotonic() - t, 1)
             save()
         closed_loop_plots(out_dir, summary, all_traces)
+    if "closed" in stages and int(cl.get("ros_episodes", 0)) > 0 and dm in final:
+        t = time.monotonic()
+        summary["closed_loop_ros"] = closed_loop_over_ros(final[dm], int(cl["ros_episodes"]), study["seed"] + 100,
+                                                          float(cl["timeout_s"]),
+                                                          os.path.join(out_dir, "closed_loop_ros.json"),
+                                                          os.path.join(data_dir, "closed_loop_ros.log"))
+        summary["closed_loop_ros"]["checkpoint"] = os.path.relpath(final[dm])
+        timing["evaluate_closed_over_ros"] = round(time.monotonic() - t, 1)
     save()
     print(json.dumps({k: summary.get(k) for k in ("dataset", "open_loop", "closed_loop", "moving_sphere",
                                                   "dagger", "stage_seconds")}, indent=2))
