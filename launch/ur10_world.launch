@@ -11,6 +11,7 @@
   <arg name="frame_prefix" default="" doc="prefix of the tf frame ids (e.g. robot0/ for a second world)"/>
   <arg name="use_sim_time" default="true" doc="set /use_sim_time so that other nodes follow /clock"/>
   <arg name="camera_rate" default="10.0" doc="camera images per second in real-time mode"/>
+  <arg name="paused" default="false" doc="start paused: nothing advances until unpause_physics or step_world"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <group ns="$(arg namespace)">
@@ -24,6 +25,7 @@
       <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
       <param name="frame_prefix" value="$(arg frame_prefix)" type="str"/>
       <param name="ur10/camera/rate" value="$(arg camera_rate)"/>
+      <param name="paused" value="$(arg paused)"/>
     </node>
   </group>
 </launch>
