@@ -16,41 +16,12 @@ import torch
 from sensor_msgs.msg import Image, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from tf_node.studies.reach.dataset import preprocess_depth, preprocess_image
+from tf_node.studies.reach.dataset import (depth_from_msg, joints_from_msg, preprocess_depth, preprocess_image,
+                                           rgb_from_msg)
 from tf_node.transfer import action, latest, world_state
 
 JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
                "wrist_3_joint")
-
-
-def image_array(msg):
-    """sensor_msgs/Image (rgb8 or bgr8) -> (H, W, 3) uint8 RGB."""
-    data = np.frombuffer(msg.data, dtype=np.uint8)
-    rgb = data.reshape(msg.height, msg.step)[:, :msg.width * 3].reshape(msg.height, msg.width, 3)
-    if msg.encoding == "bgr8":
-        rgb = rgb[:, :, ::-1]
-    elif msg.encoding != "rgb8":
-        raise ValueError(f"camera image encoding {msg.encoding!r}: expected rgb8 or bgr8")
-    return rgb
-
-
-def depth_array(msg):
-    """sensor_msgs/Image (32FC1 metres or 16UC1 millimetres, the two ROS depth conventions) -> (H, W) float m."""
-    if msg.encoding == "32FC1":
-        dtype, scale = np.dtype(np.float32), 1.0
-    elif msg.encoding == "16UC1":
-        dtype, scale = np.dtype(np.uint16), 0.001
-    else:
-        raise ValueError(f"depth image encoding {msg.encoding!r}: expected 32FC1 or 16UC1")
-    dtype = dtype.newbyteorder(">" if msg.is_bigendian else "<")
-    rows = np.frombuffer(msg.data, dtype=np.uint8).reshape(msg.height, msg.step)[:, :msg.width * dtype.itemsize]
-    return np.ascontiguousarray(rows).view(dtype).reshape(msg.height, msg.width).astype(np.float32) * scale
-
-
-def joint_vector(msg):
-    """sensor_msgs/JointState -> (6,) positions in JOINT_NAMES order."""
-    index = {name: i for i, name in enumerate(msg.name)}
-    return np.array([msg.position[index[name]] for name in JOINT_NAMES], dtype=np.float32)
 
 
 @world_state("camera/image_raw", Image)
@@ -63,10 +34,10 @@ def image_to_input(msg, joints, depth, params):
     if joints is None or (use_depth and depth is None):
         return None
     size = int(params.get("image_size", 64))
-    image = preprocess_image(image_array(msg), size)
+    image = preprocess_image(rgb_from_msg(msg), size)
     if use_depth:
-        image = np.concatenate([image, preprocess_depth(depth_array(depth), size)])
-    return torch.from_numpy(image), torch.from_numpy(joint_vector(joints))
+        image = np.concatenate([image, preprocess_depth(depth_from_msg(depth), size)])
+    return torch.from_numpy(image), torch.from_numpy(joints_from_msg(joints, JOINT_NAMES))
 
 
 @action("arm_controller/command", JointTrajectory)

@@ -70,6 +70,36 @@ def depth_to_mm(depth_m: np.ndarray) -> np.ndarray:
     return np.clip(np.round(np.asarray(depth_m, dtype=np.float64) * 1000.0), 0, 65535).astype(np.uint16)
 
 
+def rgb_from_msg(msg) -> np.ndarray:
+    """sensor_msgs/Image (rgb8 or bgr8) -> (H, W, 3) uint8 RGB."""
+    data = np.frombuffer(msg.data, dtype=np.uint8)
+    rgb = data.reshape(msg.height, msg.step)[:, :msg.width * 3].reshape(msg.height, msg.width, 3)
+    if msg.encoding == "bgr8":
+        rgb = rgb[:, :, ::-1]
+    elif msg.encoding != "rgb8":
+        raise ValueError(f"camera image encoding {msg.encoding!r}: expected rgb8 or bgr8")
+    return rgb
+
+
+def depth_from_msg(msg) -> np.ndarray:
+    """sensor_msgs/Image (32FC1 metres or 16UC1 millimetres, the two ROS depth conventions) -> (H, W) float m."""
+    if msg.encoding == "32FC1":
+        dtype, scale = np.dtype(np.float32), 1.0
+    elif msg.encoding == "16UC1":
+        dtype, scale = np.dtype(np.uint16), 0.001
+    else:
+        raise ValueError(f"depth image encoding {msg.encoding!r}: expected 32FC1 or 16UC1")
+    dtype = dtype.newbyteorder(">" if msg.is_bigendian else "<")
+    rows = np.frombuffer(msg.data, dtype=np.uint8).reshape(msg.height, msg.step)[:, :msg.width * dtype.itemsize]
+    return np.ascontiguousarray(rows).view(dtype).reshape(msg.height, msg.width).astype(np.float32) * scale
+
+
+def joints_from_msg(msg, names: Sequence[str]) -> np.ndarray:
+    """sensor_msgs/JointState -> float32 positions in the order of ``names``."""
+    index = {name: i for i, name in enumerate(msg.name)}
+    return np.array([msg.position[index[name]] for name in names], dtype=np.float32)
+
+
 def net_input(rgb: np.ndarray, depth_mm: Optional[np.ndarray], size: int, use_depth: bool) -> np.ndarray:
     """The image input of the net: (3, S, S) colour, or (4, S, S) colour + depth (``use_depth``)."""
     x = preprocess_image(rgb, size)
@@ -355,16 +385,22 @@ def save_samples(out_dir: str, rows: Dict[str, List]) -> Dict[str, np.ndarray]:
     return out
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description="Record the UR10 reaching data set (resumable).")
+def parse_recorder_args(argv: Optional[Sequence[str]], description: str) -> Tuple[str, RecorderConfig]:
+    """The recorders' command line (this module's and :mod:`.ros_recorder`'s): output folder and config."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--out", required=True)
     parser.add_argument("--mode", choices=MODES, default="same-start")
     parser.add_argument("--trajectories", type=int, default=2300)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--per-shard", type=int, default=100)
     args = parser.parse_args(argv)
-    summary = record(args.out, RecorderConfig(mode=args.mode, trajectories=args.trajectories, seed=args.seed,
-                                              trajectories_per_shard=args.per_shard))
+    return args.out, RecorderConfig(mode=args.mode, trajectories=args.trajectories, seed=args.seed,
+                                    trajectories_per_shard=args.per_shard)
+
+
+def main(argv=None) -> None:
+    out, config = parse_recorder_args(argv, "Record the UR10 reaching data set (resumable).")
+    summary = record(out, config)
     print(json.dumps(summary, indent=2))
 
 

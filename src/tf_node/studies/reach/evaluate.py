@@ -70,12 +70,12 @@ def act(world, model, tfs, params, keep: Optional[Dict] = None) -> Optional[np.n
     """One actor step through the TFs: observe, infer, send the trajectory to the world; returns the output.
     ``keep`` (a dict) receives the observation: ``rgb`` (H, W, 3) uint8, ``depth`` (H, W) uint16 mm and
     ``joints`` (6,)."""
-    from .dataset import depth_to_mm
+    from .dataset import depth_from_msg, depth_to_mm, rgb_from_msg
 
     image, depth, joints = _messages(world)
     if keep is not None:
-        keep["rgb"] = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3).copy()
-        keep["depth"] = depth_to_mm(np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width))
+        keep["rgb"] = rgb_from_msg(image).copy()
+        keep["depth"] = depth_to_mm(depth_from_msg(depth))
         keep["joints"] = np.asarray(joints.position, dtype=np.float32)
     inputs = _input(tfs, params, image, depth, joints)
     if inputs is None:

@@ -13,7 +13,6 @@ stepped. ``make reach`` records directly for speed (about 75 trajectories/s agai
 """
 from __future__ import annotations
 
-import argparse
 import json
 import threading
 from typing import Optional, Sequence, Tuple
@@ -26,22 +25,7 @@ from sensor_msgs.msg import Image, JointState
 from tf_node.sim.ur10 import JOINT_NAMES
 from tf_node.srv import SetModelConfiguration, SetModelState, StepWorld
 
-from .dataset import MODES, RecorderConfig, make_world, record
-
-
-def _rgb(msg: Image) -> np.ndarray:
-    if msg.encoding != "rgb8":
-        raise ValueError(f"camera/image_raw: encoding {msg.encoding!r}, expected rgb8")
-    rows = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.step)[:, :msg.width * 3]
-    return rows.reshape(msg.height, msg.width, 3).copy()
-
-
-def _depth(msg: Image) -> np.ndarray:
-    if msg.encoding != "32FC1":
-        raise ValueError(f"camera/depth/image_raw: encoding {msg.encoding!r}, expected 32FC1")
-    dtype = np.dtype(np.float32).newbyteorder(">" if msg.is_bigendian else "<")
-    rows = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.step)[:, :msg.width * 4]
-    return np.ascontiguousarray(rows).view(dtype).reshape(msg.height, msg.width).astype(np.float32)
+from .dataset import depth_from_msg, joints_from_msg, make_world, parse_recorder_args, record, rgb_from_msg
 
 
 class RosUr10:
@@ -104,25 +88,17 @@ class RosUr10:
 
     def camera_rgbd(self) -> Tuple[np.ndarray, np.ndarray]:
         rgb, depth, _ = self._observation()
-        return _rgb(rgb), _depth(depth)
+        return rgb_from_msg(rgb), depth_from_msg(depth)
 
     def joint_positions(self) -> np.ndarray:
-        joints = self._observation()[2]
-        index = {name: i for i, name in enumerate(joints.name)}
-        return np.array([joints.position[index[name]] for name in JOINT_NAMES])
+        return joints_from_msg(self._observation()[2], JOINT_NAMES)
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description="Record the UR10 reaching data set over ROS (resumable).")
-    parser.add_argument("--out", required=True)
-    parser.add_argument("--mode", choices=MODES, default="same-start")
-    parser.add_argument("--trajectories", type=int, default=2300)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--per-shard", type=int, default=100)
-    args = parser.parse_args(rospy.myargv(argv)[1:] if argv is None else argv)
+    out, config = parse_recorder_args(rospy.myargv()[1:] if argv is None else argv,
+                                      "Record the UR10 reaching data set over ROS (resumable).")
     rospy.init_node("reach_recorder", anonymous=True)
-    summary = record(args.out, RecorderConfig(mode=args.mode, trajectories=args.trajectories, seed=args.seed,
-                                              trajectories_per_shard=args.per_shard), world=RosUr10())
+    summary = record(out, config, world=RosUr10())
     print(json.dumps(summary, indent=2))
 
 

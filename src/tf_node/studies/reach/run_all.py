@@ -69,26 +69,22 @@ def training_curves(training: Dict) -> Dict:
     return curves
 
 
-def closed_loop_over_ros(checkpoint: str, episodes: int, seed: int, timeout_s: float, out: str, log: str) -> Dict:
-    """The closed loop over ROS (:mod:`.ros_eval`): ``roslaunch tf_node reach_eval_ros.launch`` on a private
-    master (a free port, so it cannot meet a user's roscore); returns its results without the episode list."""
-    import socket
-    import subprocess
+def closed_loop_over_ros(checkpoint: str, episodes: int, seed: int, timeout_s: float, out: str,
+                         work_dir: str) -> Dict:
+    """The closed loop over ROS (:mod:`.ros_eval`): ``reach_eval_ros.launch`` on the studies' private master
+    (:class:`tf_node.studies.vdp.launcher.RosSession`, so it cannot meet a user's roscore), until its evaluator
+    ends the launch; returns the results without the episode list."""
+    from tf_node.studies.vdp.launcher import RosSession, wait_until
 
-    with socket.socket() as sock:
-        sock.bind(("localhost", 0))
-        port = sock.getsockname()[1]
-    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
     if os.path.exists(out):
         os.remove(out)
-    command = ["roslaunch", "-p", str(port), "tf_node", "reach_eval_ros.launch",
-               f"checkpoint:={os.path.abspath(checkpoint)}", f"episodes:={episodes}", f"seed:={seed}",
-               f"timeout_s:={timeout_s}", f"out:={os.path.abspath(out)}"]
-    with open(log, "w") as stream:
-        subprocess.run(command, env=env, stdout=stream, stderr=subprocess.STDOUT,
-                       timeout=episodes * (timeout_s + 5) + 120)
+    args = {"checkpoint": os.path.abspath(checkpoint), "episodes": episodes, "seed": seed, "timeout_s": timeout_s,
+            "out": os.path.abspath(out)}
+    with RosSession(work_dir) as session:
+        with session.launch("reach_eval_ros.launch", args, "closed_loop_ros.log") as running:
+            wait_until(lambda: not running.alive(), episodes * (timeout_s + 5) + 120, "the evaluation over ROS")
     if not os.path.isfile(out):
-        raise RuntimeError(f"the evaluation over ROS wrote no results; see {log}")
+        raise RuntimeError(f"the evaluation over ROS wrote no results; see {running.log_path}")
     with open(out) as stream:
         result = json.load(stream)
     result.pop("episode_results", None)
@@ -310,7 +306,7 @@ def main(argv=None) -> Dict:
         summary["closed_loop_ros"] = closed_loop_over_ros(final[dm], int(cl["ros_episodes"]), study["seed"] + 100,
                                                           float(cl["timeout_s"]),
                                                           os.path.join(out_dir, "closed_loop_ros.json"),
-                                                          os.path.join(data_dir, "closed_loop_ros.log"))
+                                                          os.path.join(data_dir, "ros"))
         summary["closed_loop_ros"]["checkpoint"] = os.path.relpath(final[dm])
         timing["evaluate_closed_over_ros"] = round(time.monotonic() - t, 1)
     save()
