@@ -22,11 +22,48 @@ def test_cnn_residual_adds_joints():
     assert torch.allclose(model(torch.zeros(2, 3, 32, 32), joints), joints)
 
 
+def test_cnn_goal_step_is_the_planners_bounded_step_toward_its_goal_estimate():
+    from tf_node.studies.reach.planner import bounded_step
+
+    torch.manual_seed(0)
+    model = ReachCNN([[3, 32, 32], [6]], [6], goal_step=0.2).eval()
+    with torch.no_grad():
+        model.head[-1].bias.copy_(torch.tensor([1.0, -0.5, 0.3, 0.0, 0.05, -0.02]))
+        model.head[-1].weight.mul_(0.01)
+    images, joints = torch.randn(3, 3, 32, 32), torch.tensor([[0.0] * 6, [1.0, -0.5, 0.3, 0.0, 0.05, 0.0],
+                                                              [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]])
+    with torch.no_grad():
+        goal, out = model.supervised(images, joints), model(images, joints)
+    np.testing.assert_allclose(out.numpy(), bounded_step(joints.numpy(), goal.numpy(), 0.2), rtol=1e-5, atol=1e-6)
+    # far from the estimate the fastest joint moves exactly 0.2 rad; within 0.2 rad the output is the estimate
+    assert torch.isclose((out[0] - joints[0]).abs().max(), torch.tensor(0.2))
+    assert torch.allclose(out[1], goal[1])
+    # the step travels with the checkpoint, and a net of the other kind refuses it
+    assert "goal_step" in model.state_dict()
+    with pytest.raises(RuntimeError):
+        ReachCNN([[3, 32, 32], [6]], [6]).load_state_dict(model.state_dict())
+
+
+def test_learner_and_offline_stage_supervise_the_goal_estimate():
+    from tf_node.core.learner import supervised_output
+
+    model = ReachCNN([[3, 32, 32], [6]], [6], goal_step=0.1)
+    images, joints = torch.randn(2, 3, 32, 32), torch.zeros(2, 6)
+    assert torch.equal(supervised_output(model, [images, joints]), model.supervised(images, joints))
+    plain = torch.nn.Linear(3, 2)
+    x = torch.randn(4, 3)
+    assert torch.equal(supervised_output(plain, [x]), plain(x))
+
+
 def test_cnn_rejects_bad_shapes():
     with pytest.raises(ValueError):
         ReachCNN([[3, 32, 32]], [6])
     with pytest.raises(ValueError):
         ReachCNN([[3, 32, 32], [6]], [3], residual=True)
+    with pytest.raises(ValueError, match="choose one"):
+        ReachCNN([[3, 32, 32], [6]], [6], residual=True, goal_step=0.2)
+    with pytest.raises(ValueError, match="goal_step"):
+        ReachCNN([[3, 32, 32], [6]], [6], goal_step=-1.0)
 
 
 def test_quintic_boundary_conditions():

@@ -35,6 +35,15 @@ MAX_CONSECUTIVE_FAILURES = 100
 STOP, LEARNING = range(2)
 
 
+def supervised_output(model: nn.Module, inputs: Sequence[torch.Tensor]) -> torch.Tensor:
+    """What the supervising signal is compared with: ``model.supervised(*inputs)`` where the model defines it,
+    else its output. A model may act with one output and learn another: the reaching net's closed-loop
+    variant acts with the next waypoint, a fixed bounded step toward the goal it estimates, and learns the
+    goal (:class:`tf_node.models.reach_cnn.ReachCNN`)."""
+    supervised = getattr(model, "supervised", None)
+    return supervised(*inputs) if supervised is not None else model(*inputs)
+
+
 def make_loss(name: str) -> nn.Module:
     if name not in LOSSES:
         raise ValueError(f"learners.loss: unknown {name!r}; choose from {sorted(LOSSES)}")
@@ -107,7 +116,7 @@ class Evaluator:
         was_training = model.training
         model.eval()
         with torch.no_grad():
-            output = model(*[x.index_select(0, index).to(device) for x in self.inputs])
+            output = supervised_output(model, [x.index_select(0, index).to(device) for x in self.inputs])
             value = float(self.loss(output, self.target.index_select(0, index).to(device)))
         model.train(was_training)
         return value
@@ -156,7 +165,7 @@ class Learner:
         with self.update_lock:
             self.model.train()
             self.optimizer.zero_grad(set_to_none=True)
-            loss = self.loss(self.model(*inputs), target)
+            loss = self.loss(supervised_output(self.model, inputs), target)
             value = float(loss.detach())
             if not math.isfinite(value):
                 # A diverging batch must not write NaN into the shared weights every actor runs: skip it.

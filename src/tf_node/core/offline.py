@@ -18,7 +18,7 @@ import torch
 from torch import nn
 
 from tf_node.config import LearnerConfig, OfflineConfig
-from tf_node.core.learner import Evaluator, make_loss, make_optimizer
+from tf_node.core.learner import Evaluator, make_loss, make_optimizer, supervised_output
 
 
 @dataclasses.dataclass
@@ -121,7 +121,8 @@ class OfflineTrainer:
                         return
                     with self._update_lock:
                         optimizer.zero_grad(set_to_none=True)
-                        loss = loss_fn(self.model(*[x.index_select(0, chunk) for x in self.train_inputs]),
+                        loss = loss_fn(supervised_output(self.model,
+                                                         [x.index_select(0, chunk) for x in self.train_inputs]),
                                        self.train_target.index_select(0, chunk))
                         loss.backward()
                         optimizer.step()
