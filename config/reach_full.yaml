@@ -10,6 +10,8 @@ trajectories: 2300
 per_shard: 100
 modes: [same-start, uniform]
 seed: 0
+recorder: ros                # over ROS against the paused bullet node (ros_recorder.py, ~4 min for both modes);
+                             # `direct` drives the same simulation ROS-free, ~3 times faster, same samples
 image_size: 64               # the camera's full resolution (the sphere is ~3 px wide; 48 px blurs it to ~2)
 inputs: rgbd                 # colour + depth of the one camera; rgb is the thesis's colour-only input, which left
                              # 4.8 cm open-loop error, mostly along the line of sight (docs/reach.md)
@@ -26,7 +28,9 @@ open_loop:
 closed_loop:
   epochs: 10
   finetune: {epochs: 2, learning_rate: 1.0e-4}   # same-start net (the uniform net gets DAgger instead)
-  residual: true            # the net predicts the step from the current joints
+  output: goal_step         # the net estimates the goal joints (trained on them) and a fixed output layer steps
+                            # <= max_step toward it: the next waypoint. `step`: the net predicts the bounded step
+                            # itself (residual): 91 % ROS-free, 84-89 % over ROS (docs/reach.md)
   max_step: 0.2             # rad per control period on the fastest joint (label: planner.bounded_step)
   episodes: 100
   moving_episodes: 100

@@ -4,8 +4,9 @@ seed: 0
 model:
   kind: reach_cnn
   input_shapes: [[4, 64, 64], [6]]   # preprocessed colour + depth image (params.image_size), joint states
-  output_shape: [6]                  # goal joints (open loop) or next waypoint = joints + bounded step (closed loop)
-  kwargs: {channels: [16, 32, 32], kernel: 5, stride: 2, hidden: [128, 64], residual: false}
+  output_shape: [6]                  # goal joints (open loop) or next waypoint (closed loop): a fixed output
+                                     # layer steps <= goal_step rad toward the net's goal estimate (reach_cnn.py)
+  kwargs: {channels: [16, 32, 32], kernel: 5, stride: 2, hidden: [128, 64], residual: false, goal_step: 0.2}
   threads: 1
 learners:
   count: 1

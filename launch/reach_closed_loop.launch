@@ -5,6 +5,7 @@
        Move the sphere with the bullet node's set_model_state service (model "sphere"). -->
   <arg name="checkpoint" default="$(find tf_node)/data/reach/uniform/closed_final.pt"/>
   <arg name="loop" default="closed" doc="closed: next waypoint every image; open: goal joints (use goal.pt)"/>
+  <arg name="goal_step" default="0.2" doc="closed loop: rad per step on the fastest joint (config/reach_full.yaml closed_loop.max_step)"/>
   <arg name="gui" default="false"/>
   <arg name="fast" default="false"/>
   <arg name="camera_rate" default="4.0"
@@ -21,7 +22,9 @@
     <param name="learners/start_learning" value="false"/>
     <param name="load_checkpoint" value="$(arg checkpoint)"/>
     <param name="transfer/params/loop" value="$(arg loop)"/>
-    <!-- the closed-loop nets predict the step: output = joints + head (the node builds the model from this config; loading a checkpoint does not change kwargs) -->
-    <param name="model/kwargs/residual" value="$(eval arg('loop') == 'closed')"/>
+    <!-- the closed-loop net estimates the goal and its output layer steps at most goal_step rad toward it; the
+         open-loop net outputs the goal itself (the node builds the model from this config; a checkpoint of the
+         other kind is refused at load: the step is a buffer in the state dict) -->
+    <param name="model/kwargs/goal_step" value="$(eval arg('goal_step') if arg('loop') == 'closed' else 0.0)"/>
   </node>
 </launch>

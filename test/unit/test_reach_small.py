@@ -27,9 +27,10 @@ def test_reach_small_end_to_end(tmp_path):
     for key in ("test_joint_mse", "cartesian_error_cm_mean", "cartesian_error_cm_p95", "sim_reach_error_cm_mean"):
         assert summary["open_loop"][key] >= 0
     assert set(summary["closed_loop"]) == {"same-start", "uniform", "uniform_before_dagger1", "same-start_from_home"}
-    assert summary["closed_loop"]["uniform"]["checkpoint"].endswith("step_dagger1.pt")
+    assert summary["labels"]["closed_loop_output"] == "goal_step"
+    assert summary["closed_loop"]["uniform"]["checkpoint"].endswith("goalstep_dagger1.pt")
     assert (tmp_path / "data" / "uniform" / "closed_final.pt").read_bytes() == \
-        (tmp_path / "data" / "uniform" / "step_dagger1.pt").read_bytes()
+        (tmp_path / "data" / "uniform" / "goalstep_dagger1.pt").read_bytes()
     assert summary["dagger"]["round1"]["samples"] >= 1
     assert 0 <= summary["moving_sphere"]["success_rate"] <= 1
     for name in ("test_mse.png", "open_loop_heatmaps.png", "closed_loop.png"):

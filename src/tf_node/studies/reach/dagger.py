@@ -1,8 +1,8 @@
 """DAgger for the closed-loop reaching net: run the trained net in closed loop on fresh spheres (its own seed,
 disjoint from the evaluation's), keep every image + joint state it acted on, label each with the planner's
-answer there (the bounded step toward the IK goal of that sphere, :func:`.planner.bounded_step`), and save the
-samples as a data-set directory (same fields as the recorder's), to be aggregated with the recorded data for
-retraining. This fixes the covariate shift of behaviour cloning: the net is taught at the poses its own
+answer there (the IK goal of that sphere, and the bounded step toward it, :func:`.planner.bounded_step`: the
+targets of the ``goal_step`` and the ``step`` net), and save the samples as a data-set directory (same fields as
+the recorder's), to be aggregated with the recorded data for retraining. This fixes the covariate shift of behaviour cloning: the net is taught at the poses its own
 mistakes lead to, not only on the planner's straight paths.
 """
 from __future__ import annotations

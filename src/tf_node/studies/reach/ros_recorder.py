@@ -5,8 +5,9 @@ render, read the joints. :class:`RosUr10` answers those over ROS — ``set_model
 ``set_model_configuration``, ``step_world`` and the ``camera/image_raw``, ``camera/depth/image_raw`` and
 ``joint_states`` the node publishes after the step — and everything else (IK, forward kinematics, limits, the
 workspace: the planner's own model of the arm, as MoveIt! has one) from a local :class:`Ur10World` that is never
-stepped. ``make reach`` records directly for speed (about 75 trajectories/s against 6 over ROS);
-``test/rostest/reach_recorder_ros.test`` checks that both give the same samples.
+stepped. ``make reach`` records this way (``recorder: ros``, about 17-20 trajectories/s here); ``recorder: direct``
+drives the simulation itself, about 3 times faster, and ``test/rostest/reach_recorder_ros.test`` checks that both give
+the same samples.
 
     roslaunch tf_node ur10_world.launch paused:=true &
     python -m tf_node.studies.reach.ros_recorder --out data/reach/ros --mode uniform --trajectories 50
@@ -41,10 +42,17 @@ class RosUr10:
         self._step = rospy.ServiceProxy("step_world", StepWorld)
         self._cond = threading.Condition()
         self._latest = {"rgb": None, "depth": None, "joints": None}
-        rospy.Subscriber("camera/image_raw", Image, self._keep, "rgb", queue_size=5)
-        rospy.Subscriber("camera/depth/image_raw", Image, self._keep, "depth", queue_size=5)
-        rospy.Subscriber("joint_states", JointState, self._keep, "joints", queue_size=5)
+        self._subscribers = [rospy.Subscriber("camera/image_raw", Image, self._keep, "rgb", queue_size=5),
+                             rospy.Subscriber("camera/depth/image_raw", Image, self._keep, "depth", queue_size=5),
+                             rospy.Subscriber("joint_states", JointState, self._keep, "joints", queue_size=5)]
         self._sim_time: Optional[float] = None
+
+    def close(self) -> None:
+        """Unsubscribe and drop the service connections (a process may record several data sets)."""
+        for subscriber in self._subscribers:
+            subscriber.unregister()
+        for proxy in (self._set_state, self._set_joints, self._step):
+            proxy.close()
 
     def __getattr__(self, name):  # IK, FK, limits, workspace, config: the planning model's
         if name.startswith("_"):

@@ -10,9 +10,13 @@ evaluation. The wall time of each stage goes into summary.json (``stage_seconds`
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shutil
+import signal
+import sys
+import threading
 import time
 from typing import Dict
 
@@ -26,12 +30,13 @@ from .plots import closed_loop_plots, loss_plot
 from .train import train
 
 DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_dir": "../results/reach",
-            "trajectories": 2300, "per_shard": 100, "modes": ["same-start", "uniform"], "seed": 0,
+            "trajectories": 2300, "per_shard": 100, "modes": ["same-start", "uniform"], "seed": 0, "recorder": "ros",
             "image_size": 64, "inputs": "rgbd", "test_fraction": 0.3,
             "open_loop": {"mode": "same-start", "epochs": 15, "residual": False, "sim_spheres": 50,
                           "finetune": {"epochs": 3, "learning_rate": 1e-4},
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
-            "closed_loop": {"epochs": 15, "residual": True, "episodes": 100, "moving_episodes": 100, "ros_episodes": 0,
+            "closed_loop": {"epochs": 15, "output": "goal_step", "residual": False, "episodes": 100,
+                            "moving_episodes": 100, "ros_episodes": 0,
                             "timeout_s": 15.0, "step_seconds": 0.25, "max_step": 0.2,
                             "finetune": {"epochs": 2, "learning_rate": 1e-4},
                             "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 5.0,
@@ -69,20 +74,32 @@ def training_curves(training: Dict) -> Dict:
     return curves
 
 
-def closed_loop_over_ros(checkpoint: str, episodes: int, seed: int, timeout_s: float, out: str,
-                         work_dir: str) -> Dict:
-    """The closed loop over ROS (:mod:`.ros_eval`): ``reach_eval_ros.launch`` on the studies' private master
-    (:class:`tf_node.studies.vdp.launcher.RosSession`, so it cannot meet a user's roscore), until its evaluator
-    ends the launch; returns the results without the episode list."""
-    from tf_node.studies.vdp.launcher import RosSession, wait_until
+def record_over_ros(session, mode_dir: str, config: "ds.RecorderConfig") -> Dict:
+    """Record (or resume) one data-set mode over ROS (:mod:`.ros_recorder`) against the bullet node's UR10
+    world, started paused (``ur10_world.launch paused:=true``) on the study's private master."""
+    from .ros_recorder import RosUr10
+
+    if ds.recorded_trajectories(mode_dir, config.trajectories_per_shard) >= config.trajectories:
+        return ds.record(mode_dir, config)  # complete: only the summary (no world needed)
+    with session.launch("ur10_world.launch", {"paused": True}, f"record_{config.mode}.log"):
+        world = RosUr10()
+        try:
+            return ds.record(mode_dir, config, world=world)
+        finally:
+            world.close()
+
+
+def closed_loop_over_ros(session, checkpoint: str, episodes: int, seed: int, timeout_s: float, out: str) -> Dict:
+    """The closed loop over ROS (:mod:`.ros_eval`): ``reach_eval_ros.launch`` on the study's private master,
+    until its evaluator ends the launch; returns the results without the episode list."""
+    from tf_node.studies.vdp.launcher import wait_until
 
     if os.path.exists(out):
         os.remove(out)
     args = {"checkpoint": os.path.abspath(checkpoint), "episodes": episodes, "seed": seed, "timeout_s": timeout_s,
             "out": os.path.abspath(out)}
-    with RosSession(work_dir) as session:
-        with session.launch("reach_eval_ros.launch", args, "closed_loop_ros.log") as running:
-            wait_until(lambda: not running.alive(), episodes * (timeout_s + 5) + 120, "the evaluation over ROS")
+    with session.launch("reach_eval_ros.launch", args, "closed_loop_ros.log") as running:
+        wait_until(lambda: not running.alive(), episodes * (timeout_s + 5) + 120, "the evaluation over ROS")
     if not os.path.isfile(out):
         raise RuntimeError(f"the evaluation over ROS wrote no results; see {running.log_path}")
     with open(out) as stream:
@@ -97,6 +114,14 @@ def main(argv=None) -> Dict:
     parser.add_argument("--force", action="store_true", help="redo export, training and evaluation")
     parser.add_argument("--stages", default="record,train,dagger,open,closed")
     args = parser.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        # kill / a CI timeout: unwind like Ctrl-C, so the private roscore and the launched nodes are stopped
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    with contextlib.ExitStack() as stack:
+        return _study(args, stack)
+
+
+def _study(args, stack: contextlib.ExitStack) -> Dict:
     # one torch thread, as the node config's model.threads: on the 2 shared cores a multi-threaded torch made the
     # single-image inference of DAgger and the evaluation several times slower
     import torch
@@ -114,6 +139,19 @@ def main(argv=None) -> Dict:
     timing = summary.setdefault("stage_seconds", {})
     summary["config"] = os.path.relpath(os.path.abspath(args.config))
     study_started = time.monotonic()
+    if study["recorder"] not in ("ros", "direct"):
+        raise ValueError(f"{args.config}: recorder must be ros (over ROS against the bullet node) or direct "
+                         f"(the same simulation, ROS-free, about 3 times faster), got {study['recorder']!r}")
+    sessions = []
+
+    def ros_session():
+        """The study's one private master (a user's roscore is never touched), started when a stage needs it;
+        one per process, since this process's rospy node lives as long as it."""
+        if not sessions:
+            from tf_node.studies.vdp.launcher import RosSession
+
+            sessions.append(stack.enter_context(RosSession(os.path.join(data_dir, "ros"))))
+        return sessions[0]
 
     def save():
         timing["total_this_run"] = round(time.monotonic() - study_started, 1)
@@ -130,10 +168,27 @@ def main(argv=None) -> Dict:
     params = dict(params, image_size=study["image_size"], step_seconds=cl["step_seconds"], depth=use_depth)
     size = study["image_size"]
     max_step = float(cl["max_step"])
+    if cl["output"] not in ("goal_step", "step"):
+        raise ValueError(f"{args.config}: closed_loop.output must be goal_step (the net estimates the goal, a fixed "
+                         f"layer steps toward it) or step (the net predicts the step), got {cl['output']!r}")
+    goal_step = cl["output"] == "goal_step"
+    # closed-loop training target: the goal joints (goal_step: the net's goal estimate is supervised) or the step
+    cl_target = "goal" if goal_step else "step"
+    cl_residual = bool(cl["residual"]) and not goal_step
+    # the closed-loop nets' files are named by their output, so that a data dir made with the other output is
+    # not taken for this one's finished stages (checkpoints, DAgger rounds collected by the other net)
+    cl_name = "goalstep" if goal_step else "step"
     overrides = {"model": {"input_shapes": [[4 if use_depth else 3, size, size], [6]]}, "transfer": {"params": params}}
+    from tf_node.config import merge
+
+    open_overrides = merge(overrides, {"model": {"kwargs": {"goal_step": 0.0}}})
+    closed_overrides = merge(overrides, {"model": {"kwargs": {"goal_step": max_step if goal_step else 0.0}}})
+    step_text = f"<= {max_step} rad per {cl['step_seconds']} s (planner.bounded_step)"
     summary["labels"] = {"open_loop": "goal joints (IK of the sphere, seeded from home)",
-                         "closed_loop": f"bounded step toward the goal joints, <= {max_step} rad per "
-                                        f"{cl['step_seconds']} s (planner.bounded_step)",
+                         "closed_loop": (f"next waypoint = a fixed bounded step {step_text} toward the net's goal "
+                                         f"estimate; trained on the goal joints" if goal_step else
+                                         f"bounded step toward the goal joints, {step_text}"),
+                         "closed_loop_output": cl["output"],
                          "image_size": size, "inputs": study["inputs"]}
     ol = study["open_loop"]
     om = ol["mode"]
@@ -146,13 +201,16 @@ def main(argv=None) -> Dict:
         mode_dir = os.path.join(data_dir, mode)
         if "record" in stages:
             t = time.monotonic()
-            s = ds.record(mode_dir, ds.RecorderConfig(mode=mode, trajectories=study["trajectories"],
-                                                      seed=study["seed"] + (0 if mode == "same-start" else 1),
-                                                      trajectories_per_shard=study["per_shard"]))
+            config = ds.RecorderConfig(mode=mode, trajectories=study["trajectories"],
+                                       seed=study["seed"] + (0 if mode == "same-start" else 1),
+                                       trajectories_per_shard=study["per_shard"])
+            s = record_over_ros(ros_session(), mode_dir, config) if study["recorder"] == "ros" else \
+                ds.record(mode_dir, config)
+            s["recorder"] = study["recorder"]
             datasets[mode] = s
             timing[f"record_{mode}"] = round(time.monotonic() - t, 1)
             save()
-        targets = ("goal", "step") if mode == om else ("step",)
+        targets = sorted({cl_target} | ({"goal"} if mode == om else set()))
         data = None
         for target in targets:
             tr, te = files(mode, target)
@@ -188,7 +246,8 @@ def main(argv=None) -> Dict:
         if "train" in stages and (args.force or not os.path.isfile(ckpt) or key not in training):
             t = time.monotonic()
             tr, te = files(mode, target)
-            o = overrides if lr is None else dict(overrides, learners={"learning_rate": float(lr)})
+            o = open_overrides if loop == "open" else closed_overrides
+            o = o if lr is None else dict(o, learners={"learning_rate": float(lr)})
             report = train(study["node_config"], train_npz or tr, te, ckpt,
                            os.path.join(os.path.dirname(ckpt), f"{key}_offline.csv"), epochs, residual, loop,
                            o, init_checkpoint=init)
@@ -212,10 +271,10 @@ def main(argv=None) -> Dict:
                           open_train)
     final = {}
     for m in study["modes"]:
-        final[m] = os.path.join(data_dir, m, "step.pt")
-        run_train(f"closed_{m}", m, "step", final[m], cl["epochs"], cl["residual"], "closed")
+        final[m] = os.path.join(data_dir, m, f"{cl_name}.pt")
+        run_train(f"closed_{m}", m, cl_target, final[m], cl["epochs"], cl_residual, "closed")
         if m != cl["dagger"]["mode"] or not cl["dagger"]["rounds"]:
-            final[m] = finetuned(f"closed_{m}", m, "step", final[m], cl.get("finetune"), cl["residual"], "closed")
+            final[m] = finetuned(f"closed_{m}", m, cl_target, final[m], cl.get("finetune"), cl_residual, "closed")
 
     # DAgger: the net's own closed-loop visits, labelled by the planner, aggregated, retrained (warm start)
     dg = cl["dagger"]
@@ -226,8 +285,8 @@ def main(argv=None) -> Dict:
         extra = []
         for r in range(int(dg["rounds"])):
             key = f"closed_{dm}_dagger{r + 1}"
-            ckpt = os.path.join(data_dir, dm, f"step_dagger{r + 1}.pt")
-            round_dir = os.path.join(data_dir, dm, f"dagger{r + 1}")
+            ckpt = os.path.join(data_dir, dm, f"{cl_name}_dagger{r + 1}.pt")
+            round_dir = os.path.join(data_dir, dm, f"dagger{r + 1}" if cl_name == "step" else f"{cl_name}_dagger{r + 1}")
             if "dagger" in stages and (args.force or not os.path.isfile(os.path.join(round_dir, "shard_00000.npz"))):
                 t = time.monotonic()
                 summary["dagger"][f"round{r + 1}"] = dagger.collect(
@@ -238,12 +297,12 @@ def main(argv=None) -> Dict:
             if not os.path.isfile(os.path.join(round_dir, "shard_00000.npz")):
                 break
             extra.append(ds.read(round_dir))
-            agg = os.path.join(data_dir, dm, f"step_dagger{r + 1}_train.npz")
+            agg = os.path.join(data_dir, dm, f"{cl_name}_dagger{r + 1}_train.npz")
             if "train" in stages and (args.force or not os.path.isfile(ckpt) or key not in training):
                 t = time.monotonic()
                 recorded = ds.read(os.path.join(data_dir, dm))
                 extra_all = ds.concat(extra)
-                counts = ds.export_offline(recorded, "step", size, agg, agg + ".test-unused.npz",
+                counts = ds.export_offline(recorded, cl_target, size, agg, agg + ".test-unused.npz",
                                            study["test_fraction"], study["seed"], max_step, extra_train=extra_all,
                                            use_depth=use_depth)
                 os.remove(agg + ".test-unused.npz")
@@ -251,7 +310,7 @@ def main(argv=None) -> Dict:
                 summary["dagger"][f"round{r + 1}"]["aggregated_train_samples"] = counts["train"]
                 timing[f"export_dagger{r + 1}"] = round(time.monotonic() - t, 1)
             lrs = dg.get("learning_rates") or [None]
-            run_train(key, dm, "step", ckpt, dg["epochs"], cl["residual"], "closed", train_npz=agg, init=final[dm],
+            run_train(key, dm, cl_target, ckpt, dg["epochs"], cl_residual, "closed", train_npz=agg, init=final[dm],
                       lr=lrs[min(r, len(lrs) - 1)])
             if os.path.isfile(ckpt):
                 dagger_keys.append((f"{dm}_before_dagger{r + 1}", final[dm]))
@@ -303,10 +362,9 @@ def main(argv=None) -> Dict:
         closed_loop_plots(out_dir, summary, all_traces)
     if "closed" in stages and int(cl.get("ros_episodes", 0)) > 0 and dm in final:
         t = time.monotonic()
-        summary["closed_loop_ros"] = closed_loop_over_ros(final[dm], int(cl["ros_episodes"]), study["seed"] + 100,
-                                                          float(cl["timeout_s"]),
-                                                          os.path.join(out_dir, "closed_loop_ros.json"),
-                                                          os.path.join(data_dir, "ros"))
+        summary["closed_loop_ros"] = closed_loop_over_ros(ros_session(), final[dm], int(cl["ros_episodes"]),
+                                                          study["seed"] + 100, float(cl["timeout_s"]),
+                                                          os.path.join(out_dir, "closed_loop_ros.json"))
         summary["closed_loop_ros"]["checkpoint"] = os.path.relpath(final[dm])
         timing["evaluate_closed_over_ros"] = round(time.monotonic() - t, 1)
     save()

@@ -138,7 +138,7 @@ class RosSession:
         """Drop the parameters of the last launch so that the next one starts clean."""
         import rosgraph
         master = rosgraph.Master("/vdp_study")
-        for name in ("/tf_node", "/husky", "/use_sim_time"):
+        for name in ("/tf_node", "/husky", "/bullet_sim", "/use_sim_time"):
             with contextlib.suppress(Exception):
                 master.deleteParam(name)
 
