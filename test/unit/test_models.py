@@ -28,6 +28,28 @@ def test_mlp_activations(activation):
     assert tuple(MLP([[2]], [1], hidden=[3], activation=activation)(torch.zeros(1, 2)).shape) == (1, 1)
 
 
+@pytest.mark.parametrize("activation", ["relu", "tanh", "elu", "sigmoid"])
+@pytest.mark.parametrize("hidden, input_shapes", [([], [[3]]), ([50, 50, 50], [[3]]), ([8, 4], [[2, 3], [4]])])
+def test_mlp_single_sample_inference_matches_the_batch_path(activation, hidden, input_shapes):
+    # The actor's step (one sample, no gradients) takes a matrix-vector path; it must compute the same.
+    torch.manual_seed(0)
+    model = MLP(input_shapes, [2, 3], hidden=hidden, activation=activation)
+    batch = [torch.randn(4, *shape) for shape in input_shapes]
+    with torch.inference_mode():
+        expected = model(*batch)
+        singles = torch.cat([model(*[x[i:i + 1] for x in batch]) for i in range(4)])
+    assert singles.shape == expected.shape == (4, 2, 3)
+    torch.testing.assert_close(singles, expected)
+    with torch.no_grad():
+        # parameters re-pointed (as an actor's flat buffer does) or replaced are the ones used
+        model.layers[0].weight.data = model.layers[0].weight.data * 2
+        model.layers[-1].bias = torch.nn.Parameter(model.layers[-1].bias + 1)
+        torch.testing.assert_close(model(*[x[:1] for x in batch]), model(*batch)[:1])
+    one = [x[:1].requires_grad_() for x in batch]
+    model(*one).sum().backward()  # with gradients: the batch path, differentiable
+    assert one[0].grad is not None
+
+
 def test_mlp_unknown_activation():
     with pytest.raises(ValueError, match="swish"):
         MLP([[2]], [1], activation="swish")

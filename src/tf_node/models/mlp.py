@@ -9,6 +9,8 @@ import torch.nn.functional as F
 from torch import nn
 
 ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "sigmoid": nn.Sigmoid}
+# In-place versions for the single-sample inference path (the activation's input is a fresh tensor there).
+_IN_PLACE = {"relu": torch.relu_, "tanh": torch.tanh_, "sigmoid": torch.sigmoid_}
 
 
 class MLP(nn.Module):
@@ -31,9 +33,25 @@ class MLP(nn.Module):
         # nn.Module's call machinery, 28 -> 16 us for 3x50 at batch 1 here. (Hooks on the inner layers are
         # therefore not called; hooks on the MLP itself are.)
         self._steps = [(layer, isinstance(layer, nn.Linear)) for layer in layers]
+        # One sample without gradients (the actor's step): a matrix-vector product per layer and the
+        # activation in place: 1.6 + 0.5 us against 2.7 + 2.4 us for F.linear and the module's activation at
+        # 50 wide. The parameters are read from the layers' own ``_parameters`` (a dict lookup, not
+        # nn.Module.__getattr__), so a parameter re-pointed or replaced later is still the one used.
+        self._in_place = _IN_PLACE.get(activation)
+        self._linear_parameters = [layer._parameters for layer in layers if isinstance(layer, nn.Linear)]
+
+    def _forward_one(self, x: torch.Tensor) -> torch.Tensor:
+        activate, last = self._in_place, len(self._linear_parameters) - 1
+        for i, parameters in enumerate(self._linear_parameters):
+            x = torch.addmv(parameters["bias"], parameters["weight"], x)
+            if i != last:
+                x = activate(x)
+        return x
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
         x = inputs[0].flatten(1) if len(inputs) == 1 else torch.cat([x.flatten(1) for x in inputs], dim=1)
+        if x.shape[0] == 1 and self._in_place is not None and not torch.is_grad_enabled():
+            return self._forward_one(x[0]).view(1, *self.output_shape)
         for layer, linear in self._steps:
             x = F.linear(x, layer.weight, layer.bias) if linear else layer.forward(x)
         return x.view(-1, *self.output_shape)
