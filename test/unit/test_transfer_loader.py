@@ -418,6 +418,8 @@ def test_action_of_the_wrong_message_type_rejected(tmp_path):
     ("return torch.zeros(3), torch.zeros(3)", "wrong_shape"),
     ("return torch.tensor([math.nan, 0.0, 0.0])", "not_finite"),
     ("return [math.inf, 0.0, 0.0]", "not_finite"),
+    ("return torch.tensor([0.0, -math.inf, 0.0])", "not_finite"),
+    ("return torch.tensor([0.0, 0.0, math.nan]).double()", "not_finite"),
     ("return 'not numbers'", "not_a_tensor"),
 ])
 def test_bad_model_input_rejected(tmp_path, body, reason):
@@ -427,6 +429,21 @@ def test_bad_model_input_rejected(tmp_path, body, reason):
     harness.deliver("/state", state(1.0, 2.0, 3.0))
     assert harness.rejects.counts() == {reason: 1}
     assert harness.published() == []
+
+
+@pytest.mark.parametrize("body", [
+    "return torch.tensor([3e38, 3e38, -3e38])",  # finite, though their sum is not
+    "return torch.tensor([1.0, 2.0, 3.0], requires_grad=True) * 2",
+    "return torch.tensor([1.0, 2.0, 3.0], dtype=torch.float64)",
+    "return torch.zeros(6)[::2] + 1",
+])
+def test_finite_model_inputs_accepted(tmp_path, body):
+    path = write(tmp_path, "good_input.py", GOOD.replace("return torch.tensor([v.x, v.y, v.z])\n\n\n@supervisor",
+                                                         body + "\n\n\n@supervisor"))
+    harness = Harness([path])
+    harness.deliver("/state", state(1.0, 2.0, 3.0))
+    assert harness.rejects.counts() == {}
+    assert len(harness.published()) == 1
 
 
 def test_nan_in_the_message_rejected_and_list_inputs_accepted(tmp_path):

@@ -10,8 +10,10 @@ version fails to load or raises at run time. Subscribers and publishers are crea
 from __future__ import annotations
 
 import dataclasses
+import functools
 import inspect
 import itertools
+import math
 import os
 import threading
 import types
@@ -49,9 +51,14 @@ class TransferFunction:
     wants_params: bool
     line: int
 
-    @property
+    @functools.cached_property  # read on every call of the function (a basename per call before)
     def label(self) -> str:
         return f"{os.path.basename(self.file)}:{self.name}"
+
+    @functools.cached_property
+    def plain(self) -> bool:
+        """Called with its positional arguments only: no ``@latest`` bindings, no ``params``."""
+        return not self.bindings and not self.wants_params
 
 
 def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
@@ -105,6 +112,8 @@ def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
 def _as_tensor(value: Any, what: str) -> torch.Tensor:
     if isinstance(value, torch.Tensor):
         # On the CPU: the replay memory stores through numpy views, and the actor moves inputs to the device.
+        if value.is_cpu and not value.requires_grad and value.dtype == torch.float32:
+            return value  # what detach().cpu() would return a view of: skip the two calls (0.5 us)
         tensor = value.detach().cpu()
         return tensor if tensor.dtype == torch.float32 else tensor.float()
     try:
@@ -113,13 +122,28 @@ def _as_tensor(value: Any, what: str) -> torch.Tensor:
         raise SampleRejected("not_a_tensor", f"{what} returned {type(value).__name__}, not a tensor: {error}")
 
 
-def _check(tensor: torch.Tensor, shape: Tuple[int, ...], what: str) -> torch.Tensor:
-    if tuple(tensor.shape) != shape:
-        raise SampleRejected("wrong_shape", f"{what} has shape {tuple(tensor.shape)}, the model needs {shape}")
-    # numpy's check costs about 1 us on a small CPU tensor, torch.isfinite(...).all() about 7.
-    finite = np.isfinite(tensor.numpy()).all() if tensor.device.type == "cpu" else torch.isfinite(tensor).all()
+_ZEROS: Dict[int, np.ndarray] = {}
+
+
+def _all_finite(array: np.ndarray) -> bool:
+    """No NaN and no inf in a float32 array: its dot product with zeros is 0 exactly when every element is
+    finite (0 * inf and 0 * NaN are NaN), never overflows, and is one BLAS call: 0.3 us for 3 floats against
+    1.2 us for ``np.isfinite(array).all()``."""
+    flat = array.reshape(-1)
+    zeros = _ZEROS.get(flat.size)
+    if zeros is None:
+        zeros = _ZEROS.setdefault(flat.size, np.zeros(flat.size, dtype=np.float32))
+    return math.isfinite(flat.dot(zeros))
+
+
+def _check(tensor: torch.Tensor, shape: Tuple[int, ...], label: str, what: str) -> torch.Tensor:
+    """``tensor`` if it has ``shape`` and only finite values; ``label`` and ``what`` name it in the error (the
+    message is built only then: this runs twice per actor step)."""
+    if tensor.shape != shape:
+        raise SampleRejected("wrong_shape", f"{label} {what} has shape {tuple(tensor.shape)}, the model needs {shape}")
+    finite = _all_finite(tensor.numpy()) if tensor.is_cpu else bool(torch.isfinite(tensor).all())
     if not finite:
-        raise SampleRejected("not_finite", f"{what} holds NaN or inf")
+        raise SampleRejected("not_finite", f"{label} {what} holds NaN or inf")
     return tensor
 
 
@@ -149,11 +173,14 @@ class ActorFunctions:
 
     def _call(self, slot: _Slot, *args: Any) -> Any:
         function = slot.current
-        kwargs = {b.name: self.latest.get((b.topic, self.namespace)) for b in function.bindings}
-        if function.wants_params:
-            kwargs["params"] = self.manager.params
         try:
-            result = function.function(*args, **kwargs)
+            if function.plain:
+                result = function.function(*args)
+            else:
+                kwargs = {b.name: self.latest.get((b.topic, self.namespace)) for b in function.bindings}
+                if function.wants_params:
+                    kwargs["params"] = self.manager.params
+                result = function.function(*args, **kwargs)
         except SampleRejected:
             raise
         except Exception as error:  # noqa: BLE001 - user code
@@ -180,7 +207,9 @@ class ActorFunctions:
             raise SampleRejected("wrong_shape", f"{self.world_state.current.label} returned {len(values)} inputs, "
                                  f"the model takes {len(shapes)}")
         label = self.world_state.current.label
-        return tuple(_check(_as_tensor(v, label), shape, f"{label} input {i}")
+        if len(shapes) == 1:
+            return (_check(_as_tensor(values[0], label), shapes[0], label, "input 0"),)
+        return tuple(_check(_as_tensor(v, label), shape, label, f"input {i}")
                      for i, (v, shape) in enumerate(zip(values, shapes)))
 
     def to_target(self, msg: Any) -> Optional[torch.Tensor]:
@@ -191,7 +220,7 @@ class ActorFunctions:
         if result is None:
             return None
         label = self.supervisor.current.label
-        return _check(_as_tensor(result, label), self.manager.output_shape, f"{label} target")
+        return _check(_as_tensor(result, label), self.manager.output_shape, label, "target")
 
     def publish_actions(self, output: torch.Tensor, msg: Any) -> None:
         for slot, publisher in self.actions:
