@@ -100,6 +100,7 @@ class Actor:
         self.on_reject = on_reject
         self.after_step = after_step
         self.device = torch.device(device)
+        self._on_cpu = self.device.type == "cpu"
         self.stored = 0
         # Samples waiting for the replay memory's lock (held by a learner when the actor came to save).
         self._backlog: list = []
@@ -131,8 +132,10 @@ class Actor:
 
             self.parameters.maybe_refresh()
             with torch.inference_mode():
-                if self.device.type == "cpu":
-                    output = self.parameters.model(*[x.unsqueeze(0) for x in inputs])[0]
+                if self._on_cpu:
+                    model = self.parameters.model
+                    output = (model(inputs[0].unsqueeze(0)) if len(inputs) == 1 else
+                              model(*[x.unsqueeze(0) for x in inputs]))[0]
                 else:
                     output = self.parameters.model(*[x.to(self.device).unsqueeze(0) for x in inputs])[0].cpu()
             t_computed = time.perf_counter()
