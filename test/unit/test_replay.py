@@ -188,3 +188,17 @@ def test_try_add_many_never_waits_for_a_held_lock():
     assert memory.try_add_many(samples) is True
     assert len(memory) == 2 and memory.counts()["inserted"] == 2
     assert memory.state_dict()["target"].flatten().tolist() == [3.0, 6.0]
+
+
+def test_inserts_of_small_and_large_shapes_store_the_exact_values():
+    # 1-D inputs of up to 64 numbers are stored from a list, the others through a numpy view.
+    memory = ReplayMemory([[3], [2, 3], [100]], [70], capacity=4)
+    samples = [([torch.randn(3), torch.randn(2, 3), torch.randn(100)], torch.randn(70)) for _ in range(6)]
+    for inputs, target in samples[:3]:
+        memory.add(inputs, target)
+    assert memory.try_add_many(samples[3:])
+    state = memory.state_dict()
+    for i, (inputs, target) in enumerate(samples[2:]):
+        for k, value in enumerate(inputs):
+            assert torch.equal(state[f"input_{k}"][i], value)
+        assert torch.equal(state["target"][i], target)

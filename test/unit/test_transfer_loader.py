@@ -517,3 +517,21 @@ def test_falling_back_to_a_version_on_another_topic_wires_that_topic_again(tmp_p
     assert "/state" in harness.adapter.subscribed_topics() and "/moved_state" not in harness.adapter.subscribed_topics()
     harness.deliver("/state", state(1.0, 2.0, 3.0))
     assert len(harness.published()) == 2
+
+
+@pytest.mark.parametrize("shape", [(3,), (64,), (65,), (2, 3), (1, 4, 4)])
+def test_finite_check_of_small_and_large_tensors(shape):
+    # Up to 64 numbers in one dimension the check runs on Python floats, beyond on a dot product in numpy.
+    from tf_node.core.actor import SampleRejected
+    from tf_node.transfer.loader import _check
+
+    n = math.prod(shape)
+    assert _check(torch.full(shape, 3e38), shape, "f.py:f", "input 0").shape == shape
+    for bad in (math.nan, math.inf, -math.inf):
+        tensor = torch.zeros(n)
+        tensor[n - 1] = bad
+        with pytest.raises(SampleRejected) as error:
+            _check(tensor.view(shape), shape, "f.py:f", "input 0")
+        assert error.value.reason == "not_finite" and "f.py:f input 0 holds NaN or inf" in str(error.value)
+    with pytest.raises(SampleRejected, match="wrong_shape"):
+        _check(torch.zeros(n + 1), shape, "f.py:f", "input 0")

@@ -14,6 +14,10 @@ import torch
 Batch = Tuple[List[torch.Tensor], torch.Tensor]
 
 
+def _small(shape: Tuple[int, ...]) -> bool:
+    return len(shape) == 1 and shape[0] <= 64
+
+
 class ReplayMemory:
     """Capacity-bounded experience store; the oldest sample is dropped when full."""
 
@@ -45,11 +49,15 @@ class ReplayMemory:
         self._counts = self._counters.numpy()
         self._input_arrays = [store.numpy() for store in self._inputs]
         self._target_array = self._target.numpy()
+        # A few numbers in one dimension are stored from a Python list (0.5 us) rather than a numpy view of
+        # the tensor (0.9 us); float32 -> float -> float32 is exact.
+        self._input_small = [_small(shape) for shape in self.input_shapes]
+        self._target_small = _small(self.target_shape)
 
     def __getstate__(self) -> Dict:
         # Pickled into a learner process: send the tensors (shared by handle), rebuild the views there.
         state = self.__dict__.copy()
-        for key in ("_counts", "_input_arrays", "_target_array"):
+        for key in ("_counts", "_input_arrays", "_target_array", "_input_small", "_target_small"):
             state.pop(key)
         return state
 
@@ -93,9 +101,9 @@ class ReplayMemory:
     def _insert(self, inputs: Sequence[torch.Tensor], target: torch.Tensor) -> None:
         counts = self._counts
         slot = int(counts[self.CURSOR])
-        for array, value in zip(self._input_arrays, inputs):
-            array[slot] = value.numpy()
-        self._target_array[slot] = target.numpy()
+        for array, small, value in zip(self._input_arrays, self._input_small, inputs):
+            array[slot] = value.tolist() if small else value.numpy()
+        self._target_array[slot] = target.tolist() if self._target_small else target.numpy()
         counts[self.CURSOR] = (slot + 1) % self.capacity
         counts[self.INSERTED] += 1
         if counts[self.SIZE] == self.capacity:

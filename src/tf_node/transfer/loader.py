@@ -123,6 +123,8 @@ def _as_tensor(value: Any, what: str) -> torch.Tensor:
 
 
 _ZEROS: Dict[int, np.ndarray] = {}
+_SMALL = 64
+"""Up to this many numbers (one dimension) the finite check runs on Python floats."""
 
 
 def _all_finite(array: np.ndarray) -> bool:
@@ -141,7 +143,14 @@ def _check(tensor: torch.Tensor, shape: Tuple[int, ...], label: str, what: str) 
     message is built only then: this runs twice per actor step)."""
     if tensor.shape != shape:
         raise SampleRejected("wrong_shape", f"{label} {what} has shape {tuple(tensor.shape)}, the model needs {shape}")
-    finite = _all_finite(tensor.numpy()) if tensor.is_cpu else bool(torch.isfinite(tensor).all())
+    if not tensor.is_cpu:
+        finite = bool(torch.isfinite(tensor).all())
+    elif len(shape) == 1 and shape[0] <= _SMALL:
+        # a few numbers: Python floats (inf and NaN survive tolist), 0.4 us, and no numpy or BLAS code to
+        # bring back into the caches after the world node ran on this core
+        finite = all(map(math.isfinite, tensor.tolist()))
+    else:
+        finite = _all_finite(tensor.numpy())
     if not finite:
         raise SampleRejected("not_finite", f"{label} {what} holds NaN or inf")
     return tensor
