@@ -113,3 +113,21 @@ def test_seeded_construction_is_deterministic():
     for a, b in zip(first.state_dict().values(), second.state_dict().values()):
         assert torch.equal(a, b)
     assert any(not torch.equal(a, c) for a, c in zip(first.state_dict().values(), other.state_dict().values()))
+
+
+@pytest.mark.parametrize("activation", ["relu", "elu"])
+@pytest.mark.parametrize("input_shapes", [[[3]], [[2, 3]], [[2], [4]]])
+def test_forward_sample_equals_a_batch_of_one(activation, input_shapes):
+    # The actor's call (and the benchmark's forward floor): the MLP's forward_one, else a batch of one.
+    from tf_node.core.actor import forward_sample
+
+    torch.manual_seed(1)
+    model = MLP(input_shapes, [3], hidden=[16, 16], activation=activation)
+    sample = [torch.randn(*shape) for shape in input_shapes]
+    expected = model(*[x.unsqueeze(0) for x in sample])[0]
+    with torch.inference_mode():
+        output = forward_sample(model, sample)
+    assert output.shape == (3,)
+    torch.testing.assert_close(output, expected.detach())
+    plain = torch.nn.Sequential(torch.nn.Flatten(), torch.nn.Linear(3, 3))  # a model without forward_one
+    assert forward_sample(plain, [torch.randn(3)]).shape == (3,)

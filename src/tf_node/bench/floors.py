@@ -1,6 +1,7 @@
 """What the machine allows, measured in the same run as the closed loop (the benchmark's floors).
 
-``forward_floor``   the same model's forward pass alone: 3 floats in, tensor, ``inference_mode`` forward,
+``forward_floor``   the same model's forward pass alone: 3 floats in, tensor, ``inference_mode`` forward
+                    (the actor's call, :func:`tf_node.core.actor.forward_sample`),
                     3 floats out, one torch thread (what the actor's compute stage cannot go below)
 ``training_floor``  a bare Adam + MSE step on one fixed batch of the learner's size, in a loop alone
                     (the learner's ceiling: no replay sampling, no parameter publication)
@@ -21,6 +22,7 @@ import torch
 
 from tf_node.config import ModelConfig
 from tf_node.models import build_model
+from tf_node.core.actor import forward_sample
 from tf_node.core.parameters import clone_model
 
 
@@ -46,7 +48,7 @@ def forward_floor(hidden: List[int], iterations: int = 2000, warmup: int = 200) 
     for i, state in enumerate(states):
         t0 = time.perf_counter()
         with torch.inference_mode():
-            out = model(torch.tensor(state, dtype=torch.float32).unsqueeze(0))[0]
+            out = forward_sample(model, (torch.tensor(state, dtype=torch.float32),))
         out.tolist()
         times[i] = time.perf_counter() - t0
     return percentiles(times[warmup:])

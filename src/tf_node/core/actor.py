@@ -80,6 +80,16 @@ def stamp_of(msg: Any) -> Optional[float]:
     return seconds if seconds > 0 else None
 
 
+def forward_sample(model: torch.nn.Module, inputs: Sequence[torch.Tensor]) -> torch.Tensor:
+    """The model's output for one sample (inputs and output without a batch dimension), as the actor's step
+    computes it (the benchmark's forward floor calls this too): the model's own ``forward_one`` where it has
+    one (the MLP), else a batch of one."""
+    forward_one = getattr(model, "forward_one", None)
+    if forward_one is not None:
+        return forward_one(*inputs)
+    return (model(inputs[0].unsqueeze(0)) if len(inputs) == 1 else model(*[x.unsqueeze(0) for x in inputs]))[0]
+
+
 class Actor:
     """One actor-world pair's control loop (m of them per node)."""
 
@@ -133,9 +143,7 @@ class Actor:
             self.parameters.maybe_refresh()
             with torch.inference_mode():
                 if self._on_cpu:
-                    model = self.parameters.model
-                    output = (model(inputs[0].unsqueeze(0)) if len(inputs) == 1 else
-                              model(*[x.unsqueeze(0) for x in inputs]))[0]
+                    output = forward_sample(self.parameters.model, inputs)
                 else:
                     output = self.parameters.model(*[x.to(self.device).unsqueeze(0) for x in inputs])[0].cpu()
             t_computed = time.perf_counter()

@@ -31,7 +31,7 @@ class MLP(nn.Module):
         self.layers = nn.Sequential(*layers)
         # The actor's forward is on the control path: calling F.linear on the layers' own parameters skips
         # nn.Module's call machinery, 28 -> 16 us for 3x50 at batch 1 here. (Hooks on the inner layers are
-        # therefore not called; hooks on the MLP itself are.)
+        # therefore not called; hooks on the MLP itself are, except in forward_one's fast path.)
         self._steps = [(layer, isinstance(layer, nn.Linear)) for layer in layers]
         # One sample without gradients (the actor's step): a matrix-vector product per layer and the
         # activation in place: 1.6 + 0.5 us against 2.7 + 2.4 us for F.linear and the module's activation at
@@ -47,6 +47,16 @@ class MLP(nn.Module):
             if i != last:
                 x = activate(x)
         return x
+
+    def forward_one(self, *inputs: torch.Tensor) -> torch.Tensor:
+        """One sample without a batch dimension in and out, for the actor's step (:func:`tf_node.core.actor.
+        forward_sample`): without gradients and with one 1-D input it skips the batch dimension's view
+        operations (unsqueeze, flatten, [0], view, [0]) around :meth:`_forward_one` (3x50 over ROS, the
+        benchmark: round trip 0.185 -> 0.168 ms median); otherwise it is ``self(*batch_of_one)[0]``.
+        Forward hooks on the MLP are called only on that second path."""
+        if len(inputs) == 1 and self._in_place is not None and inputs[0].dim() == 1 and not torch.is_grad_enabled():
+            return self._forward_one(inputs[0]).view(self.output_shape)
+        return self(*[x.unsqueeze(0) for x in inputs])[0]
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
         x = inputs[0].flatten(1) if len(inputs) == 1 else torch.cat([x.flatten(1) for x in inputs], dim=1)
