@@ -25,7 +25,7 @@ def test_percentiles_in_ms():
 def test_tiny_sweep_writes_the_json(tmp_path):
     out = tmp_path / "bench"
     subprocess.run([sys.executable, "-m", "tf_node.bench.run", "--tiny", "--out", str(out)], check=True,
-                   timeout=150)
+                   timeout=240)
     result = json.loads((out / "actor_loop.json").read_text())
     assert result["configs"] and result["scaling"]
     for config in result["configs"]:
@@ -46,6 +46,16 @@ def test_tiny_sweep_writes_the_json(tmp_path):
     for row in result["scaling"]:
         assert set(row) >= {"actors", "learners", "actor_steps_per_s", "learner_updates_per_s"}
         assert row["actor_steps_per_s"] > 0
+    # the key configuration's verdict is over the sweep's measurement and its repeat
+    assert len(result["key_repeats"]) == 1 and "key_repeat1" in result["key_repeats"][0]["sweeps"]
+    checks = result["key_config"]["checks"]
+    assert checks["measurements"] == 2 and len(result["key_config"]["checks_of_each"]) == 2
+    loops = [c["actor_loop_median_ms"][0] for c in result["key_config"]["checks_of_each"]]
+    assert checks["actor_loop_median_ms"][0] == pytest.approx(float(np.median(loops)))
+    assert checks["actor_loop_max_ms"][0] == max(c["actor_loop_max_ms"][0] for c in result["key_config"]["checks_of_each"])
+    for config in result["configs"] + result["key_repeats"]:
+        assert len(config["floor_rospy_before_after_median_ms"]) == 2
+    assert "Key configuration" in (out / "table.md").read_text()
     for png in ("fig7_width.png", "fig8_depth.png", "scaling.png"):
         assert (out / png).stat().st_size > 0
     assert not os.path.exists(out / "tmp")

@@ -100,7 +100,13 @@ def world_placement(cpus: List[int], batch: bool) -> None:
 
 def rospy_floor(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,
                 queue_size: int = 1, cpus: Optional[List[int]] = None) -> Dict[str, float]:
-    """Round trips (ms) of the world client against a bare echo node, both in their own processes;
+    """Round-trip percentiles (ms) of :func:`rospy_floor_samples`."""
+    return percentiles(rospy_floor_samples(env, workdir, steps, warmup, queue_size, cpus))
+
+
+def rospy_floor_samples(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,
+                        queue_size: int = 1, cpus: Optional[List[int]] = None) -> np.ndarray:
+    """Round trips (s) of the world client against a bare echo node, both in their own processes;
     ``cpus``: both on these cores, the client SCHED_BATCH, as the closed loop places a world node beside the
     actor (default: wherever the scheduler puts them)."""
     echo_placement = (lambda: world_placement(cpus, batch=False)) if cpus else None  # in the actor's place
@@ -124,4 +130,4 @@ def rospy_floor(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: in
         except subprocess.TimeoutExpired:
             echo.kill()
     with np.load(out) as data:
-        return percentiles(data["rtt"])
+        return np.array(data["rtt"])

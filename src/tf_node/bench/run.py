@@ -168,7 +168,7 @@ def summarize_config(raw: Dict[str, Any]) -> Dict[str, Any]:
 def plan(tiny: bool) -> Dict[str, Any]:
     if tiny:
         return {"configs": [([50] * 3, "process", 1, ["width", "depth"])], "scaling": [(2, 1)],
-                "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "rerun_key": False}
+                "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "key_repeats": 1}
     configs = [([w] * 3, "process", 1, ["width"] + (["depth"] if w == 50 else [])) for w in (25, 50, 100, 200, 500)]
     configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20) if d != 3]
     configs += [([500] * 20, "process", 1, ["largest"])]
@@ -176,8 +176,37 @@ def plan(tiny: bool) -> Dict[str, Any]:
                 ([50] * 3, "process", 1, ["learner_design"], "queued_publish"),
                 ([50] * 3, "process", 1, ["placement"], "world_on_learner_core"),
                 ([50] * 3, "thread", 1, ["learner_design"], "queued_publish")]
+    # The key configuration is measured again key_repeats times, spread over the run (the machine's speed drifts
+    # by tens of percent within minutes here), and its verdict is the median over all its measurements.
+    # 15,000 steps: a window of about 3 s at ~5,000 steps/s, over which the learner's rate is read.
     return {"configs": configs, "scaling": [(m, n) for n in (1, 2) for m in (1, 2, 4)],
-            "warmup": 1000, "steps": 5000, "floor_steps": 3000, "train_s": 2.0, "rerun_key": True}
+            "warmup": 1000, "steps": 15000, "floor_steps": 3000, "train_s": 2.0, "key_repeats": 4}
+
+
+def repeat_checks(entries: List[Dict[str, Any]]) -> Dict[str, Any]:
+    """The key configuration's verdict over all its measurements in one run: the median of each figure, except
+    the actor loop's maximum, which is the largest of them all."""
+    per = [key_checks(e) for e in entries]
+    checks = {}
+    for name in per[0]:
+        values = [p[name][0] for p in per]
+        value = float(np.max(values)) if name == "actor_loop_max_ms" else float(np.median(values))
+        target = TARGETS["roundtrip_ratio" if name.startswith("roundtrip_ratio") else name]
+        checks[name] = [value, value >= target if name == "learner_fraction" else value <= target]
+    checks["measurements"] = len(entries)
+    return checks
+
+
+def fastest_floor_ratio(keys: List[Dict[str, Any]], everything: List[Dict[str, Any]]) -> Dict[str, float]:
+    """A conservative reading of the ratio, reported beside the check: the key configuration's round-trip
+    median (median over its measurements) against the fastest rospy floor measured anywhere in the run, as if
+    the machine had been in its fastest state throughout the key measurements."""
+    roundtrip = float(np.median([k["roundtrip_ms"]["median"] for k in keys]))
+    forward = float(np.median([k["floor_forward_ms"]["median"] for k in keys]))
+    fastest = min(min(c["floor_rospy_roundtrip_ms"]["median"], c["floor_rospy_placed_roundtrip_ms"]["median"])
+                  for c in everything)
+    return {"roundtrip_median_ms": roundtrip, "fastest_rospy_floor_ms": fastest, "forward_floor_ms": forward,
+            "ratio": roundtrip / (fastest + forward)}
 
 
 def key_checks(entry: Dict[str, Any]) -> Dict[str, Any]:
@@ -219,8 +248,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     os.makedirs(workdir, exist_ok=True)
     started = time.time()
     core = Roscore(workdir)
-    configs, scaling, key_rerun = [], [], None
-    total = len(spec["configs"]) + len(spec["scaling"]) + int(spec["rerun_key"])
+    configs, scaling, key_repeats = [], [], []
+    repeats = spec["key_repeats"]
+    total = len(spec["configs"]) + len(spec["scaling"]) + repeats
     try:
         with tqdm(total=total, desc="bench", unit="run", file=sys.stdout) as bar:
             index = 0
@@ -233,18 +263,29 @@ def main(argv: Optional[List[str]] = None) -> int:
 
             def measured(hidden, mode, learners, sweeps, variant=""):
                 width, depth = hidden[0], len(hidden)
+                def pings():
+                    plain = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"])
+                    placed = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"],
+                                                        cpus=actor_cpus) if actor_cpus else plain
+                    return plain, placed
+
                 bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: floors")
                 model = floors.model_for(hidden)
                 forward = floors.forward_floor(hidden)
                 bare = floors.training_floor(hidden, seconds=spec["train_s"])
-                ping = floors.rospy_floor(core.env, workdir, steps=spec["floor_steps"])
-                ping_placed = floors.rospy_floor(core.env, workdir, steps=spec["floor_steps"],
-                                                 cpus=actor_cpus) if actor_cpus else ping
+                before = pings()
                 bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: closed loop")
                 entry = {"width": width, "depth": depth, "params": sum(p.numel() for p in model.parameters()),
                          "learner_mode": mode if learners else "none", "learners": learners, "actors": 1,
                          "variant": variant or "default",
                          "sweeps": sweeps, **summarize_config(closed(hidden, mode, learners, variant=variant))}
+                # The rospy floor right before and right after the loop, pooled: its median moves by up to 2x
+                # between measurements minutes apart on this VM, so one measurement before would set the ratio.
+                after = pings()
+                ping = floors.percentiles(np.concatenate([before[0], after[0]]))
+                ping_placed = floors.percentiles(np.concatenate([before[1], after[1]]))
+                entry["floor_rospy_before_after_median_ms"] = [float(np.median(before[0]) * 1e3),
+                                                               float(np.median(after[0]) * 1e3)]
                 entry["floor_rospy_roundtrip_ms"] = ping
                 entry["floor_forward_ms"] = forward
                 entry["roundtrip_ratio"] = entry["roundtrip_ms"]["median"] / (ping["median"] + forward["median"])
@@ -257,8 +298,12 @@ def main(argv: Optional[List[str]] = None) -> int:
                 bar.update(1)
                 return entry
 
-            for hidden, mode, learners, sweeps, *variant in spec["configs"]:
+            # the key configuration's repeats: evenly between the sweep's configurations, the last one at the end
+            every = len(spec["configs"]) // repeats if repeats else 0
+            for i, (hidden, mode, learners, sweeps, *variant) in enumerate(spec["configs"]):
                 configs.append(measured(hidden, mode, learners, sweeps, *variant))
+                if every and (i + 1) % every == 0 and len(key_repeats) < repeats - 1:
+                    key_repeats.append(measured([50] * 3, "process", 1, [f"key_repeat{len(key_repeats) + 1}"]))
             for m, n in spec["scaling"]:
                 bar.set_postfix_str(f"scaling: {m} actor(s), {n} learner(s)")
                 raw = closed([50] * 3, "process", n, actors=m)
@@ -268,8 +313,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                 scaling.append({"actors": m, "learners": n, "width": 50, "depth": 3, **_window_rates(raw),
                                 "actor_loop_ms": floors.percentiles(loops), "roundtrip_ms": floors.percentiles(rtts)})
                 bar.update(1)
-            if spec["rerun_key"]:
-                key_rerun = measured([50] * 3, "process", 1, ["key_rerun"])
+            if repeats:
+                key_repeats.append(measured([50] * 3, "process", 1, [f"key_repeat{len(key_repeats) + 1}"]))
     finally:
         core.close()
     key = next(c for c in configs if c["width"] == 50 and c["depth"] == 3 and c["learner_mode"] == "process"
@@ -290,9 +335,14 @@ def main(argv: Optional[List[str]] = None) -> int:
                                        "learners.cpus, normal class)",
                         "learner_updates_per_s": "learner updates during the measured window (get_status)"},
         "thesis": THESIS, "targets": TARGETS,
-        "key_config": {"width": 50, "depth": 3, "checks": key_checks(key),
-                       "rerun_checks": key_checks(key_rerun) if key_rerun else None},
-        "configs": configs, "scaling": scaling, "key_rerun": key_rerun,
+        "key_config": {"width": 50, "depth": 3,
+                       "checks": repeat_checks([key] + key_repeats),
+                       "checks_of_each": [key_checks(e) for e in [key] + key_repeats],
+                       "verdict": f"median over the sweep's measurement and {len(key_repeats)} repeats spread "
+                                  f"over the run (actor loop max: the largest)",
+                       "roundtrip_ratio_vs_fastest_floor": fastest_floor_ratio([key] + key_repeats,
+                                                                               configs + key_repeats)},
+        "configs": configs, "scaling": scaling, "key_repeats": key_repeats,
         "wall_s": time.time() - started,
     }
     os.makedirs(out_dir, exist_ok=True)
@@ -305,8 +355,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     write_table(result, out_dir)
     shutil.rmtree(workdir, ignore_errors=True)
     print(f"wrote {path} in {result['wall_s']:.0f} s")
-    for name, (value, ok) in result["key_config"]["checks"].items():
-        print(f"  3x50 {name}: {value:.3f} {'met' if ok else 'NOT met'}")
+    for name, check in result["key_config"]["checks"].items():
+        if name != "measurements":
+            print(f"  3x50 {name}: {check[0]:.3f} {'met' if check[1] else 'NOT met'}")
+    print(f"  ({result['key_config']['verdict']})")
     return 0
 
 
@@ -319,11 +371,12 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
     lines = ["| config | learner | params | loop median / p99 / max [ms] | receive / compute / publish / save "
              "median [ms] | round trip median / p99 [ms] | rospy floor / placed [ms] | forward floor [ms] | "
              "ratio / placed | learner upd/s | bare upd/s |", "|" + "---|" * 11]
-    for c in result["configs"] + ([result["key_rerun"]] if result.get("key_rerun") else []):
+    for c in result["configs"] + result.get("key_repeats", []):
         loop, st, rt = c["actor_loop_ms"], c["stages_ms"], c["roundtrip_ms"]
         learner = c["learner_mode"] + ("" if c.get("variant", "default") == "default" else f", {c['variant']}")
-        if "key_rerun" in c["sweeps"]:
-            learner += " (rerun)"
+        repeat = [s for s in c["sweeps"] if s.startswith("key_repeat")]
+        if repeat:
+            learner += f" (repeat {repeat[0][len('key_repeat'):]})"
         lines.append(
             f"| {c['depth']}×{c['width']} | {learner} | {c['params']:,} | {_f(loop['median'])} / {_f(loop['p99'])} / "
             f"{_f(loop['max'], 2)} | {' / '.join(_f(st[s]['median']) for s in STAGES[:4])} | {_f(rt['median'])} / "
@@ -332,6 +385,20 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
             f"{_f(c['floor_forward_ms']['median'])} | {_f(c['roundtrip_ratio'], 2)} / "
             f"{_f(c.get('roundtrip_ratio_placed'), 2)} | "
             f"{c['learner_updates_per_s']:,.0f} | {c['bare_learner_updates_per_s']:,.0f} |")
+    checks = result.get("key_config", {}).get("checks", {})
+    if "measurements" in checks:
+        lines += ["", f"Key configuration (3×50, process learner), {result['key_config']['verdict']}, "
+                      f"{checks['measurements']} measurements:", "",
+                  "| check | value | target | |", "|---|---|---|---|"]
+        for name, (value, ok) in ((k, v) for k, v in checks.items() if k != "measurements"):
+            target = result["targets"]["roundtrip_ratio" if name.startswith("roundtrip_ratio") else name]
+            lines.append(f"| {name} | {_f(value, 3)} | {'≥' if name == 'learner_fraction' else '≤'} {target} | "
+                         f"{'met' if ok else '**not met**'} |")
+        fastest = result["key_config"].get("roundtrip_ratio_vs_fastest_floor")
+        if fastest:
+            lines += ["", f"Against the fastest rospy floor of the whole run ({_f(fastest['fastest_rospy_floor_ms'])} "
+                          f"ms), the key configuration's round trip ({_f(fastest['roundtrip_median_ms'])} ms) gives a "
+                          f"ratio of {_f(fastest['ratio'], 2)} (reported, not the check)."]
     lines += ["", "| actors m | learners n | actor steps/s (all) | learner updates/s (all) | loop median [ms] | "
               "round trip median [ms] |", "|---|---|---|---|---|---|"]
     for s in result["scaling"]:
