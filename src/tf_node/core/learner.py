@@ -148,6 +148,12 @@ class Learner:
         self.generator = torch.Generator().manual_seed(seed + 7919 * (index + 1))
         self.stats = stats if stats is not None else torch.zeros(1, STATS_COLUMNS, dtype=torch.float64)
         self.row = index if stats is not None else 0
+        # A numpy view of this learner's row (the same, possibly shared, memory): a store there costs 0.1 us
+        # against 1-2 us for indexing the tensor, and step() makes four of them per update.
+        self._row = self.stats[self.row].numpy()
+        # The supervised output (see supervised_output), looked up once: the model does not change.
+        supervised = getattr(model, "supervised", None)
+        self._supervised = supervised if supervised is not None else model
         self.evaluator = evaluator
         self.evaluate_every = max(1, evaluate_every)
         self.updates = int(self.stats[self.row, UPDATES])
@@ -161,11 +167,12 @@ class Learner:
         inputs, target = self.replay.sample(self.config.batch_size, self.generator)
         if self.device.type != "cpu":
             inputs, target = [x.to(self.device) for x in inputs], target.to(self.device)
-        row = self.stats[self.row]
+        row = self._row
         with self.update_lock:
-            self.model.train()
+            if not self.model.training:  # train() visits every submodule: 15 us per update for a 3x50 MLP
+                self.model.train()
             self.optimizer.zero_grad(set_to_none=True)
-            loss = self.loss(supervised_output(self.model, inputs), target)
+            loss = self.loss(self._supervised(*inputs), target)
             value = float(loss.detach())
             if not math.isfinite(value):
                 # A diverging batch must not write NaN into the shared weights every actor runs: skip it.
