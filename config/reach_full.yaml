@@ -35,6 +35,7 @@ closed_loop:
   episodes: 100
   moving_episodes: 100
   ros_episodes: 100         # the same 100 spheres over ROS (bullet node + tf_node + tf2, real time; ros_eval.py)
+  ros_moving_episodes: 100  # the same 100 moving spheres over ROS (the evaluator moves the sphere at 20 Hz)
   timeout_s: 15.0
   step_seconds: 0.25
   dagger:                   # uniform net only; the same-start net stays the thesis's behaviour cloning

@@ -9,6 +9,7 @@
   <arg name="seed" default="100" doc="the study's seed + 100: the ROS-free evaluation's held-out spheres"/>
   <arg name="timeout_s" default="15.0" doc="sim seconds per episode"/>
   <arg name="out" default="" doc="JSON file for the results (empty: only the log)"/>
+  <arg name="moving" default="false" doc="move the sphere during each episode (y0 + 0.15 sin(2 pi t / 10 s)); use seed 200"/>
   <include file="$(find tf_node)/launch/reach_closed_loop.launch">
     <arg name="checkpoint" value="$(arg checkpoint)"/>
   </include>
@@ -17,5 +18,6 @@
     <param name="seed" value="$(arg seed)"/>
     <param name="timeout_s" value="$(arg timeout_s)"/>
     <param name="out" value="$(arg out)"/>
+    <param name="moving" value="$(arg moving)"/>
   </node>
 </launch>

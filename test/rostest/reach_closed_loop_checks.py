@@ -3,8 +3,9 @@
 points of the workspace cuboid (set_model_state) one after the other, the arm starting wherever the previous
 reach left it; tf_node's TFs turn camera images + joint states into one-point JointTrajectories, and the
 end effector (world -> ee_link over tf2) must come within 5 cm of the sphere within 12 s for at least two of
-the three (the ROS-free evaluation of the same net: ~90 % of held-out spheres, docs/reach.md). A second test
-runs the first three episodes of the ROS evaluation (tf_node.studies.reach.ros_eval)."""
+the three (the ROS-free evaluation of the same net: 98 % of held-out spheres, docs/reach.md). Two more tests
+run the first episodes of the ROS evaluation (tf_node.studies.reach.ros_eval): three static spheres, and two
+moving ones."""
 import sys
 import time
 import unittest
@@ -79,6 +80,18 @@ class ReachClosedLoopChecks(unittest.TestCase):
               f"{[round(r['closest_cm'], 1) for r in summary['episode_results']]} cm")
         self.assertEqual(len(summary["episode_results"]), 3)
         self.assertGreaterEqual(summary["success_rate"], 2 / 3, summary["episode_results"])
+
+    def test_the_ros_evaluation_moves_the_sphere(self):
+        # The first 2 moving-sphere episodes (seed 200, as make reach): the evaluator moves the sphere at 20 Hz
+        # through set_model_state while tf_node chases it from the camera images.
+        from tf_node.studies.reach.ros_eval import run
+
+        summary = run(2, 200, TIMEOUT_S, TOLERANCE_M, "", moving=True)
+        print(f"reach_closed_loop: ROS evaluation, 2 moving-sphere episodes: {summary['success_rate']:.0%}, closest "
+              f"{[round(r['closest_cm'], 1) for r in summary['episode_results']]} cm")
+        self.assertTrue(summary["moving"])
+        self.assertEqual(len(summary["episode_results"]), 2)
+        self.assertGreaterEqual(summary["success_rate"], 1 / 2, summary["episode_results"])
 
 
 if __name__ == "__main__":

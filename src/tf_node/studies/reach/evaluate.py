@@ -149,6 +149,13 @@ def open_loop(checkpoint: str, test_npz: str, params: Dict, grid: Dict, sim_sphe
             "sim_reach_error_cm_mean": float(np.mean(reach)), "sim_reach_spheres": int(sim_spheres)}
 
 
+def sphere_at(sphere0: np.ndarray, t: float, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """The moving sphere at ``t`` s into an episode: y(t) = y0 + 0.15 sin(2 pi t / 10 s), clipped to the cuboid."""
+    sphere = np.array(sphere0, dtype=float)
+    sphere[1] = float(np.clip(sphere0[1] + 0.15 * math.sin(2 * math.pi * t / 10.0), low[1], high[1]))
+    return sphere
+
+
 def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout_s: float = 15.0,
                 tolerance_m: float = 0.05, moving: bool = False, start_mode: str = "uniform",
                 record: Optional[List[Dict]] = None, traces: Optional[List[Dict]] = None,
@@ -186,7 +193,7 @@ def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout
             t = world.sim_time - t0
             sphere = sphere0.copy()
             if moving:
-                sphere[1] = float(np.clip(sphere0[1] + 0.15 * math.sin(2 * math.pi * t / 10.0), low[1], high[1]))
+                sphere = sphere_at(sphere0, t, low, high)
                 world.set_sphere_position(sphere)
             ee = world.ee_position()
             distance = float(np.linalg.norm(ee - sphere))

@@ -6,7 +6,9 @@ world in real time, tf_node acting only) and, per episode, draws the same sphere
 ROS-free evaluation of the same seed, teleports the arm (``set_model_configuration``) and the sphere
 (``set_model_state``), and then only watches: tf_node turns each camera image into a JointTrajectory, and
 success is ``world -> ee_link`` over tf2 within ``tolerance`` of the sphere before ``timeout`` seconds of
-sim time (``/clock``). The results go to a JSON file in the summary's format.
+sim time (``/clock``). With ``moving`` the evaluator also moves the sphere during the episode, as the ROS-free
+evaluation does (:func:`.evaluate.sphere_at`), by ``set_model_state`` every ``move_period`` s of wall time.
+The results go to a JSON file in the summary's format.
 
     roslaunch tf_node reach_eval_ros.launch episodes:=100 out:=$PWD/results/reach/closed_loop_ros.json
 """
@@ -27,12 +29,15 @@ from tf_node.sim.ur10 import JOINT_NAMES
 from tf_node.srv import SetModelConfiguration, SetModelState
 
 from .dataset import RecorderConfig, make_world, start_pose
+from .evaluate import sphere_at
 from .planner import Planner
 
 
 class RosEpisodes:
-    def __init__(self, tolerance_m: float, timeout_s: float, settle_s: float = 0.3):
+    def __init__(self, tolerance_m: float, timeout_s: float, settle_s: float = 0.3, move_period: float = 0.05):
         self.tolerance, self.timeout, self.settle = tolerance_m, timeout_s, settle_s
+        # a moving sphere is placed at 20 Hz (the ROS-free evaluation: once per 0.25 s step)
+        self.move_period = move_period
         for name in ("set_model_configuration", "set_model_state"):
             rospy.wait_for_service(name, timeout=30.0)
         self.set_joints = rospy.ServiceProxy("set_model_configuration", SetModelConfiguration)
@@ -63,12 +68,18 @@ class RosEpisodes:
         p = t.transform.translation
         return np.array([p.x, p.y, p.z])
 
-    def episode(self, q0: np.ndarray, sphere: np.ndarray) -> Dict:
+    def place_sphere(self, sphere: np.ndarray) -> None:
         pose = Pose()
         pose.position.x, pose.position.y, pose.position.z = (float(v) for v in sphere)
         pose.orientation.w = 1.0
         if not self.set_state("sphere", pose, Twist(), "world").success:
             raise RuntimeError("set_model_state refused the sphere")
+
+    def episode(self, q0: np.ndarray, sphere0: np.ndarray, moving: bool = False, bounds=None) -> Dict:
+        """One episode; ``moving``: the sphere follows :func:`.evaluate.sphere_at` within ``bounds`` (low, high),
+        placed every ``move_period`` s, and the distance is to where it is now."""
+        sphere = np.array(sphere0, dtype=float)
+        self.place_sphere(sphere)
         reply = self.set_joints("ur10", list(JOINT_NAMES), [float(v) for v in q0])
         if not reply.success:
             raise RuntimeError(f"set_model_configuration: {reply.status_message}")
@@ -78,6 +89,9 @@ class RosEpisodes:
             elapsed = (rospy.get_rostime() - start).to_sec()
             if elapsed >= self.timeout:
                 break
+            if moving:
+                sphere = sphere_at(sphere0, elapsed, *bounds)
+                self.place_sphere(sphere)
             ee = self.ee(start)
             if ee is not None:
                 distance = float(np.linalg.norm(ee - sphere))
@@ -85,16 +99,16 @@ class RosEpisodes:
                 if distance < self.tolerance:
                     success, seconds = True, elapsed
                     break
-            time.sleep(0.02)
+            time.sleep(self.move_period if moving else 0.02)
         return {"success": success, "seconds": seconds, "closest_cm": closest * 100}
 
 
-def run(episodes: int, seed: int, timeout_s: float, tolerance_m: float, out: str) -> Dict:
-    """``episodes`` episodes with the spheres and start poses of ``evaluate.closed_loop(seed=seed)``."""
+def run(episodes: int, seed: int, timeout_s: float, tolerance_m: float, out: str, moving: bool = False) -> Dict:
+    """``episodes`` episodes with the spheres and start poses of ``evaluate.closed_loop(seed=seed, moving=...)``."""
     world = make_world()  # for the draws only (the IK of the start poses), never stepped
     planner = Planner(world)
     low, high = world.workspace_bounds()
-    rng = np.random.default_rng([seed, 1000])  # as evaluate.closed_loop with moving=False
+    rng = np.random.default_rng([seed, 1000 + int(moving)])  # as evaluate.closed_loop
     recorder = RecorderConfig(mode="uniform")
     runner = RosEpisodes(tolerance_m, timeout_s)
     runner.wait_for_tf_node()
@@ -103,7 +117,7 @@ def run(episodes: int, seed: int, timeout_s: float, tolerance_m: float, out: str
     for i in range(episodes):
         sphere = rng.uniform(low, high)
         q0 = start_pose(world, planner, "uniform", rng, recorder)
-        results.append(runner.episode(q0, sphere))
+        results.append(runner.episode(q0, sphere, moving, (low, high)))
         last = results[-1]
         rospy.loginfo(f"reach over ROS: episode {i + 1}/{episodes}: {'reached' if last['success'] else 'missed'}, "
                       f"closest {last['closest_cm']:.1f} cm")
@@ -111,7 +125,7 @@ def run(episodes: int, seed: int, timeout_s: float, tolerance_m: float, out: str
     summary = {"episodes": episodes, "success_rate": len(ok) / max(1, episodes),
                "median_seconds": float(np.median([r["seconds"] for r in ok])) if ok else None,
                "closest_cm_median": float(np.median([r["closest_cm"] for r in results])),
-               "timeout_s": timeout_s, "tolerance_cm": tolerance_m * 100, "start": "uniform", "moving": False,
+               "timeout_s": timeout_s, "tolerance_cm": tolerance_m * 100, "start": "uniform", "moving": moving,
                "seed": seed, "over_ros": True, "wall_seconds": round(time.monotonic() - started, 1),
                "episode_results": results}
     if out:
@@ -126,7 +140,7 @@ def main() -> None:
     rospy.init_node("reach_eval_ros")
     summary = run(int(rospy.get_param("~episodes", 100)), int(rospy.get_param("~seed", 100)),
                   float(rospy.get_param("~timeout_s", 15.0)), float(rospy.get_param("~tolerance_m", 0.05)),
-                  rospy.get_param("~out", ""))
+                  rospy.get_param("~out", ""), bool(rospy.get_param("~moving", False)))
     rospy.loginfo(f"reach over ROS: {summary['success_rate']:.0%} of {summary['episodes']} spheres within "
                   f"{summary['tolerance_cm']:.0f} cm; median {summary['median_seconds']} s")
     rospy.signal_shutdown("evaluation done")

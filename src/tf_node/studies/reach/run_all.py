@@ -36,7 +36,7 @@ DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_
                           "finetune": {"epochs": 3, "learning_rate": 1e-4},
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
             "closed_loop": {"epochs": 15, "output": "goal_step", "residual": False, "episodes": 100,
-                            "moving_episodes": 100, "ros_episodes": 0,
+                            "moving_episodes": 100, "ros_episodes": 0, "ros_moving_episodes": 0,
                             "timeout_s": 15.0, "step_seconds": 0.25, "max_step": 0.2,
                             "finetune": {"epochs": 2, "learning_rate": 1e-4},
                             "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 5.0,
@@ -89,7 +89,8 @@ def record_over_ros(session, mode_dir: str, config: "ds.RecorderConfig") -> Dict
             world.close()
 
 
-def closed_loop_over_ros(session, checkpoint: str, episodes: int, seed: int, timeout_s: float, out: str) -> Dict:
+def closed_loop_over_ros(session, checkpoint: str, episodes: int, seed: int, timeout_s: float, out: str,
+                         moving: bool = False) -> Dict:
     """The closed loop over ROS (:mod:`.ros_eval`): ``reach_eval_ros.launch`` on the study's private master,
     until its evaluator ends the launch; returns the results without the episode list."""
     from tf_node.studies.vdp.launcher import wait_until
@@ -97,8 +98,9 @@ def closed_loop_over_ros(session, checkpoint: str, episodes: int, seed: int, tim
     if os.path.exists(out):
         os.remove(out)
     args = {"checkpoint": os.path.abspath(checkpoint), "episodes": episodes, "seed": seed, "timeout_s": timeout_s,
-            "out": os.path.abspath(out)}
-    with session.launch("reach_eval_ros.launch", args, "closed_loop_ros.log") as running:
+            "out": os.path.abspath(out), "moving": moving}
+    log = "moving_sphere_ros.log" if moving else "closed_loop_ros.log"
+    with session.launch("reach_eval_ros.launch", args, log) as running:
         wait_until(lambda: not running.alive(), episodes * (timeout_s + 5) + 120, "the evaluation over ROS")
     if not os.path.isfile(out):
         raise RuntimeError(f"the evaluation over ROS wrote no results; see {running.log_path}")
@@ -367,6 +369,15 @@ def _study(args, stack: contextlib.ExitStack) -> Dict:
                                                           os.path.join(out_dir, "closed_loop_ros.json"))
         summary["closed_loop_ros"]["checkpoint"] = os.path.relpath(final[dm])
         timing["evaluate_closed_over_ros"] = round(time.monotonic() - t, 1)
+        save()
+    if "closed" in stages and int(cl.get("ros_moving_episodes", 0)) > 0 and dm in final:
+        t = time.monotonic()  # the moving spheres of the ROS-free evaluation (seed + 200), over ROS
+        summary["moving_sphere_ros"] = closed_loop_over_ros(ros_session(), final[dm], int(cl["ros_moving_episodes"]),
+                                                            study["seed"] + 200, float(cl["timeout_s"]),
+                                                            os.path.join(out_dir, "moving_sphere_ros.json"),
+                                                            moving=True)
+        summary["moving_sphere_ros"]["checkpoint"] = os.path.relpath(final[dm])
+        timing["evaluate_moving_over_ros"] = round(time.monotonic() - t, 1)
     save()
     print(json.dumps({k: summary.get(k) for k in ("dataset", "open_loop", "closed_loop", "moving_sphere",
                                                   "dagger", "stage_seconds")}, indent=2))
