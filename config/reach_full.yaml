@@ -1,4 +1,4 @@
-# The reaching study at the thesis's size (make reach, ~26 min on 2 cores, 5 of them over ROS): 2,300 trajectories per
+# The reaching study at the thesis's size (make reach, ~29 min on 2 cores, 10 of them over ROS): 2,300 trajectories per
 # data-set mode (~14,000 samples for same-start), 70/30 split by trajectory, Adam 1e-3, batch 10, MSE; the full
 # 64 x 64 camera image and its depth as net input; closed loop labelled with the bounded step toward the IK
 # goal and refined by four DAgger rounds; 100 held-out spheres per closed-loop condition. docs/reach.md has
@@ -36,6 +36,7 @@ closed_loop:
   moving_episodes: 100
   ros_episodes: 100         # the same 100 spheres over ROS (bullet node + tf_node + tf2, real time; ros_eval.py)
   ros_moving_episodes: 100  # the same 100 moving spheres over ROS (the evaluator moves the sphere at 20 Hz)
+  ros_same_start_episodes: 100   # the same-start net on the same 100 spheres over ROS (~20 min: most time out)
   timeout_s: 15.0
   step_seconds: 0.25
   dagger:                   # uniform net only; the same-start net stays the thesis's behaviour cloning

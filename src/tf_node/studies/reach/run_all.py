@@ -37,6 +37,7 @@ DEFAULTS = {"node_config": "reach_node.yaml", "data_dir": "../data/reach", "out_
                           "heatmap": {"nx": 10, "ny": 20, "zs": [0.25, 0.45, 0.65]}},
             "closed_loop": {"epochs": 15, "output": "goal_step", "residual": False, "episodes": 100,
                             "moving_episodes": 100, "ros_episodes": 0, "ros_moving_episodes": 0,
+                            "ros_same_start_episodes": 0,
                             "timeout_s": 15.0, "step_seconds": 0.25, "max_step": 0.2,
                             "finetune": {"epochs": 2, "learning_rate": 1e-4},
                             "dagger": {"mode": "uniform", "rounds": 1, "episodes": 300, "timeout_s": 5.0,
@@ -99,7 +100,7 @@ def closed_loop_over_ros(session, checkpoint: str, episodes: int, seed: int, tim
         os.remove(out)
     args = {"checkpoint": os.path.abspath(checkpoint), "episodes": episodes, "seed": seed, "timeout_s": timeout_s,
             "out": os.path.abspath(out), "moving": moving}
-    log = "moving_sphere_ros.log" if moving else "closed_loop_ros.log"
+    log = os.path.splitext(os.path.basename(out))[0] + ".log"
     with session.launch("reach_eval_ros.launch", args, log) as running:
         wait_until(lambda: not running.alive(), episodes * (timeout_s + 5) + 120, "the evaluation over ROS")
     if not os.path.isfile(out):
@@ -369,6 +370,14 @@ def _study(args, stack: contextlib.ExitStack) -> Dict:
                                                           os.path.join(out_dir, "closed_loop_ros.json"))
         summary["closed_loop_ros"]["checkpoint"] = os.path.relpath(final[dm])
         timing["evaluate_closed_over_ros"] = round(time.monotonic() - t, 1)
+        save()
+    if "closed" in stages and int(cl.get("ros_same_start_episodes", 0)) > 0 and "same-start" in final:
+        t = time.monotonic()  # the thesis's data set over ROS: most episodes run to the timeout (~20 min)
+        summary["closed_loop_ros_same_start"] = closed_loop_over_ros(
+            ros_session(), final["same-start"], int(cl["ros_same_start_episodes"]), study["seed"] + 100,
+            float(cl["timeout_s"]), os.path.join(out_dir, "closed_loop_ros_same_start.json"))
+        summary["closed_loop_ros_same_start"]["checkpoint"] = os.path.relpath(final["same-start"])
+        timing["evaluate_closed_same-start_over_ros"] = round(time.monotonic() - t, 1)
         save()
     if "closed" in stages and int(cl.get("ros_moving_episodes", 0)) > 0 and dm in final:
         t = time.monotonic()  # the moving spheres of the ROS-free evaluation (seed + 200), over ROS
