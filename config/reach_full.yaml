@@ -1,4 +1,4 @@
-# The reaching study at the thesis's size (make reach, ~29 min on 2 cores, 10 of them over ROS): 2,300 trajectories per
+# The reaching study at the thesis's size (make reach, ~50 min on 2 cores, 31 of them over ROS): 2,300 trajectories per
 # data-set mode (~14,000 samples for same-start), 70/30 split by trajectory, Adam 1e-3, batch 10, MSE; the full
 # 64 x 64 camera image and its depth as net input; closed loop labelled with the bounded step toward the IK
 # goal and refined by four DAgger rounds; 100 held-out spheres per closed-loop condition. docs/reach.md has
