@@ -5,7 +5,7 @@
                     3 floats out, one torch thread (what the actor's compute stage cannot go below)
 ``training_floor``  a bare Adam + MSE step on one fixed batch of the learner's size, in a loop alone
                     (the learner's ceiling: no replay sampling, no parameter publication)
-``rospy_floor``     a bare rospy ping-pong of the benchmark's message with an echo node: the world client
+``rospy_floor_samples``  a bare rospy ping-pong of the benchmark's message with an echo node: the world client
                     of the closed loop against :func:`tf_node.bench.world_client.echo` (no node logic);
                     unpinned, and again placed as the closed loop places the world node and the actor
 """
@@ -96,12 +96,6 @@ def world_placement(cpus: List[int], batch: bool) -> None:
             os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
         except OSError:
             pass
-
-
-def rospy_floor(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,
-                queue_size: int = 1, cpus: Optional[List[int]] = None) -> Dict[str, float]:
-    """Round-trip percentiles (ms) of :func:`rospy_floor_samples`."""
-    return percentiles(rospy_floor_samples(env, workdir, steps, warmup, queue_size, cpus))
 
 
 def rospy_floor_samples(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,

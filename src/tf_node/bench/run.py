@@ -183,16 +183,38 @@ def plan(tiny: bool) -> Dict[str, Any]:
             "warmup": 1000, "steps": 15000, "floor_steps": 3000, "train_s": 2.0, "key_repeats": 4}
 
 
+def target_of(name: str, targets: Dict[str, float] = TARGETS) -> float:
+    """The target of a key check (both round-trip ratios have the one ratio target)."""
+    return targets["roundtrip_ratio" if name.startswith("roundtrip_ratio") else name]
+
+
+def judged(name: str, value: float) -> List[Any]:
+    """``[value, met]``: the learner fraction is a floor, every other figure a ceiling."""
+    target = target_of(name)
+    return [value, value >= target if name == "learner_fraction" else value <= target]
+
+
+def key_figures(entry: Dict[str, Any]) -> Dict[str, float]:
+    """The figures the targets judge, of one measurement of the key configuration."""
+    loop = entry["actor_loop_ms"]
+    return {"actor_loop_median_ms": loop["median"], "actor_loop_p99_ms": loop["p99"],
+            "actor_loop_max_ms": loop["max"], "roundtrip_ratio": entry["roundtrip_ratio"],
+            "roundtrip_ratio_placed": entry["roundtrip_ratio_placed"],
+            "learner_fraction": entry["learner_updates_per_s"] / entry["bare_learner_updates_per_s"]}
+
+
+def key_checks(entry: Dict[str, Any]) -> Dict[str, Any]:
+    return {name: judged(name, value) for name, value in key_figures(entry).items()}
+
+
 def repeat_checks(entries: List[Dict[str, Any]]) -> Dict[str, Any]:
     """The key configuration's verdict over all its measurements in one run: the median of each figure, except
     the actor loop's maximum, which is the largest of them all."""
-    per = [key_checks(e) for e in entries]
+    per = [key_figures(e) for e in entries]
     checks = {}
     for name in per[0]:
-        values = [p[name][0] for p in per]
-        value = float(np.max(values)) if name == "actor_loop_max_ms" else float(np.median(values))
-        target = TARGETS["roundtrip_ratio" if name.startswith("roundtrip_ratio") else name]
-        checks[name] = [value, value >= target if name == "learner_fraction" else value <= target]
+        values = [p[name] for p in per]
+        checks[name] = judged(name, float(np.max(values)) if name == "actor_loop_max_ms" else float(np.median(values)))
     checks["measurements"] = len(entries)
     return checks
 
@@ -207,18 +229,6 @@ def fastest_floor_ratio(keys: List[Dict[str, Any]], everything: List[Dict[str, A
                   for c in everything)
     return {"roundtrip_median_ms": roundtrip, "fastest_rospy_floor_ms": fastest, "forward_floor_ms": forward,
             "ratio": roundtrip / (fastest + forward)}
-
-
-def key_checks(entry: Dict[str, Any]) -> Dict[str, Any]:
-    loop = entry["actor_loop_ms"]
-    fraction = entry["learner_updates_per_s"] / entry["bare_learner_updates_per_s"]
-    return {"actor_loop_median_ms": [loop["median"], loop["median"] <= TARGETS["actor_loop_median_ms"]],
-            "actor_loop_p99_ms": [loop["p99"], loop["p99"] <= TARGETS["actor_loop_p99_ms"]],
-            "actor_loop_max_ms": [loop["max"], loop["max"] <= TARGETS["actor_loop_max_ms"]],
-            "roundtrip_ratio": [entry["roundtrip_ratio"], entry["roundtrip_ratio"] <= TARGETS["roundtrip_ratio"]],
-            "roundtrip_ratio_placed": [entry["roundtrip_ratio_placed"],
-                                       entry["roundtrip_ratio_placed"] <= TARGETS["roundtrip_ratio"]],
-            "learner_fraction": [fraction, fraction >= TARGETS["learner_fraction"]]}
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -298,12 +308,15 @@ def main(argv: Optional[List[str]] = None) -> int:
                 bar.update(1)
                 return entry
 
+            def repeat_key():
+                key_repeats.append(measured([50] * 3, "process", 1, [f"key_repeat{len(key_repeats) + 1}"]))
+
             # the key configuration's repeats: evenly between the sweep's configurations, the last one at the end
             every = len(spec["configs"]) // repeats if repeats else 0
             for i, (hidden, mode, learners, sweeps, *variant) in enumerate(spec["configs"]):
                 configs.append(measured(hidden, mode, learners, sweeps, *variant))
                 if every and (i + 1) % every == 0 and len(key_repeats) < repeats - 1:
-                    key_repeats.append(measured([50] * 3, "process", 1, [f"key_repeat{len(key_repeats) + 1}"]))
+                    repeat_key()
             for m, n in spec["scaling"]:
                 bar.set_postfix_str(f"scaling: {m} actor(s), {n} learner(s)")
                 raw = closed([50] * 3, "process", n, actors=m)
@@ -314,7 +327,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                                 "actor_loop_ms": floors.percentiles(loops), "roundtrip_ms": floors.percentiles(rtts)})
                 bar.update(1)
             if repeats:
-                key_repeats.append(measured([50] * 3, "process", 1, [f"key_repeat{len(key_repeats) + 1}"]))
+                repeat_key()
     finally:
         core.close()
     key = next(c for c in configs if c["width"] == 50 and c["depth"] == 3 and c["learner_mode"] == "process"
@@ -391,7 +404,7 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
                       f"{checks['measurements']} measurements:", "",
                   "| check | value | target | |", "|---|---|---|---|"]
         for name, (value, ok) in ((k, v) for k, v in checks.items() if k != "measurements"):
-            target = result["targets"]["roundtrip_ratio" if name.startswith("roundtrip_ratio") else name]
+            target = target_of(name, result["targets"])
             lines.append(f"| {name} | {_f(value, 3)} | {'≥' if name == 'learner_fraction' else '≤'} {target} | "
                          f"{'met' if ok else '**not met**'} |")
         fastest = result["key_config"].get("roundtrip_ratio_vs_fastest_floor")

@@ -35,13 +35,18 @@ MAX_CONSECUTIVE_FAILURES = 100
 STOP, LEARNING = range(2)
 
 
-def supervised_output(model: nn.Module, inputs: Sequence[torch.Tensor]) -> torch.Tensor:
-    """What the supervising signal is compared with: ``model.supervised(*inputs)`` where the model defines it,
-    else its output. A model may act with one output and learn another: the reaching net's closed-loop
-    variant acts with the next waypoint, a fixed bounded step toward the goal it estimates, and learns the
-    goal (:class:`tf_node.models.reach_cnn.ReachCNN`)."""
+def supervised_forward(model: nn.Module) -> Callable[..., torch.Tensor]:
+    """What computes the output the supervising signal is compared with: ``model.supervised`` where the model
+    defines it, else the model itself. A model may act with one output and learn another: the reaching net's
+    closed-loop variant acts with the next waypoint, a fixed bounded step toward the goal it estimates, and
+    learns the goal (:class:`tf_node.models.reach_cnn.ReachCNN`)."""
     supervised = getattr(model, "supervised", None)
-    return supervised(*inputs) if supervised is not None else model(*inputs)
+    return supervised if supervised is not None else model
+
+
+def supervised_output(model: nn.Module, inputs: Sequence[torch.Tensor]) -> torch.Tensor:
+    """The output the supervising signal is compared with (:func:`supervised_forward`) for ``inputs``."""
+    return supervised_forward(model)(*inputs)
 
 
 def make_loss(name: str) -> nn.Module:
@@ -151,9 +156,7 @@ class Learner:
         # A numpy view of this learner's row (the same, possibly shared, memory): a store there costs 0.1 us
         # against 1-2 us for indexing the tensor, and step() makes four of them per update.
         self._row = self.stats[self.row].numpy()
-        # The supervised output (see supervised_output), looked up once: the model does not change.
-        supervised = getattr(model, "supervised", None)
-        self._supervised = supervised if supervised is not None else model
+        self._supervised = supervised_forward(model)  # looked up once: the model does not change
         self.evaluator = evaluator
         self.evaluate_every = max(1, evaluate_every)
         self.updates = int(self.stats[self.row, UPDATES])

@@ -18,7 +18,7 @@ import torch
 from torch import nn
 
 from tf_node.config import LearnerConfig, OfflineConfig
-from tf_node.core.learner import Evaluator, make_loss, make_optimizer, supervised_output
+from tf_node.core.learner import Evaluator, make_loss, make_optimizer, supervised_forward
 
 
 @dataclasses.dataclass
@@ -113,6 +113,7 @@ class OfflineTrainer:
             optimizer = make_optimizer(self.learner_config.optimizer, self.model.parameters(),
                                        self.learner_config.learning_rate)
             loss_fn = make_loss(self.learner_config.loss)
+            forward = supervised_forward(self.model)
             generator = torch.Generator().manual_seed(self.seed + 104729 * (index + 1))
             self.model.train()
             while not self._stop.is_set():
@@ -121,8 +122,7 @@ class OfflineTrainer:
                         return
                     with self._update_lock:
                         optimizer.zero_grad(set_to_none=True)
-                        loss = loss_fn(supervised_output(self.model,
-                                                         [x.index_select(0, chunk) for x in self.train_inputs]),
+                        loss = loss_fn(forward(*[x.index_select(0, chunk) for x in self.train_inputs]),
                                        self.train_target.index_select(0, chunk))
                         loss.backward()
                         optimizer.step()

@@ -363,30 +363,23 @@ def _study(args, stack: contextlib.ExitStack) -> Dict:
             timing[f"evaluate_closed_{name}"] = round(time.monotonic() - t, 1)
             save()
         closed_loop_plots(out_dir, summary, all_traces)
-    if "closed" in stages and int(cl.get("ros_episodes", 0)) > 0 and dm in final:
+    # The closed loop over ROS: (summary key and results file, episodes key, data-set mode, seed offset: the
+    # ROS-free evaluation's spheres, moving, stage_seconds key). The same-start net's episodes mostly run to the
+    # timeout (~20 min for 100).
+    over_ros = [("closed_loop_ros", "ros_episodes", dm, 100, False, "evaluate_closed_over_ros"),
+                ("closed_loop_ros_same_start", "ros_same_start_episodes", "same-start", 100, False,
+                 "evaluate_closed_same-start_over_ros"),
+                ("moving_sphere_ros", "ros_moving_episodes", dm, 200, True, "evaluate_moving_over_ros")]
+    for key, count, mode, offset, moving, timing_key in over_ros:
+        if "closed" not in stages or int(cl.get(count, 0)) <= 0 or mode not in final:
+            continue
         t = time.monotonic()
-        summary["closed_loop_ros"] = closed_loop_over_ros(ros_session(), final[dm], int(cl["ros_episodes"]),
-                                                          study["seed"] + 100, float(cl["timeout_s"]),
-                                                          os.path.join(out_dir, "closed_loop_ros.json"))
-        summary["closed_loop_ros"]["checkpoint"] = os.path.relpath(final[dm])
-        timing["evaluate_closed_over_ros"] = round(time.monotonic() - t, 1)
+        summary[key] = closed_loop_over_ros(ros_session(), final[mode], int(cl[count]), study["seed"] + offset,
+                                            float(cl["timeout_s"]), os.path.join(out_dir, f"{key}.json"),
+                                            moving=moving)
+        summary[key]["checkpoint"] = os.path.relpath(final[mode])
+        timing[timing_key] = round(time.monotonic() - t, 1)
         save()
-    if "closed" in stages and int(cl.get("ros_same_start_episodes", 0)) > 0 and "same-start" in final:
-        t = time.monotonic()  # the thesis's data set over ROS: most episodes run to the timeout (~20 min)
-        summary["closed_loop_ros_same_start"] = closed_loop_over_ros(
-            ros_session(), final["same-start"], int(cl["ros_same_start_episodes"]), study["seed"] + 100,
-            float(cl["timeout_s"]), os.path.join(out_dir, "closed_loop_ros_same_start.json"))
-        summary["closed_loop_ros_same_start"]["checkpoint"] = os.path.relpath(final["same-start"])
-        timing["evaluate_closed_same-start_over_ros"] = round(time.monotonic() - t, 1)
-        save()
-    if "closed" in stages and int(cl.get("ros_moving_episodes", 0)) > 0 and dm in final:
-        t = time.monotonic()  # the moving spheres of the ROS-free evaluation (seed + 200), over ROS
-        summary["moving_sphere_ros"] = closed_loop_over_ros(ros_session(), final[dm], int(cl["ros_moving_episodes"]),
-                                                            study["seed"] + 200, float(cl["timeout_s"]),
-                                                            os.path.join(out_dir, "moving_sphere_ros.json"),
-                                                            moving=True)
-        summary["moving_sphere_ros"]["checkpoint"] = os.path.relpath(final[dm])
-        timing["evaluate_moving_over_ros"] = round(time.monotonic() - t, 1)
     save()
     print(json.dumps({k: summary.get(k) for k in ("dataset", "open_loop", "closed_loop", "moving_sphere",
                                                   "dagger", "stage_seconds")}, indent=2))
