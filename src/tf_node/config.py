@@ -89,6 +89,13 @@ class ActorConfig:
     """Stamped pairing: world state and supervisor stamps may differ by at most this much."""
     timing_log_size: int = 200000
     """Per-step stage timings kept for ``~timing_log`` (the benchmark reads them)."""
+    timing_detail: bool = False
+    """Also record each step's context switches (two ``getrusage`` calls, about 1 us a step): the benchmark
+    uses them to tell why a step took long (preempted by another task, or blocked waiting)."""
+    realtime_priority: int = 0
+    """SCHED_FIFO priority (1-99) for the threads that run actor steps; 0 = the normal class. It keeps other
+    tasks from taking the actor's core mid-step (issue 6: the largest steps). Needs CAP_SYS_NICE or an rtprio
+    limit (``ulimit -r``); refused, it is logged once and the steps run at the normal class."""
 
 
 @dataclasses.dataclass
@@ -200,6 +207,9 @@ def validate(config: NodeConfig) -> NodeConfig:
     if config.replay.capacity < 1 or not 0 <= config.replay.min_size <= config.replay.capacity:
         raise ConfigError(f"replay: need capacity >= 1 and 0 <= min_size <= capacity, got "
                           f"capacity={config.replay.capacity}, min_size={config.replay.min_size}")
+    if not 0 <= config.actors.realtime_priority <= 99:
+        raise ConfigError(f"actors.realtime_priority: 0 (normal class) or a SCHED_FIFO priority 1-99, got "
+                          f"{config.actors.realtime_priority}")
     if config.learners.batch_size < 1:
         raise ConfigError(f"learners.batch_size: must be >= 1, got {config.learners.batch_size}")
     for i, shape in enumerate(config.model.input_shapes):

@@ -56,11 +56,12 @@ def resolve_transfer_file(path: str, config: NodeConfig) -> str:
 class System:
     def __init__(self, config: NodeConfig, adapter: Adapter,
                  report: Callable[[FlawedRecord], None] = lambda record: None,
-                 log: Callable[[str], None] = print):
+                 log: Callable[[str], None] = print, warn: Optional[Callable[[str], None]] = None):
         self.config = config
         self.adapter = adapter
         self._report_sink = report
         self.log = log
+        self.warn = warn or log
         self.phase = "building"
         torch.set_num_threads(max(1, config.model.threads))
         self.transfer_files = [resolve_transfer_file(f, config) for f in config.transfer.files]
@@ -121,8 +122,9 @@ class System:
             self.actors.append(Actor(
                 i, (lambda i=i: self.transfer.functions(i)), client, self.replay, self.rejects,
                 Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),
-                TimingLog(config.actors.timing_log_size), self._on_reject,
-                self.learners.step_serial if serial else None, config.model.device))
+                TimingLog(config.actors.timing_log_size, config.actors.timing_detail), self._on_reject,
+                self.learners.step_serial if serial else None, config.model.device,
+                config.actors.realtime_priority, self.warn))
         self.transfer = TransferManager(self.transfer_files, self.adapter, config.actors.namespaces,
                                         config.model.input_shapes, config.model.output_shape,
                                         config.transfer.params, self._report)
@@ -271,12 +273,17 @@ class System:
         return {f"actor_{actor.index}": actor.timing.rows() for actor in self.actors}
 
     def write_timing_log(self, path: str) -> None:
-        """Every actor step's stage durations (seconds), columns :data:`STAGES`, as ``.npz``."""
+        """Every actor step's stage durations (seconds) as ``.npz``: columns :data:`STAGES`, then with
+        ``actors.timing_detail`` :data:`~tf_node.core.timing.DETAIL` (array ``columns`` names them)."""
         rows = self.timing_rows()
         folder = os.path.dirname(os.path.abspath(path))
         os.makedirs(folder, exist_ok=True)
         temporary = path + ".tmp.npz"
-        np.savez(temporary, stages=np.array(STAGES), **rows)
+        columns = self.actors[0].timing.columns if self.actors else STAGES
+        scheduling = [actor.realtime_refused or (f"SCHED_FIFO {actor.realtime_priority}"
+                                                 if actor.realtime_priority else "normal") for actor in self.actors]
+        np.savez(temporary, stages=np.array(STAGES), columns=np.array(columns), scheduling=np.array(scheduling),
+                 **rows)
         os.replace(temporary, path)
 
     # -- errors ---------------------------------------------------------------------------------------------

@@ -41,6 +41,12 @@ def test_tiny_sweep_writes_the_json(tmp_path):
         assert set(config["floor_rospy_placed_roundtrip_ms"]) >= {"median", "p99"}
         assert "median" in config["floor_forward_ms"]
         assert config["steps_measured"] > 0
+        # config/bench.yaml asks for SCHED_FIFO and the per-step context switches
+        assert config["scheduling"].startswith("SCHED_FIFO 10"), config["scheduling"]
+        long = config["long_steps"]
+        assert set(long) >= {"count", "preempted", "waited", "neither", "longest"}
+        assert max(long["preempted"], long["waited"], long["neither"]) <= long["count"] <= config["steps_measured"]
+        assert long["longest"]["ms"] == pytest.approx(config["actor_loop_ms"]["max"])
         loop = config["actor_loop_ms"]["median"]
         assert 0 < loop and config["roundtrip_ms"]["median"] > 0
     for row in result["scaling"]:

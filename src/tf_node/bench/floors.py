@@ -80,8 +80,10 @@ def training_floor(hidden: List[int], batch_size: int = 5, seconds: float = 2.0,
     return count / (time.perf_counter() - start)
 
 
-def world_placement(cpus: List[int], batch: bool) -> None:
-    """In a world node's child process before exec: pin it to ``cpus``; ``batch``: SCHED_BATCH.
+def world_placement(cpus: List[int], batch: bool, realtime: int = 0) -> None:
+    """In a world node's child process before exec: pin it to ``cpus``; ``batch``: SCHED_BATCH; ``realtime``:
+    SCHED_FIFO at that priority instead (the floor's echo node, in the place of an actor that has
+    ``actors.realtime_priority``).
 
     Where the world node shares the actor's core, a world node woken by the action would preempt the actor in
     the middle of its publish and save stages, which then count the world's work as the actor's (3x50: publish
@@ -90,8 +92,12 @@ def world_placement(cpus: List[int], batch: bool) -> None:
     """
     from tf_node.core.affinity import pin_to_cpus
 
+    from tf_node.core.affinity import set_realtime
+
     pin_to_cpus(cpus)
-    if batch and hasattr(os, "SCHED_BATCH"):
+    if realtime:
+        set_realtime(realtime)  # refused: the echo stays at the normal class, as the actor does then
+    elif batch and hasattr(os, "SCHED_BATCH"):
         try:
             os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
         except OSError:
@@ -99,11 +105,11 @@ def world_placement(cpus: List[int], batch: bool) -> None:
 
 
 def rospy_floor_samples(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,
-                        queue_size: int = 1, cpus: Optional[List[int]] = None) -> np.ndarray:
+                        queue_size: int = 1, cpus: Optional[List[int]] = None, realtime: int = 0) -> np.ndarray:
     """Round trips (s) of the world client against a bare echo node, both in their own processes;
-    ``cpus``: both on these cores, the client SCHED_BATCH, as the closed loop places a world node beside the
-    actor (default: wherever the scheduler puts them)."""
-    echo_placement = (lambda: world_placement(cpus, batch=False)) if cpus else None  # in the actor's place
+    ``cpus``: both on these cores, the client SCHED_BATCH and the echo at the actor's class (``realtime``), as
+    the closed loop places a world node beside the actor (default: wherever the scheduler puts them)."""
+    echo_placement = (lambda: world_placement(cpus, batch=False, realtime=realtime)) if cpus else None
     client_placement = (lambda: world_placement(cpus, batch=True)) if cpus else None
     out = os.path.join(workdir, "floor_rospy.npz")
     if os.path.exists(out):

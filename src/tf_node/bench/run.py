@@ -84,12 +84,15 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
     """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window.
 
     The world nodes share the actors' cores (config actors.cpus), SCHED_BATCH (:func:`floors.world_placement`): the two
-    take turns in the loop. Variant ``world_on_learner_core`` puts them on the learners' cores instead, at the
-    normal class, which gives the actor a core of its own and the learner a share of one."""
+    take turns in the loop. ``variant`` is ``default`` or flags joined by ``+``: ``world_on_learner_core`` puts
+    the world nodes on the learners' cores instead, at the normal class, which gives the actor a core of its own
+    and the learner a share of one; ``queued_publish`` is rospy's default publisher; ``normal_class`` runs the
+    actors at the normal class instead of config/bench.yaml's ``actors.realtime_priority``."""
     import rosparam
 
     name = f"bench_node_{index}"
-    beside_learner = variant == "world_on_learner_core"
+    flags = set(variant.split("+")) - {"", "default"}
+    beside_learner = "world_on_learner_core" in flags
     namespaces = [f"/w{index}_{i}" for i in range(actors)]
     timing_path = os.path.join(workdir, f"timing_{index}.npz")
     with open(BASE_CONFIG) as stream:
@@ -101,7 +104,9 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
                              "timing_log": timing_path,
                              # The "queued_publish" variant is rospy's default publisher (queue + writer thread),
                              # the design before ros.synchronous_publish; everything else publishes synchronously.
-                             "ros": {"synchronous_publish": variant != "queued_publish"}})
+                             "ros": {"synchronous_publish": "queued_publish" not in flags}})
+    if "normal_class" in flags:
+        config = merge(config, {"actors": {"realtime_priority": 0}})
     rosparam.upload_params(f"/{name}", config)
     log = open(os.path.join(workdir, f"{name}.log"), "w")
     node = subprocess.Popen([sys.executable, TF_NODE, f"__name:={name}"], env=core.env, stdout=log,
@@ -138,7 +143,10 @@ def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], 
             worlds.append({k: data[k] for k in data.files})
     with np.load(timing_path) as data:
         timing = [data[f"actor_{i}"] for i in range(actors)]
-    return {"worlds": worlds, "timing": timing, "warmup": warmup, "steps": steps}
+        columns = [str(c) for c in data["columns"]]
+        scheduling = [str(s) for s in data["scheduling"]]
+    return {"worlds": worlds, "timing": timing, "columns": columns, "scheduling": scheduling, "warmup": warmup,
+            "steps": steps}
 
 
 def _window_rates(raw: Dict[str, Any]) -> Dict[str, float]:
@@ -162,7 +170,31 @@ def summarize_config(raw: Dict[str, Any]) -> Dict[str, Any]:
             "stages_ms": stages,
             "roundtrip_ms": floors.percentiles(world["rtt"]),
             "steps_measured": int(len(rows)), "resent": int(world["resent"]),
+            "scheduling": raw["scheduling"][0], "long_steps": long_steps(rows, raw["columns"]),
             **_window_rates(raw)}
+
+
+LONG_STEP_MS = 1.0
+
+
+def long_steps(rows: np.ndarray, columns: List[str]) -> Dict[str, Any]:
+    """Why the steps over :data:`LONG_STEP_MS` took long, from the actor's ``timing_detail`` columns: another
+    task took the core (``preempted``: an involuntary context switch during the step), the step blocked
+    (``waited``: a voluntary one: the interpreter lock, a lock, a socket) or neither (it computed, or the VM
+    stopped the core: the guest cannot see that). The same for the longest step alone."""
+    loop = rows[:, :4].sum(axis=1) * 1e3
+    long = loop > LONG_STEP_MS
+    out: Dict[str, Any] = {"threshold_ms": LONG_STEP_MS, "count": int(long.sum())}
+    if "preempted" not in columns or not len(rows):
+        return out
+    preempted = rows[:, columns.index("preempted")] > 0
+    waited = rows[:, columns.index("waited")] > 0
+    out.update({"preempted": int((long & preempted).sum()), "waited": int((long & waited).sum()),
+                "neither": int((long & ~preempted & ~waited).sum())})
+    i = int(np.argmax(loop))
+    out["longest"] = {"ms": float(loop[i]), "preempted": int(rows[i, columns.index("preempted")]),
+                      "waited": int(rows[i, columns.index("waited")])}
+    return out
 
 
 def plan(tiny: bool) -> Dict[str, Any]:
@@ -175,12 +207,20 @@ def plan(tiny: bool) -> Dict[str, Any]:
     configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"]),
                 ([50] * 3, "process", 1, ["learner_design"], "queued_publish"),
                 ([50] * 3, "process", 1, ["placement"], "world_on_learner_core"),
-                ([50] * 3, "thread", 1, ["learner_design"], "queued_publish")]
+                ([50] * 3, "process", 1, ["scheduling"], "normal_class"),
+                # the thesis's design: a learner thread, rospy's queued publisher, the normal class
+                ([50] * 3, "thread", 1, ["learner_design"], "queued_publish+normal_class")]
     # The key configuration is measured again key_repeats times, spread over the run (the machine's speed drifts
     # by tens of percent within minutes here), and its verdict is the median over all its measurements.
     # 15,000 steps: a window of about 3 s at ~5,000 steps/s, over which the learner's rate is read.
     return {"configs": configs, "scaling": [(m, n) for n in (1, 2) for m in (1, 2, 4)],
             "warmup": 1000, "steps": 15000, "floor_steps": 3000, "train_s": 2.0, "key_repeats": 4}
+
+
+def key_of(result: Dict[str, Any]) -> Dict[str, Any]:
+    """The sweep's measurement of the key configuration: 3x50, one process learner, no variant."""
+    return next(c for c in result["configs"] if c["width"] == 50 and c["depth"] == 3
+                and c["learner_mode"] == "process" and c.get("variant", "default") == "default")
 
 
 def target_of(name: str, targets: Dict[str, float] = TARGETS) -> float:
@@ -250,7 +290,8 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     spec = plan(args.tiny)
     with open(BASE_CONFIG) as stream:
-        actor_cpus = (yaml.safe_load(stream).get("actors") or {}).get("cpus", [])
+        base_actors = yaml.safe_load(stream).get("actors") or {}
+    actor_cpus = base_actors.get("cpus", [])
     steps = args.steps or spec["steps"]
     out_dir = os.path.abspath(args.out)
     workdir = os.path.join(out_dir, "tmp")
@@ -273,10 +314,13 @@ def main(argv: Optional[List[str]] = None) -> int:
 
             def measured(hidden, mode, learners, sweeps, variant=""):
                 width, depth = hidden[0], len(hidden)
+                # the placed floor's echo node runs at the class the actor runs at in this configuration
+                realtime = 0 if "normal_class" in variant else int(base_actors.get("realtime_priority", 0))
+
                 def pings():
                     plain = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"])
                     placed = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"],
-                                                        cpus=actor_cpus) if actor_cpus else plain
+                                                        cpus=actor_cpus, realtime=realtime) if actor_cpus else plain
                     return plain, placed
 
                 bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: floors")
@@ -330,8 +374,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                 repeat_key()
     finally:
         core.close()
-    key = next(c for c in configs if c["width"] == 50 and c["depth"] == 3 and c["learner_mode"] == "process"
-               and c["variant"] == "default")
+    key = key_of({"configs": configs})
     result = {
         "benchmark": "tf_node actor loop (issue 6)",
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
@@ -346,6 +389,11 @@ def main(argv: Optional[List[str]] = None) -> int:
                                                   "and actor: both on actors.cpus, the world SCHED_BATCH",
                         "world_nodes": "on actors.cpus, SCHED_BATCH (variant world_on_learner_core: on "
                                        "learners.cpus, normal class)",
+                        "scheduling": "the class the actor's steps ran at: SCHED_FIFO at config/bench.yaml's "
+                                      "actors.realtime_priority where the machine grants it (variant "
+                                      "normal_class: the normal class), else why it was refused",
+                        "long_steps": f"actor steps over {LONG_STEP_MS} ms, by what the step's thread did "
+                                      "meanwhile (involuntary context switch: preempted; voluntary: waited)",
                         "learner_updates_per_s": "learner updates during the measured window (get_status)"},
         "thesis": THESIS, "targets": TARGETS,
         "key_config": {"width": 50, "depth": 3,
@@ -379,14 +427,22 @@ def _f(value: Optional[float], digits: int = 3) -> str:
     return "–" if value is None else f"{value:.{digits}f}"
 
 
+def _long(config: Dict[str, Any]) -> str:
+    long = config.get("long_steps") or {}
+    if "count" not in long:
+        return "–"
+    return f"{long['count']} ({long['preempted']} / {long['waited']})" if "preempted" in long else str(long["count"])
+
+
 def write_table(result: Dict[str, Any], out_dir: str) -> str:
     """``table.md``: every configuration's figures (the README's tables are copied from it)."""
     lines = ["| config | learner | params | loop median / p99 / max [ms] | receive / compute / publish / save "
              "median [ms] | round trip median / p99 [ms] | rospy floor / placed [ms] | forward floor [ms] | "
-             "ratio / placed | learner upd/s | bare upd/s |", "|" + "---|" * 11]
+             "ratio / placed | learner upd/s | bare upd/s | steps > 1 ms (preempted / waited) |", "|" + "---|" * 12]
     for c in result["configs"] + result.get("key_repeats", []):
         loop, st, rt = c["actor_loop_ms"], c["stages_ms"], c["roundtrip_ms"]
-        learner = c["learner_mode"] + ("" if c.get("variant", "default") == "default" else f", {c['variant']}")
+        variant = c.get("variant", "default")
+        learner = c["learner_mode"] + ("" if variant == "default" else ", " + ", ".join(variant.split("+")))
         repeat = [s for s in c["sweeps"] if s.startswith("key_repeat")]
         if repeat:
             learner += f" (repeat {repeat[0][len('key_repeat'):]})"
@@ -397,7 +453,7 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
             f"{_f(c.get('floor_rospy_placed_roundtrip_ms', {}).get('median'))} | "
             f"{_f(c['floor_forward_ms']['median'])} | {_f(c['roundtrip_ratio'], 2)} / "
             f"{_f(c.get('roundtrip_ratio_placed'), 2)} | "
-            f"{c['learner_updates_per_s']:,.0f} | {c['bare_learner_updates_per_s']:,.0f} |")
+            f"{c['learner_updates_per_s']:,.0f} | {c['bare_learner_updates_per_s']:,.0f} | {_long(c)} |")
     checks = result.get("key_config", {}).get("checks", {})
     if "measurements" in checks:
         lines += ["", f"Key configuration (3×50, process learner), {result['key_config']['verdict']}, "
@@ -407,6 +463,9 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
             target = target_of(name, result["targets"])
             lines.append(f"| {name} | {_f(value, 3)} | {'≥' if name == 'learner_fraction' else '≤'} {target} | "
                          f"{'met' if ok else '**not met**'} |")
+        schedules = sorted({c.get("scheduling", "") for c in [key_of(result)] + result.get("key_repeats", [])} - {""})
+        if schedules:
+            lines += ["", f"The key configuration's actor ran at: {'; '.join(schedules)}."]
         fastest = result["key_config"].get("roundtrip_ratio_vs_fastest_floor")
         if fastest:
             lines += ["", f"Against the fastest rospy floor of the whole run ({_f(fastest['fastest_rospy_floor_ms'])} "

@@ -16,12 +16,14 @@ The actor knows nothing of ROS: the transfer layer hands it :class:`StepFunction
 from __future__ import annotations
 
 import collections
+import resource
 import threading
 import time
 from typing import Any, Callable, Dict, Optional, Protocol, Sequence, Tuple
 
 import torch
 
+from tf_node.core.affinity import set_realtime
 from tf_node.core.pairing import Pairer
 from tf_node.core.parameters import ParameterClient
 from tf_node.core.replay import ReplayMemory
@@ -99,7 +101,8 @@ class Actor:
     def __init__(self, index: int, functions: Callable[[], StepFunctions], parameters: ParameterClient,
                  replay: ReplayMemory, rejects: RejectCounter, pairer: Optional[Pairer] = None,
                  timing: Optional[TimingLog] = None, on_reject: Optional[Callable[[SampleRejected], None]] = None,
-                 after_step: Optional[Callable[[], None]] = None, device: str = "cpu"):
+                 after_step: Optional[Callable[[], None]] = None, device: str = "cpu",
+                 realtime_priority: int = 0, log: Optional[Callable[[str], None]] = None):
         self.index = index
         self.functions = functions
         self.parameters = parameters
@@ -111,6 +114,14 @@ class Actor:
         self.after_step = after_step
         self.device = torch.device(device)
         self._on_cpu = self.device.type == "cpu"
+        # actors.realtime_priority: each thread that runs this actor's steps (in ROS, the state topic's
+        # subscriber thread: rospy makes it, so it can only be promoted from inside) enters SCHED_FIFO at its
+        # first step. A refusal is logged once and the steps go on at the normal class.
+        self.realtime_priority = int(realtime_priority)
+        self._realtime_threads: set = set()
+        self.realtime_refused = ""
+        self.log = log or (lambda text: None)
+        self._detail = self.timing.detail
         self.stored = 0
         # Samples waiting for the replay memory's lock (held by a learner when the actor came to save).
         self._backlog: list = []
@@ -127,6 +138,10 @@ class Actor:
         """One control step; returns the model output (None when the sample was skipped or rejected)."""
         with self._lock:
             start = received if received is not None else time.perf_counter()
+            if self.realtime_priority and threading.get_ident() not in self._realtime_threads:
+                self._promote_thread()
+            if self._detail:
+                before = resource.getrusage(resource.RUSAGE_THREAD)
             others = start - self._last_end if self._last_end is not None else 0.0
             functions = self.functions()
             try:
@@ -158,10 +173,20 @@ class Actor:
             end = time.perf_counter()
             self.timing.record(t_received - start, t_computed - t_received, t_published - t_computed,
                                end - t_published, others)
+            if self._detail:
+                after = resource.getrusage(resource.RUSAGE_THREAD)
+                self.timing.record_detail(after.ru_nivcsw - before.ru_nivcsw, after.ru_nvcsw - before.ru_nvcsw)
             self._last_end = end
         if self.after_step is not None:
             self.after_step()  # serial mode: the learner steps here, outside the timed stages
         return output
+
+    def _promote_thread(self) -> None:
+        self._realtime_threads.add(threading.get_ident())  # one try per thread, refused or not
+        refused = set_realtime(self.realtime_priority)
+        if refused and not self.realtime_refused:
+            self.realtime_refused = refused
+            self.log(f"actor {self.index}: actors.realtime_priority: {refused}; steps run at the normal class")
 
     def _save(self, functions: StepFunctions, msg: Any, inputs: Sequence[torch.Tensor]) -> None:
         if functions.same_topic_supervisor:

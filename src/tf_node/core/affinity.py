@@ -1,4 +1,6 @@
-"""Pinning the node's process and the learner processes to CPU cores (``actors.cpus``, ``learners.cpus``).
+"""Where and how the node's threads run: pinning the node's process and the learner processes to CPU cores
+(``actors.cpus``, ``learners.cpus``), and the real-time class for the threads that run actor steps
+(``actors.realtime_priority``).
 
 Two traps of ``os.sched_setaffinity`` that this module exists to avoid (both cost the benchmark's learner half
 its speed before they were found, issue 6):
@@ -57,3 +59,23 @@ def pin_to_cpus(cpus: Sequence[int]) -> list:
         except (OSError, ValueError):
             pass  # a thread that ended meanwhile
     return chosen
+
+
+def set_realtime(priority: int) -> str:
+    """Put the calling thread in the SCHED_FIFO class at ``priority`` (1-99); returns "" or why it was refused.
+
+    Why an actor wants it (issue 6): at the normal class any runnable task of the same weight may take the
+    actor's core in the middle of a step for a scheduler slice. On the benchmark's VM these were a kernel
+    thread (``kdamond``, 4 ms), the VM's agent (2.6 ms) and the node's own main thread; a FIFO thread is only
+    preempted by higher real-time work. It blocks between steps, so it does not starve the core, and the
+    kernel's real-time throttling keeps 5 % of each second for everyone else even if a transfer function spins.
+    Needs CAP_SYS_NICE (root) or an ``rtprio`` limit (``ulimit -r``, /etc/security/limits.conf), as
+    ros_control's real-time loops do.
+    """
+    if not hasattr(os, "SCHED_FIFO"):
+        return "this platform has no SCHED_FIFO"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(priority)))  # 0: the calling thread
+    except (OSError, ValueError) as error:
+        return f"SCHED_FIFO {priority} refused ({error}): needs CAP_SYS_NICE or an rtprio limit (ulimit -r)"
+    return ""

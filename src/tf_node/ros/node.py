@@ -20,7 +20,7 @@ from std_msgs.msg import Float32, UInt32, UInt64
 from std_srvs.srv import Trigger, TriggerResponse
 
 from tf_node.config import ConfigError, NodeConfig, load_config
-from tf_node.core.timing import summarize
+from tf_node.core.timing import window_figures
 from tf_node.msg import ActorTiming, LearnerStats, NodeStatus, TFError
 from tf_node.ros.adapter import RosAdapter
 from tf_node.srv import Checkpoint, CheckpointResponse, GetStatus, GetStatusResponse
@@ -38,7 +38,7 @@ class TfNode:
         self.errors = rospy.Publisher("~tf_errors", TFError, queue_size=100, latch=True)
         adapter = RosAdapter(config.ros.queue_size, config.ros.tcp_nodelay, config.ros.synchronous_publish)
         self.system = System(config, adapter,
-                             report=self.publish_error, log=rospy.loginfo)
+                             report=self.publish_error, log=rospy.loginfo, warn=rospy.logwarn)
         self.status_pub = rospy.Publisher("~status", NodeStatus, queue_size=1, latch=True)
         self.loss_pub = rospy.Publisher("~loss", Float32, queue_size=1)
         self.test_loss_pub = rospy.Publisher("~test_loss", Float32, queue_size=1)
@@ -151,15 +151,15 @@ class TfNode:
             rows = actor.timing.window()
             if not len(rows):
                 continue
-            summary = summarize(rows)
+            figures = window_figures(rows)
             msg = ActorTiming(actor=actor.index, steps=actor.timing.steps, window_steps=len(rows),
-                              rate_hz=len(rows) / elapsed, loop_ms_median=summary["loop"]["median"],
-                              loop_ms_p99=summary["loop"]["p99"], loop_ms_max=summary["loop"]["max"],
-                              receive_ms_median=summary["receive"]["median"],
-                              compute_ms_median=summary["compute"]["median"],
-                              publish_ms_median=summary["publish"]["median"],
-                              save_ms_median=summary["save"]["median"],
-                              others_ms_median=summary["others"]["median"])
+                              rate_hz=len(rows) / elapsed, loop_ms_median=figures["loop_median"],
+                              loop_ms_p99=figures["loop_p99"], loop_ms_max=figures["loop_max"],
+                              receive_ms_median=figures["receive_median"],
+                              compute_ms_median=figures["compute_median"],
+                              publish_ms_median=figures["publish_median"],
+                              save_ms_median=figures["save_median"],
+                              others_ms_median=figures["others_median"])
             msg.header.stamp = stamp
             self.timing_pub.publish(msg)
 
