@@ -19,7 +19,6 @@ import os
 import platform
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -29,6 +28,7 @@ import numpy as np
 import yaml
 
 from tf_node.bench import floors
+from tf_node.ros.master import PrivateMaster
 from tf_node.typed_config import merge
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
@@ -43,43 +43,7 @@ TARGETS = {"actor_loop_median_ms": 0.25, "actor_loop_p99_ms": 1.0, "actor_loop_m
            "roundtrip_ratio": 1.5, "learner_fraction": 0.70}
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
-
-
-class Roscore:
-    """A private master (``roscore -p PORT``) for the benchmark's processes."""
-
-    def __init__(self, workdir: str):
-        self.port = free_port()
-        self.env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{self.port}",
-                        ROS_HOME=os.path.join(workdir, "ros_home"), PYTHONUNBUFFERED="1")
-        self.env.pop("ROS_NAMESPACE", None)
-        self._log = open(os.path.join(workdir, "roscore.log"), "w")
-        self.process = subprocess.Popen(["roscore", "-p", str(self.port)], env=self.env, stdout=self._log,
-                                        stderr=subprocess.STDOUT, start_new_session=True)
-        os.environ["ROS_MASTER_URI"] = self.env["ROS_MASTER_URI"]
-        import rosgraph
-
-        deadline = time.monotonic() + 30
-        while not rosgraph.is_master_online(self.env["ROS_MASTER_URI"]):
-            if time.monotonic() > deadline or self.process.poll() is not None:
-                raise RuntimeError(f"roscore on port {self.port} did not come up (see {self._log.name})")
-            time.sleep(0.2)
-
-    def close(self) -> None:
-        if self.process.poll() is None:
-            os.killpg(self.process.pid, signal.SIGINT)  # its own session: roscore and its rosmaster/rosout
-            try:
-                self.process.wait(15)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-        self._log.close()
-
-
-def run_closed_loop(core: Roscore, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
+def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
                     mode: str, warmup: int, steps: int, variant: str = "") -> Dict[str, Any]:
     """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window.
 
@@ -298,7 +262,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     shutil.rmtree(workdir, ignore_errors=True)
     os.makedirs(workdir, exist_ok=True)
     started = time.time()
-    core = Roscore(workdir)
+    core = PrivateMaster(workdir)
     configs, scaling, key_repeats = [], [], []
     repeats = spec["key_repeats"]
     total = len(spec["configs"]) + len(spec["scaling"]) + repeats

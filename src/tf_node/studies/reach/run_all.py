@@ -153,7 +153,7 @@ def _study(args, stack: contextlib.ExitStack) -> Dict:
         if not sessions:
             from tf_node.studies.vdp.launcher import RosSession
 
-            sessions.append(stack.enter_context(RosSession(os.path.join(data_dir, "ros"))))
+            sessions.append(stack.enter_context(RosSession(os.path.join(data_dir, "ros"), node_name="reach_study")))
         return sessions[0]
 
     def save():

@@ -9,7 +9,6 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-import socket
 import subprocess
 import tempfile
 import time
@@ -18,10 +17,15 @@ from typing import Any, Callable, Dict, Iterator, Mapping, Optional
 import yaml
 
 from tf_node.config import merge
+from tf_node.ros.master import PrivateMaster
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.realpath(__file__))))))
 """The tf_node package root (config/, launch/, transfer_functions/)."""
+
+
+_CALLER_ID = "/study"
+"""Who asks, in the master and slave API calls made here (the APIs only record it)."""
 
 
 class StageError(RuntimeError):
@@ -30,12 +34,6 @@ class StageError(RuntimeError):
 
 def package_path(*parts: str) -> str:
     return os.path.join(PACKAGE_DIR, *parts)
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def write_node_config(base_file: str, overrides: Mapping[str, Any], path: str) -> str:
@@ -104,26 +102,18 @@ def _arg(value: Any) -> str:
 
 
 class RosSession:
-    """A private ``roscore`` on a free port and this process's rospy node (``vdp_study``)."""
+    """A private master (:class:`tf_node.ros.master.PrivateMaster`) and this process's rospy node, named
+    ``node_name`` (anonymous: a study's own client)."""
 
-    def __init__(self, work_dir: str):
+    def __init__(self, work_dir: str, node_name: str = "vdp_study"):
         self.work_dir = work_dir
-        os.makedirs(work_dir, exist_ok=True)
-        self.port = free_port()
-        self.env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{self.port}",
-                        ROS_HOME=os.path.join(work_dir, "ros_home"), ROS_LOG_DIR=os.path.join(work_dir, "ros_log"))
-        self._core_log = open(os.path.join(work_dir, "roscore.log"), "w")
-        self.core = subprocess.Popen(["roscore", "-p", str(self.port)], stdout=self._core_log,
-                                     stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
-        os.environ.update({k: self.env[k] for k in ("ROS_MASTER_URI", "ROS_HOME", "ROS_LOG_DIR")})
-        import rosgraph
-        deadline = time.monotonic() + 30
-        while not rosgraph.Master("/vdp_study").is_online():
-            if self.core.poll() is not None or time.monotonic() > deadline:
-                raise StageError(f"roscore did not start (log: {self._core_log.name})")
-            time.sleep(0.1)
+        try:
+            self.master = PrivateMaster(work_dir)
+        except RuntimeError as error:
+            raise StageError(str(error)) from error
+        self.port, self.env = self.master.port, self.master.env
         import rospy
-        rospy.init_node("vdp_study", anonymous=True, disable_signals=True)
+        rospy.init_node(node_name, anonymous=True, disable_signals=True)
 
     @contextlib.contextmanager
     def launch(self, launch_file: str, args: Mapping[str, Any], log_name: str) -> Iterator[Launch]:
@@ -137,7 +127,7 @@ class RosSession:
     def clear_params(self) -> None:
         """Drop the parameters of the last launch so that the next one starts clean."""
         import rosgraph
-        master = rosgraph.Master("/vdp_study")
+        master = rosgraph.Master(_CALLER_ID)
         for name in ("/tf_node", "/husky", "/bullet_sim", "/use_sim_time"):
             with contextlib.suppress(Exception):
                 master.deleteParam(name)
@@ -145,13 +135,7 @@ class RosSession:
     def close(self) -> None:
         import rospy
         rospy.signal_shutdown("study done")
-        if self.core.poll() is None:
-            self.core.send_signal(signal.SIGINT)
-            try:
-                self.core.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.core.pid, signal.SIGKILL)
-        self._core_log.close()
+        self.master.close()
 
     def __enter__(self) -> "RosSession":
         return self
@@ -198,10 +182,10 @@ def connected(publisher_node: str, topic: str, subscriber_node: str) -> bool:
     import rosgraph
     import rosnode
     try:
-        uri = rosnode.get_api_uri(rosgraph.Master("/vdp_study"), publisher_node, skip_cache=True)
+        uri = rosnode.get_api_uri(rosgraph.Master(_CALLER_ID), publisher_node, skip_cache=True)
         if not uri:
             return False
-        code, _, info = xmlrpc.client.ServerProxy(uri).getBusInfo("/vdp_study")
+        code, _, info = xmlrpc.client.ServerProxy(uri).getBusInfo(_CALLER_ID)
     except Exception:  # the node is not up (yet)
         return False
     return code == 1 and any(c[2] == "o" and c[4] == topic and c[1] == subscriber_node and c[5] for c in info)
