@@ -14,8 +14,14 @@ import torch
 Batch = Tuple[List[torch.Tensor], torch.Tensor]
 
 
-def _small(shape: Tuple[int, ...]) -> bool:
-    return len(shape) == 1 and shape[0] <= 64
+FEW_NUMBERS = 64
+"""A sample of one dimension and up to this many numbers goes through Python floats, not numpy: the actor's
+finite check (transfer layer) and its replay insert (here). For a few numbers the floats are faster, and
+they leave no numpy or BLAS code to bring back into the caches after the world node ran on the core."""
+
+
+def few_numbers(shape: Sequence[int]) -> bool:
+    return len(shape) == 1 and shape[0] <= FEW_NUMBERS
 
 
 class ReplayMemory:
@@ -51,8 +57,8 @@ class ReplayMemory:
         self._target_array = self._target.numpy()
         # A few numbers in one dimension are stored from a Python list (0.5 us) rather than a numpy view of
         # the tensor (0.9 us); float32 -> float -> float32 is exact.
-        self._input_small = [_small(shape) for shape in self.input_shapes]
-        self._target_small = _small(self.target_shape)
+        self._input_small = [few_numbers(shape) for shape in self.input_shapes]
+        self._target_small = few_numbers(self.target_shape)
 
     def __getstate__(self) -> Dict:
         # Pickled into a learner process: send the tensors (shared by handle), rebuild the views there.

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from tf_node.core.actor import SampleRejected
+from tf_node.core.replay import few_numbers
 from tf_node.transfer import errors
 from tf_node.transfer.decorators import ACTION, SUPERVISOR, WORLD_STATE, Binding, declaration_of
 from tf_node.transfer.errors import FlawedRecord
@@ -123,8 +124,6 @@ def _as_tensor(value: Any, what: str) -> torch.Tensor:
 
 
 _ZEROS: Dict[int, np.ndarray] = {}
-_SMALL = 64
-"""Up to this many numbers (one dimension) the finite check runs on Python floats."""
 
 
 def _all_finite(array: np.ndarray) -> bool:
@@ -145,9 +144,8 @@ def _check(tensor: torch.Tensor, shape: Tuple[int, ...], label: str, what: str) 
         raise SampleRejected("wrong_shape", f"{label} {what} has shape {tuple(tensor.shape)}, the model needs {shape}")
     if not tensor.is_cpu:
         finite = bool(torch.isfinite(tensor).all())
-    elif len(shape) == 1 and shape[0] <= _SMALL:
-        # a few numbers: Python floats (inf and NaN survive tolist), 0.4 us, and no numpy or BLAS code to
-        # bring back into the caches after the world node ran on this core
+    elif few_numbers(shape):
+        # Python floats (inf and NaN survive tolist), 0.4 us
         finite = all(map(math.isfinite, tensor.tolist()))
     else:
         finite = _all_finite(tensor.numpy())
