@@ -34,8 +34,8 @@ from .planner import Planner
 
 
 class RosEpisodes:
-    def __init__(self, tolerance_m: float, timeout_s: float, settle_s: float = 0.3, move_period: float = 0.05):
-        self.tolerance, self.timeout, self.settle = tolerance_m, timeout_s, settle_s
+    def __init__(self, tolerance_m: float, timeout_s: float, move_period: float = 0.05):
+        self.tolerance, self.timeout = tolerance_m, timeout_s
         # a moving sphere is placed at 20 Hz (the ROS-free evaluation: once per 0.25 s step)
         self.move_period = move_period
         for name in ("set_model_configuration", "set_model_state"):
