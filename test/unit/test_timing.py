@@ -38,77 +38,77 @@ def test_window_figures_ignore_the_detail_columns():
     assert window_figures(rows)["others_median"] == pytest.approx(500.0)
 
 
-def _system(tmp_path, log, **actors):
-    config = load_config({**_as_params(tmp_path), "actors": actors})
-    system = System(config, FakeAdapter(), log=lambda line: None, warn=log.append)
-    system.start()
-    return system
-
-
-def _as_params(tmp_path):
+def _params(tmp_path, actors):
     return {"seed": 0, "model": {"input_shapes": [[3]], "output_shape": [3], "hidden": [8]},
             "learners": {"count": 1, "mode": "serial", "batch_size": 4}, "replay": {"capacity": 100, "min_size": 8},
             "transfer": {"files": ["demo_linear.py"], "watch": False, "params": {"action_scale": 1.0}},
-            "checkpoint_path": str(tmp_path / "checkpoint.pt")}
+            "checkpoint_path": str(tmp_path / "checkpoint.pt"), "actors": actors}
 
 
-def test_timing_detail_counts_each_steps_context_switches(tmp_path):
-    system = _system(tmp_path, [], timing_detail=True)
-    try:
-        World(system).run(20)
-        rows = system.actors[0].timing.rows()
-        assert rows.shape == (20, len(STAGES) + len(DETAIL))
-        assert (rows[:, 5:] >= 0).all() and (rows[:, 5:] == rows[:, 5:].round()).all()
-        path = tmp_path / "timing.npz"
-        system.write_timing_log(str(path))
-        with np.load(path) as data:
-            assert list(data["columns"]) == list(STAGES + DETAIL)
-            assert list(data["scheduling"]) == ["normal"]
-    finally:
+@pytest.fixture
+def system_with(tmp_path):
+    """``system_with(warnings, **actors)``: a started serial System whose warnings go to the list; shut down
+    after the test, even when it fails."""
+    started = []
+
+    def make(warnings, **actors):
+        system = System(load_config(_params(tmp_path, actors)), FakeAdapter(), log=lambda line: None,
+                        warn=warnings.append)
+        system.start()
+        started.append(system)
+        return system
+
+    yield make
+    for system in started:
         system.shutdown()
 
 
-def test_a_refused_realtime_class_is_logged_once_and_the_steps_go_on(tmp_path, monkeypatch):
+def _written_log(system, tmp_path):
+    """The timing log ``write_timing_log`` writes, as a dict of arrays."""
+    path = tmp_path / "timing.npz"
+    system.write_timing_log(str(path))
+    with np.load(path) as data:
+        return {key: data[key] for key in data.files}
+
+
+def test_timing_detail_counts_each_steps_context_switches(tmp_path, system_with):
+    system = system_with([], timing_detail=True)
+    World(system).run(20)
+    rows = system.actors[0].timing.rows()
+    assert rows.shape == (20, len(STAGES) + len(DETAIL))
+    assert (rows[:, 5:] >= 0).all() and (rows[:, 5:] == rows[:, 5:].round()).all()
+    log = _written_log(system, tmp_path)
+    assert list(log["columns"]) == list(STAGES + DETAIL) and list(log["scheduling"]) == ["normal"]
+
+
+def test_a_refused_realtime_class_is_logged_once_and_the_steps_go_on(tmp_path, system_with, monkeypatch):
     asked = []
     monkeypatch.setattr(actor_module, "set_realtime", lambda p: asked.append(p) or "refused: no CAP_SYS_NICE")
     warnings = []
-    system = _system(tmp_path, warnings, realtime_priority=20)
-    try:
-        World(system).run(5)
-        other = threading.Thread(target=lambda: World(system, seed=1).run(3))  # a second thread: asked again
-        other.start()
-        other.join()
-        assert asked == [20, 20]
-        assert len(warnings) == 1 and "realtime_priority" in warnings[0] and "CAP_SYS_NICE" in warnings[0]
-        assert system.status()["actor_steps"] == 8 and len(system.adapter.published("/demo/action")) == 8
-        path = tmp_path / "timing.npz"
-        system.write_timing_log(str(path))
-        with np.load(path) as data:
-            assert "refused" in str(data["scheduling"][0])
-    finally:
-        system.shutdown()
+    system = system_with(warnings, realtime_priority=20)
+    World(system).run(5)
+    other = threading.Thread(target=lambda: World(system, seed=1).run(3))  # a second thread: asked again
+    other.start()
+    other.join()
+    assert asked == [20, 20]
+    assert len(warnings) == 1 and "realtime_priority" in warnings[0] and "CAP_SYS_NICE" in warnings[0]
+    assert system.status()["actor_steps"] == 8 and len(system.adapter.published("/demo/action")) == 8
+    assert "refused" in str(_written_log(system, tmp_path)["scheduling"][0])
 
 
-def test_a_granted_realtime_class_is_asked_for_once_per_thread(tmp_path, monkeypatch):
+def test_a_granted_realtime_class_is_asked_for_once_per_thread(system_with, monkeypatch):
     asked = []
     monkeypatch.setattr(actor_module, "set_realtime", lambda p: asked.append(p) or "")
     warnings = []
-    system = _system(tmp_path, warnings, realtime_priority=5)
-    try:
-        World(system).run(10)
-        assert asked == [5] and warnings == []
-        assert system.actors[0]._realtime_threads == {threading.get_ident()}
-    finally:
-        system.shutdown()
+    system = system_with(warnings, realtime_priority=5)
+    World(system).run(10)
+    assert asked == [5] and warnings == []
+    assert system.actors[0]._realtime_threads == {threading.get_ident()}
 
 
-def test_no_realtime_priority_asks_for_nothing(tmp_path, monkeypatch):
+def test_no_realtime_priority_asks_for_nothing(system_with, monkeypatch):
     monkeypatch.setattr(actor_module, "set_realtime", lambda p: pytest.fail("asked for SCHED_FIFO"))
-    system = _system(tmp_path, [])
-    try:
-        World(system).run(3)
-    finally:
-        system.shutdown()
+    World(system_with([])).run(3)
 
 
 def test_set_realtime_reports_a_refusal_instead_of_raising():
