@@ -23,7 +23,7 @@ actors:
   namespaces: [""]
   cpus: [0]                # the actor and the world nodes share the other core: they take turns anyway
   realtime_priority: 10    # SCHED_FIFO where the machine grants it: nothing else takes the core mid-step (issue 6)
-  timing_detail: true      # context switches per step: why a long step was long (results: long_steps)
+  timing_detail: false     # on in the benchmark's timing_detail variants only: it costs ~9 us a round trip
   update_period_steps: 1
 transfer:
   files: [bench_loop.py]

@@ -41,14 +41,18 @@ def test_tiny_sweep_writes_the_json(tmp_path):
         assert set(config["floor_rospy_placed_roundtrip_ms"]) >= {"median", "p99"}
         assert "median" in config["floor_forward_ms"]
         assert config["steps_measured"] > 0
-        # config/bench.yaml asks for SCHED_FIFO and the per-step context switches
+        # config/bench.yaml asks for SCHED_FIFO (refused, the scheduling says why and the run goes on)
         assert config["scheduling"].startswith("SCHED_FIFO 10"), config["scheduling"]
         long = config["long_steps"]
-        assert set(long) >= {"count", "preempted", "waited", "neither", "longest"}
-        assert max(long["preempted"], long["waited"], long["neither"]) <= long["count"] <= config["steps_measured"]
-        assert long["longest"]["ms"] == pytest.approx(config["actor_loop_ms"]["max"])
+        assert 0 <= long["count"] <= config["steps_measured"]
+        if "timing_detail" in config["variant"]:  # what the long steps did
+            assert max(long["preempted"], long["waited"], long["neither"]) <= long["count"]
+            assert long["longest"]["ms"] == pytest.approx(config["actor_loop_ms"]["max"])
+        else:
+            assert set(long) == {"threshold_ms", "count"}
         loop = config["actor_loop_ms"]["median"]
         assert 0 < loop and config["roundtrip_ms"]["median"] > 0
+    assert [c["variant"] for c in result["configs"]] == ["default", "timing_detail"]
     for row in result["scaling"]:
         assert set(row) >= {"actors", "learners", "actor_steps_per_s", "learner_updates_per_s"}
         assert row["actor_steps_per_s"] > 0

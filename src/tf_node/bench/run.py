@@ -51,7 +51,9 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
     take turns in the loop. ``variant`` is ``default`` or flags joined by ``+``: ``world_on_learner_core`` puts
     the world nodes on the learners' cores instead, at the normal class, which gives the actor a core of its own
     and the learner a share of one; ``queued_publish`` is rospy's default publisher; ``normal_class`` runs the
-    actors at the normal class instead of config/bench.yaml's ``actors.realtime_priority``."""
+    actors at the normal class instead of config/bench.yaml's ``actors.realtime_priority``; ``timing_detail``
+    records each step's context switches (``long_steps`` then says what the long steps did; the two
+    ``getrusage`` calls cost about 9 us of the round trip here, so the other configurations go without)."""
     import rosparam
 
     name = f"bench_node_{index}"
@@ -71,6 +73,8 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
                              "ros": {"synchronous_publish": "queued_publish" not in flags}})
     if "normal_class" in flags:
         config = merge(config, {"actors": {"realtime_priority": 0}})
+    if "timing_detail" in flags:
+        config = merge(config, {"actors": {"timing_detail": True}})
     rosparam.upload_params(f"/{name}", config)
     log = open(os.path.join(workdir, f"{name}.log"), "w")
     node = subprocess.Popen([sys.executable, TF_NODE, f"__name:={name}"], env=core.env, stdout=log,
@@ -163,7 +167,8 @@ def long_steps(rows: np.ndarray, columns: List[str]) -> Dict[str, Any]:
 
 def plan(tiny: bool) -> Dict[str, Any]:
     if tiny:
-        return {"configs": [([50] * 3, "process", 1, ["width", "depth"])], "scaling": [(2, 1)],
+        return {"configs": [([50] * 3, "process", 1, ["width", "depth"]),
+                            ([50] * 3, "process", 1, ["scheduling"], "timing_detail")], "scaling": [(2, 1)],
                 "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "key_repeats": 1}
     configs = [([w] * 3, "process", 1, ["width"] + (["depth"] if w == 50 else [])) for w in (25, 50, 100, 200, 500)]
     configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20) if d != 3]
@@ -171,9 +176,13 @@ def plan(tiny: bool) -> Dict[str, Any]:
     configs += [([50] * 3, "thread", 1, ["learner_design"]), ([50] * 3, "process", 0, ["learner_design"]),
                 ([50] * 3, "process", 1, ["learner_design"], "queued_publish"),
                 ([50] * 3, "process", 1, ["placement"], "world_on_learner_core"),
+                # why the long steps are long: the key configuration with the context switches per step, at
+                # SCHED_FIFO and at the normal class
                 ([50] * 3, "process", 1, ["scheduling"], "normal_class"),
+                ([50] * 3, "process", 1, ["scheduling"], "timing_detail"),
+                ([50] * 3, "process", 1, ["scheduling"], "normal_class+timing_detail"),
                 # the thesis's design: a learner thread, rospy's queued publisher, the normal class
-                ([50] * 3, "thread", 1, ["learner_design"], "queued_publish+normal_class")]
+                ([50] * 3, "thread", 1, ["learner_design"], "queued_publish+normal_class+timing_detail")]
     # The key configuration is measured again key_repeats times, spread over the run (the machine's speed drifts
     # by tens of percent within minutes here), and its verdict is the median over all its measurements.
     # 15,000 steps: a window of about 3 s at ~5,000 steps/s, over which the learner's rate is read.
@@ -356,8 +365,9 @@ def main(argv: Optional[List[str]] = None) -> int:
                         "scheduling": "the class the actor's steps ran at: SCHED_FIFO at config/bench.yaml's "
                                       "actors.realtime_priority where the machine grants it (variant "
                                       "normal_class: the normal class), else why it was refused",
-                        "long_steps": f"actor steps over {LONG_STEP_MS} ms, by what the step's thread did "
-                                      "meanwhile (involuntary context switch: preempted; voluntary: waited)",
+                        "long_steps": f"actor steps over {LONG_STEP_MS} ms; in the timing_detail variants also by "
+                                      "what the step's thread did meanwhile (involuntary context switch: "
+                                      "preempted; voluntary: waited)",
                         "learner_updates_per_s": "learner updates during the measured window (get_status)"},
         "thesis": THESIS, "targets": TARGETS,
         "key_config": {"width": 50, "depth": 3,
@@ -395,7 +405,7 @@ def _long(config: Dict[str, Any]) -> str:
     long = config.get("long_steps") or {}
     if "count" not in long:
         return "–"
-    return f"{long['count']} ({long['preempted']} / {long['waited']})" if "preempted" in long else str(long["count"])
+    return f"{long['count']:,} ({long['preempted']:,} / {long['waited']:,})" if "preempted" in long else f"{long['count']:,}"
 
 
 def write_table(result: Dict[str, Any], out_dir: str) -> str:
