@@ -95,7 +95,9 @@ class ActorConfig:
     realtime_priority: int = 0
     """SCHED_FIFO priority (1-99) for the threads that run actor steps; 0 = the normal class. It keeps other
     tasks from taking the actor's core mid-step (issue 6: the largest steps). Needs CAP_SYS_NICE or an rtprio
-    limit (``ulimit -r``); refused, it is logged once and the steps run at the normal class."""
+    limit (``ulimit -r``); refused, it is logged once and the steps run at the normal class. Meant for
+    process learners: a thread learner shares the actors' cores and gets what a FIFO actor leaves it (the
+    benchmark: 13 % of the bare loop, 27 % at the normal class)."""
 
 
 @dataclasses.dataclass
