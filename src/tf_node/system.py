@@ -280,10 +280,8 @@ class System:
         os.makedirs(folder, exist_ok=True)
         temporary = path + ".tmp.npz"
         columns = self.actors[0].timing.columns if self.actors else STAGES
-        scheduling = [actor.realtime_refused or (f"SCHED_FIFO {actor.realtime_priority}"
-                                                 if actor.realtime_priority else "normal") for actor in self.actors]
-        np.savez(temporary, stages=np.array(STAGES), columns=np.array(columns), scheduling=np.array(scheduling),
-                 **rows)
+        np.savez(temporary, stages=np.array(STAGES), columns=np.array(columns),
+                 scheduling=np.array([actor.scheduling for actor in self.actors]), **rows)
         os.replace(temporary, path)
 
     # -- errors ---------------------------------------------------------------------------------------------

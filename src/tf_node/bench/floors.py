@@ -90,9 +90,7 @@ def world_placement(cpus: List[int], batch: bool, realtime: int = 0) -> None:
     0.071 -> 0.021 ms, save 0.054 -> 0.034 ms). SCHED_BATCH never preempts a running task on wake-up; it runs
     when the actor blocks for the next state. It needs no privileges.
     """
-    from tf_node.core.affinity import pin_to_cpus
-
-    from tf_node.core.affinity import set_realtime
+    from tf_node.core.affinity import pin_to_cpus, set_realtime
 
     pin_to_cpus(cpus)
     if realtime:

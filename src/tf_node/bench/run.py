@@ -43,6 +43,11 @@ TARGETS = {"actor_loop_median_ms": 0.25, "actor_loop_p99_ms": 1.0, "actor_loop_m
            "roundtrip_ratio": 1.5, "learner_fraction": 0.70}
 
 
+def variant_flags(variant: str) -> set:
+    """A configuration's variant (``default`` or flags joined by ``+``) as its set of flags."""
+    return set(variant.split("+")) - {"", "default"}
+
+
 def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
                     mode: str, warmup: int, steps: int, variant: str = "") -> Dict[str, Any]:
     """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window.
@@ -57,7 +62,7 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
     import rosparam
 
     name = f"bench_node_{index}"
-    flags = set(variant.split("+")) - {"", "default"}
+    flags = variant_flags(variant)
     beside_learner = "world_on_learner_core" in flags
     namespaces = [f"/w{index}_{i}" for i in range(actors)]
     timing_path = os.path.join(workdir, f"timing_{index}.npz")
@@ -155,13 +160,12 @@ def long_steps(rows: np.ndarray, columns: List[str]) -> Dict[str, Any]:
     out: Dict[str, Any] = {"threshold_ms": LONG_STEP_MS, "count": int(long.sum())}
     if "preempted" not in columns or not len(rows):
         return out
-    preempted = rows[:, columns.index("preempted")] > 0
-    waited = rows[:, columns.index("waited")] > 0
+    p, w = columns.index("preempted"), columns.index("waited")
+    preempted, waited = rows[:, p] > 0, rows[:, w] > 0
     out.update({"preempted": int((long & preempted).sum()), "waited": int((long & waited).sum()),
                 "neither": int((long & ~preempted & ~waited).sum())})
     i = int(np.argmax(loop))
-    out["longest"] = {"ms": float(loop[i]), "preempted": int(rows[i, columns.index("preempted")]),
-                      "waited": int(rows[i, columns.index("waited")])}
+    out["longest"] = {"ms": float(loop[i]), "preempted": int(rows[i, p]), "waited": int(rows[i, w])}
     return out
 
 
@@ -288,7 +292,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             def measured(hidden, mode, learners, sweeps, variant=""):
                 width, depth = hidden[0], len(hidden)
                 # the placed floor's echo node runs at the class the actor runs at in this configuration
-                realtime = 0 if "normal_class" in variant else int(base_actors.get("realtime_priority", 0))
+                realtime = 0 if "normal_class" in variant_flags(variant) else int(base_actors.get("realtime_priority", 0))
 
                 def pings():
                     plain = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"])

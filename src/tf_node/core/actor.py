@@ -181,6 +181,13 @@ class Actor:
             self.after_step()  # serial mode: the learner steps here, outside the timed stages
         return output
 
+    @property
+    def scheduling(self) -> str:
+        """The class this actor's steps run at: ``normal``, ``SCHED_FIFO <priority>``, or why that was refused."""
+        if not self.realtime_priority:
+            return "normal"
+        return self.realtime_refused or f"SCHED_FIFO {self.realtime_priority}"
+
     def _promote_thread(self) -> None:
         self._realtime_threads.add(threading.get_ident())  # one try per thread, refused or not
         refused = set_realtime(self.realtime_priority)

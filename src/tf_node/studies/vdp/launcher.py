@@ -111,13 +111,12 @@ class RosSession:
             self.master = PrivateMaster(work_dir)
         except RuntimeError as error:
             raise StageError(str(error)) from error
-        self.port, self.env = self.master.port, self.master.env
         import rospy
         rospy.init_node(node_name, anonymous=True, disable_signals=True)
 
     @contextlib.contextmanager
     def launch(self, launch_file: str, args: Mapping[str, Any], log_name: str) -> Iterator[Launch]:
-        running = Launch(launch_file, args, os.path.join(self.work_dir, "logs", log_name), self.env)
+        running = Launch(launch_file, args, os.path.join(self.work_dir, "logs", log_name), self.master.env)
         try:
             yield running
         finally:
