@@ -30,7 +30,8 @@ def test_tiny_sweep_writes_the_json(tmp_path):
     assert result["configs"] and result["scaling"]
     for config in result["configs"]:
         for key in ("width", "depth", "params", "learner_updates_per_s", "bare_learner_updates_per_s",
-                    "roundtrip_ratio", "roundtrip_ratio_placed"):
+                    "roundtrip_ratio", "roundtrip_ratio_placed", "roundtrip_ratio_forward_echo",
+                    "forward_echo_ratio_placed"):
             assert np.isfinite(config[key]), key
         for key in ("actor_loop_ms", "roundtrip_ms"):
             assert set(config[key]) >= {"median", "p99", "max"}
@@ -39,6 +40,7 @@ def test_tiny_sweep_writes_the_json(tmp_path):
             assert set(config["stages_ms"][stage]) >= {"median", "p99"}
         assert set(config["floor_rospy_roundtrip_ms"]) >= {"median", "p99"}
         assert set(config["floor_rospy_placed_roundtrip_ms"]) >= {"median", "p99"}
+        assert set(config["floor_forward_echo_roundtrip_ms"]) >= {"median", "p99"}
         assert "median" in config["floor_forward_ms"]
         assert config["steps_measured"] > 0
         # config/bench.yaml asks for SCHED_FIFO (refused, the scheduling says why and the run goes on)
@@ -60,6 +62,8 @@ def test_tiny_sweep_writes_the_json(tmp_path):
     assert len(result["key_repeats"]) == 1 and "key_repeat1" in result["key_repeats"][0]["sweeps"]
     checks = result["key_config"]["checks"]
     assert checks["measurements"] == 2 and len(result["key_config"]["checks_of_each"]) == 2
+    assert set(checks) >= {"roundtrip_ratio", "roundtrip_ratio_placed", "roundtrip_ratio_forward_echo"}
+    assert np.isfinite(result["key_config"]["forward_echo_ratio_placed"])
     loops = [c["actor_loop_median_ms"][0] for c in result["key_config"]["checks_of_each"]]
     assert checks["actor_loop_median_ms"][0] == pytest.approx(float(np.median(loops)))
     assert checks["actor_loop_max_ms"][0] == max(c["actor_loop_max_ms"][0] for c in result["key_config"]["checks_of_each"])

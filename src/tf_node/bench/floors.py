@@ -7,7 +7,9 @@
                     (the learner's ceiling: no replay sampling, no parameter publication)
 ``rospy_floor_samples``  a bare rospy ping-pong of the benchmark's message with an echo node: the world client
                     of the closed loop against :func:`tf_node.bench.world_client.echo` (no node logic);
-                    unpinned, and again placed as the closed loop places the world node and the actor
+                    unpinned, and again placed as the closed loop places the world node and the actor;
+                    and placed with an echo that answers with the model's output (the forward echo: the
+                    forward where the actor runs it, between the world node's turns on the same core)
 """
 from __future__ import annotations
 
@@ -80,22 +82,18 @@ def training_floor(hidden: List[int], batch_size: int = 5, seconds: float = 2.0,
     return count / (time.perf_counter() - start)
 
 
-def world_placement(cpus: List[int], batch: bool, realtime: int = 0) -> None:
-    """In a world node's child process before exec: pin it to ``cpus``; ``batch``: SCHED_BATCH; ``realtime``:
-    SCHED_FIFO at that priority instead (the floor's echo node, in the place of an actor that has
-    ``actors.realtime_priority``).
+def world_placement(cpus: List[int], batch: bool) -> None:
+    """In a world node's child process before exec: pin it to ``cpus``; ``batch``: SCHED_BATCH.
 
     Where the world node shares the actor's core, a world node woken by the action would preempt the actor in
     the middle of its publish and save stages, which then count the world's work as the actor's (3x50: publish
     0.071 -> 0.021 ms, save 0.054 -> 0.034 ms). SCHED_BATCH never preempts a running task on wake-up; it runs
     when the actor blocks for the next state. It needs no privileges.
     """
-    from tf_node.core.affinity import pin_to_cpus, set_realtime
+    from tf_node.core.affinity import pin_to_cpus
 
     pin_to_cpus(cpus)
-    if realtime:
-        set_realtime(realtime)  # refused: the echo stays at the normal class, as the actor does then
-    elif batch and hasattr(os, "SCHED_BATCH"):
+    if batch and hasattr(os, "SCHED_BATCH"):
         try:
             os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
         except OSError:
@@ -103,19 +101,29 @@ def world_placement(cpus: List[int], batch: bool, realtime: int = 0) -> None:
 
 
 def rospy_floor_samples(env: Dict[str, str], workdir: str, steps: int = 2000, warmup: int = 200,
-                        queue_size: int = 1, cpus: Optional[List[int]] = None, realtime: int = 0) -> np.ndarray:
-    """Round trips (s) of the world client against a bare echo node, both in their own processes;
-    ``cpus``: both on these cores, the client SCHED_BATCH and the echo at the actor's class (``realtime``), as
-    the closed loop places a world node beside the actor (default: wherever the scheduler puts them)."""
-    echo_placement = (lambda: world_placement(cpus, batch=False, realtime=realtime)) if cpus else None
-    client_placement = (lambda: world_placement(cpus, batch=True)) if cpus else None
+                        queue_size: int = 1, cpus: Optional[List[int]] = None, realtime: int = 0,
+                        forward: Optional[List[int]] = None) -> np.ndarray:
+    """Round trips (s) of the world client against a bare echo node, both in their own processes.
+
+    Unplaced (``cpus`` None): wherever the scheduler puts them, both with rospy's queued publisher. Placed:
+    both on ``cpus``, the client SCHED_BATCH as the closed loop's world node, and the echo in the actor's
+    place: synchronous publisher, its answering thread at the actor's class (``realtime``). ``forward``: the
+    echo answers with that MLP's output (:func:`tf_node.bench.world_client.echo`).
+    """
+    echo_args = ["--queue-size", str(queue_size)]
+    echo_placement = client_placement = None
+    if cpus:
+        echo_args = ["--queue-size", "0", "--realtime", str(realtime)]
+        echo_placement = lambda: world_placement(cpus, batch=False)  # noqa: E731
+        client_placement = lambda: world_placement(cpus, batch=True)  # noqa: E731
+    if forward:
+        echo_args += ["--forward", ",".join(str(w) for w in forward)]
     out = os.path.join(workdir, "floor_rospy.npz")
     if os.path.exists(out):
         os.unlink(out)
     ns = "/floor"
-    echo = subprocess.Popen([sys.executable, "-m", "tf_node.bench.world_client", "echo", "--ns", ns,
-                             "--queue-size", str(queue_size)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=echo_placement)
+    echo = subprocess.Popen([sys.executable, "-m", "tf_node.bench.world_client", "echo", "--ns", ns, *echo_args],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=echo_placement)
     try:
         subprocess.run([sys.executable, "-m", "tf_node.bench.world_client", "client", "--ns", ns,
                         "--warmup", str(warmup), "--steps", str(steps), "--queue-size", str(queue_size),

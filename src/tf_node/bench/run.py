@@ -217,6 +217,7 @@ def key_figures(entry: Dict[str, Any]) -> Dict[str, float]:
     return {"actor_loop_median_ms": loop["median"], "actor_loop_p99_ms": loop["p99"],
             "actor_loop_max_ms": loop["max"], "roundtrip_ratio": entry["roundtrip_ratio"],
             "roundtrip_ratio_placed": entry["roundtrip_ratio_placed"],
+            "roundtrip_ratio_forward_echo": entry["roundtrip_ratio_forward_echo"],
             "learner_fraction": entry["learner_updates_per_s"] / entry["bare_learner_updates_per_s"]}
 
 
@@ -298,7 +299,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                     plain = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"])
                     placed = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"],
                                                         cpus=actor_cpus, realtime=realtime) if actor_cpus else plain
-                    return plain, placed
+                    forward_echo = floors.rospy_floor_samples(core.env, workdir, steps=spec["floor_steps"],
+                                                              cpus=actor_cpus or None, realtime=realtime,
+                                                              forward=hidden)
+                    return plain, placed, forward_echo
 
                 bar.set_postfix_str(f"{depth}x{width} {mode if learners else 'no'} learner: floors")
                 model = floors.model_for(hidden)
@@ -313,8 +317,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                 # The rospy floor right before and right after the loop, pooled: its median moves by up to 2x
                 # between measurements minutes apart on this VM, so one measurement before would set the ratio.
                 after = pings()
-                ping = floors.percentiles(np.concatenate([before[0], after[0]]))
-                ping_placed = floors.percentiles(np.concatenate([before[1], after[1]]))
+                ping, ping_placed, forward_echo = (floors.percentiles(np.concatenate([b, a]))
+                                                   for b, a in zip(before, after))
                 entry["floor_rospy_before_after_median_ms"] = [float(np.median(before[0]) * 1e3),
                                                                float(np.median(after[0]) * 1e3)]
                 entry["floor_rospy_roundtrip_ms"] = ping
@@ -324,6 +328,11 @@ def main(argv: Optional[List[str]] = None) -> int:
                 entry["floor_rospy_placed_roundtrip_ms"] = ping_placed
                 entry["roundtrip_ratio_placed"] = entry["roundtrip_ms"]["median"] / (ping_placed["median"]
                                                                                       + forward["median"])
+                # against an echo in the actor's place that runs the same forward and nothing else of tf_node,
+                # and that echo's own ratio against the placed sum (what the placed reading allows at best)
+                entry["floor_forward_echo_roundtrip_ms"] = forward_echo
+                entry["roundtrip_ratio_forward_echo"] = entry["roundtrip_ms"]["median"] / forward_echo["median"]
+                entry["forward_echo_ratio_placed"] = forward_echo["median"] / (ping_placed["median"] + forward["median"])
                 entry["bare_learner_updates_per_s"] = bare
                 entry["learner_fraction"] = entry["learner_updates_per_s"] / bare if learners else None
                 bar.update(1)
@@ -363,7 +372,14 @@ def main(argv: Optional[List[str]] = None) -> int:
                         "roundtrip_ms": "world node: state published -> action received",
                         "roundtrip_ratio": "round-trip median / (rospy floor median + forward floor median)",
                         "roundtrip_ratio_placed": "the same with the rospy floor placed as the loop's world node "
-                                                  "and actor: both on actors.cpus, the world SCHED_BATCH",
+                                                  "and actor: both on actors.cpus, the world SCHED_BATCH, the echo "
+                                                  "publishing synchronously from a thread at the actor's class",
+                        "roundtrip_ratio_forward_echo": "round-trip median / the median of a placed echo that "
+                                                        "answers with the same model's output (tensor, "
+                                                        "forward_sample, list) and runs nothing else of tf_node",
+                        "forward_echo_ratio_placed": "that forward echo's median / (placed rospy floor median + "
+                                                     "forward floor median): the placed reading of a node with "
+                                                     "no logic but the forward",
                         "world_nodes": "on actors.cpus, SCHED_BATCH (variant world_on_learner_core: on "
                                        "learners.cpus, normal class)",
                         "scheduling": "the class the actor's steps ran at: SCHED_FIFO at config/bench.yaml's "
@@ -379,6 +395,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                        "checks_of_each": [key_checks(e) for e in [key] + key_repeats],
                        "verdict": f"median over the sweep's measurement and {len(key_repeats)} repeats spread "
                                   f"over the run (actor loop max: the largest)",
+                       "forward_echo_ratio_placed": float(np.median([e["forward_echo_ratio_placed"]
+                                                                     for e in [key] + key_repeats])),
                        "roundtrip_ratio_vs_fastest_floor": fastest_floor_ratio([key] + key_repeats,
                                                                                configs + key_repeats)},
         "configs": configs, "scaling": scaling, "key_repeats": key_repeats,
@@ -415,8 +433,8 @@ def _long(config: Dict[str, Any]) -> str:
 def write_table(result: Dict[str, Any], out_dir: str) -> str:
     """``table.md``: every configuration's figures (the README's tables are copied from it)."""
     lines = ["| config | learner | params | loop median / p99 / max [ms] | receive / compute / publish / save "
-             "median [ms] | round trip median / p99 [ms] | rospy floor / placed [ms] | forward floor [ms] | "
-             "ratio / placed | learner upd/s | bare upd/s | steps > 1 ms (preempted / waited) |", "|" + "---|" * 12]
+             "median [ms] | round trip median / p99 [ms] | rospy floor / placed / forward echo [ms] | forward floor "
+             "[ms] | ratio / placed / forward echo | learner upd/s | bare upd/s | steps > 1 ms (preempted / waited) |", "|" + "---|" * 12]
     for c in result["configs"] + result.get("key_repeats", []):
         loop, st, rt = c["actor_loop_ms"], c["stages_ms"], c["roundtrip_ms"]
         variant = c.get("variant", "default")
@@ -428,9 +446,10 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
             f"| {c['depth']}×{c['width']} | {learner} | {c['params']:,} | {_f(loop['median'])} / {_f(loop['p99'])} / "
             f"{_f(loop['max'], 2)} | {' / '.join(_f(st[s]['median']) for s in STAGES[:4])} | {_f(rt['median'])} / "
             f"{_f(rt['p99'], 2)} | {_f(c['floor_rospy_roundtrip_ms']['median'])} / "
-            f"{_f(c.get('floor_rospy_placed_roundtrip_ms', {}).get('median'))} | "
+            f"{_f(c.get('floor_rospy_placed_roundtrip_ms', {}).get('median'))} / "
+            f"{_f(c.get('floor_forward_echo_roundtrip_ms', {}).get('median'))} | "
             f"{_f(c['floor_forward_ms']['median'])} | {_f(c['roundtrip_ratio'], 2)} / "
-            f"{_f(c.get('roundtrip_ratio_placed'), 2)} | "
+            f"{_f(c.get('roundtrip_ratio_placed'), 2)} / {_f(c.get('roundtrip_ratio_forward_echo'), 2)} | "
             f"{c['learner_updates_per_s']:,.0f} | {c['bare_learner_updates_per_s']:,.0f} | {_long(c)} |")
     checks = result.get("key_config", {}).get("checks", {})
     if "measurements" in checks:
@@ -444,6 +463,11 @@ def write_table(result: Dict[str, Any], out_dir: str) -> str:
         schedules = sorted({c.get("scheduling", "") for c in [key_of(result)] + result.get("key_repeats", [])} - {""})
         if schedules:
             lines += ["", f"The key configuration's actor ran at: {'; '.join(schedules)}."]
+        echo_placed = result["key_config"].get("forward_echo_ratio_placed")
+        if echo_placed is not None:
+            lines += ["", f"The forward echo (an echo in the actor's place that answers with the same model's output "
+                          f"and runs nothing else of tf_node) has a placed ratio of {_f(echo_placed, 2)} itself "
+                          f"(median over the key configuration's measurements; reported, not a check)."]
         fastest = result["key_config"].get("roundtrip_ratio_vs_fastest_floor")
         if fastest:
             lines += ["", f"Against the fastest rospy floor of the whole run ({_f(fastest['fastest_rospy_floor_ms'])} "
@@ -493,6 +517,8 @@ def plot(result: Dict[str, Any], out_dir: str) -> None:
         ax.plot(x, [c["roundtrip_ms"]["median"] for c in rows], "k^", label="round trip (world)")
         ax.plot(x, [c["floor_rospy_roundtrip_ms"]["median"] + c["floor_forward_ms"]["median"] for c in rows],
                 "kx", label="floor: rospy + forward")
+        ax.plot(x, [c["floor_forward_echo_roundtrip_ms"]["median"] if "floor_forward_echo_roundtrip_ms" in c
+                    else np.nan for c in rows], "k+", ms=9, label="floor: forward echo (placed)")
         ax.set_xticks(x, [str(c[key]) for c in rows])
         ax.set_xlabel(label)
         ax.set_ylabel("median per step [ms]")

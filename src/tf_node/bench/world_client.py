@@ -6,7 +6,8 @@
             with its step number, and an action that answers another step is ignored. It records every
             round trip (publish to action received) and writes them as ``.npz``; with ``--status`` it reads
             tf_node's ``~get_status`` at the start and the end of the measured window (learner updates).
-``echo``    the bare floor: answers each state with the same numbers, no node logic.
+``echo``    the bare floor: answers each state with the same numbers, no node logic; with ``--forward`` it
+            answers with the output of the benchmark's MLP instead (the forward and nothing else of tf_node).
 
 python -m tf_node.bench.world_client client --ns /actor_0 --warmup 1000 --steps 5000 --out rtt.npz
 """
@@ -15,7 +16,7 @@ from __future__ import annotations
 import argparse
 import threading
 import time
-from typing import Optional
+from typing import List, Optional
 
 import numpy as np
 import rospy
@@ -110,17 +111,46 @@ class Client:
                 last = self.i
 
 
-def echo(ns: str, queue_size: Optional[int]) -> None:
+def echo(ns: str, queue_size: Optional[int], forward: Optional[List[int]] = None, realtime: int = 0) -> None:
+    """Answer each state: with the same numbers, or with ``forward`` (the hidden widths of the benchmark's
+    MLP) with the model's output, computed as the actor computes it (tensor, ``forward_sample``, list) and with
+    nothing else of tf_node. ``realtime``: the thread that answers enters SCHED_FIFO at its first message, as
+    an actor's thread does (the rest of the process stays at the normal class: with all of rospy's threads at
+    SCHED_FIFO on one core, its XML-RPC thread spins at shutdown and starves the others for good)."""
     pub = rospy.Publisher(topic(ns, "action"), Float32MultiArray, queue_size=queue_size, tcp_nodelay=True)
     reply = Float32MultiArray()
+    compute = _forward_of(forward) if forward else None
+    promoted = set()
 
     def answer(msg: Float32MultiArray) -> None:
-        reply.data = msg.data
+        if realtime and threading.get_ident() not in promoted:
+            from tf_node.core.affinity import set_realtime
+
+            promoted.add(threading.get_ident())
+            set_realtime(realtime)  # refused: the echo stays at the normal class, as the actor does then
+        reply.data = compute(msg.data) if compute is not None else msg.data
         reply.layout.data_offset = msg.layout.data_offset
         pub.publish(reply)
 
     rospy.Subscriber(topic(ns, "state"), Float32MultiArray, answer, queue_size=1, tcp_nodelay=True)
     rospy.spin()
+
+
+def _forward_of(hidden: List[int]):
+    import torch
+
+    from tf_node.bench.floors import model_for
+    from tf_node.core.actor import forward_sample
+    from tf_node.core.parameters import clone_model
+
+    torch.set_num_threads(1)
+    model = clone_model(model_for(hidden))
+
+    def compute(data) -> list:
+        with torch.inference_mode():
+            return forward_sample(model, (torch.tensor(data, dtype=torch.float32),)).tolist()
+
+    return compute
 
 
 def main(argv=None) -> None:
@@ -133,13 +163,15 @@ def main(argv=None) -> None:
     parser.add_argument("--status", default="", help="tf_node's get_status service, for learner updates")
     parser.add_argument("--queue-size", type=int, default=1, help="publisher queue size; 0 = synchronous")
     parser.add_argument("--timeout", type=float, default=300.0)
+    parser.add_argument("--forward", default="", help="echo: answer with this MLP's output (hidden widths: 50,50,50)")
+    parser.add_argument("--realtime", type=int, default=0, help="echo: SCHED_FIFO priority of the answering thread")
     parser.add_argument("--out", default="")
     args = parser.parse_args(rospy.myargv(argv)[1:] if argv is None else argv)
     queue_size = args.queue_size or None
     name = ("bench_world_" if args.mode == "client" else "bench_echo_") + (args.ns.strip("/").replace("/", "_") or "root")
     rospy.init_node(name, disable_signals=args.mode == "client")
     if args.mode == "echo":
-        echo(args.ns, queue_size)
+        echo(args.ns, queue_size, [int(w) for w in args.forward.split(",")] if args.forward else None, args.realtime)
         return
     client = Client(args.ns, args.warmup, args.steps, args.seed, args.status, queue_size)
     client.wait_connected()
