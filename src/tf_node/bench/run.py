@@ -6,9 +6,10 @@ world-state nodes (:mod:`tf_node.bench.world_client`, own processes) that publis
 action and publish the next one. tf_node writes every actor step's stages (receive, compute, publish, save,
 others) at shutdown; the world nodes write their round trips and read the learner updates from
 ``~get_status`` at the start and the end of the measured window. In the same run it measures the floors
-(:mod:`tf_node.bench.floors`): bare rospy ping-pong, bare forward, bare training step.
+(:mod:`tf_node.bench.floors`): bare rospy ping-pong (unpinned, and placed as the loop is), the same ping-pong
+with an echo that runs the model's forward, bare forward, bare training step.
 
-python -m tf_node.bench.run --out results/bench            # the full sweep (about 10 minutes here)
+python -m tf_node.bench.run --out results/bench            # the full sweep (about 13 minutes here)
 python -m tf_node.bench.run --out /tmp/bench --tiny        # a smoke run (make test)
 """
 from __future__ import annotations
@@ -523,7 +524,10 @@ def plot(result: Dict[str, Any], out_dir: str) -> None:
         ax.set_xlabel(label)
         ax.set_ylabel("median per step [ms]")
         ax.set_title("actor loop stages (medians), 1 actor + 1 learner")
-        ax.legend(fontsize=7)
+        # room above the bars for the legend, so that it covers none of them
+        tops = [c["roundtrip_ms"]["median"] for c in rows] + list(bottom)
+        ax.set_ylim(0, 1.45 * max(tops))
+        ax.legend(fontsize=7, ncol=3, loc="upper left")
         ax2.plot(x, [c["actor_loop_ms"]["median"] for c in rows], "o-", label="actor loop median")
         ax2.plot(x, [c["actor_loop_ms"]["p99"] for c in rows], "s-", label="actor loop p99")
         ax2.plot(x, [c["actor_loop_ms"]["max"] for c in rows], "v-", label="actor loop max")
