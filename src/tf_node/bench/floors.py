@@ -17,7 +17,7 @@ import os
 import subprocess
 import sys
 import time
-from typing import Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 import torch
@@ -41,17 +41,28 @@ def model_for(hidden: List[int], seed: int = 0) -> torch.nn.Module:
     return build_model(ModelConfig(input_shapes=[[3]], output_shape=[3], hidden=list(hidden)), seed)
 
 
-def forward_floor(hidden: List[int], iterations: int = 2000, warmup: int = 200) -> Dict[str, float]:
+def bare_forward(hidden: List[int]) -> Callable[[Sequence[float]], list]:
+    """The benchmark model's forward for one state, as the actor computes it and with nothing else: 3 floats
+    to a tensor, :func:`tf_node.core.actor.forward_sample` under ``inference_mode``, the output as a list, on
+    one torch thread. The forward floor times it; the forward echo answers with it."""
     torch.set_num_threads(1)
     model = clone_model(model_for(hidden))
+
+    def compute(state: Sequence[float]) -> list:
+        with torch.inference_mode():
+            return forward_sample(model, (torch.tensor(state, dtype=torch.float32),)).tolist()
+
+    return compute
+
+
+def forward_floor(hidden: List[int], iterations: int = 2000, warmup: int = 200) -> Dict[str, float]:
+    compute = bare_forward(hidden)
     rng = np.random.default_rng(1)
     states = rng.uniform(-1, 1, (iterations + warmup, 3)).astype(np.float32).tolist()
     times = np.zeros(iterations + warmup)
     for i, state in enumerate(states):
         t0 = time.perf_counter()
-        with torch.inference_mode():
-            out = forward_sample(model, (torch.tensor(state, dtype=torch.float32),))
-        out.tolist()
+        compute(state)
         times[i] = time.perf_counter() - t0
     return percentiles(times[warmup:])
 

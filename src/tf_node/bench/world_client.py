@@ -119,7 +119,12 @@ def echo(ns: str, queue_size: Optional[int], forward: Optional[List[int]] = None
     SCHED_FIFO on one core, its XML-RPC thread spins at shutdown and starves the others for good)."""
     pub = rospy.Publisher(topic(ns, "action"), Float32MultiArray, queue_size=queue_size, tcp_nodelay=True)
     reply = Float32MultiArray()
-    compute = _forward_of(forward) if forward else None
+    if forward:
+        from tf_node.bench.floors import bare_forward
+
+        compute = bare_forward(forward)
+    else:
+        compute = None
     promoted = set()
 
     def answer(msg: Float32MultiArray) -> None:
@@ -134,23 +139,6 @@ def echo(ns: str, queue_size: Optional[int], forward: Optional[List[int]] = None
 
     rospy.Subscriber(topic(ns, "state"), Float32MultiArray, answer, queue_size=1, tcp_nodelay=True)
     rospy.spin()
-
-
-def _forward_of(hidden: List[int]):
-    import torch
-
-    from tf_node.bench.floors import model_for
-    from tf_node.core.actor import forward_sample
-    from tf_node.core.parameters import clone_model
-
-    torch.set_num_threads(1)
-    model = clone_model(model_for(hidden))
-
-    def compute(data) -> list:
-        with torch.inference_mode():
-            return forward_sample(model, (torch.tensor(data, dtype=torch.float32),)).tolist()
-
-    return compute
 
 
 def main(argv=None) -> None:
