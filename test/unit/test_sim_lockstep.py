@@ -75,6 +75,51 @@ def test_realtime_is_paced_to_the_wall_clock():
     world.close()
 
 
+def test_realtime_commands_faster_than_the_period_do_not_speed_sim_time_up():
+    # Issue #14: each command woke the pacing sleep, so the world advanced a period per command (4 commands per
+    # period: about 4x the wall clock) and then stood still until the wall clock caught up. The bounds are wide
+    # on purpose (shared, noisy machines): the bug's shape is 4x during the flood and 0x right after it.
+    world, loop, published, thread = make("realtime", fast=False)
+    period = world.config.control_period
+    thread.start()
+    start = time.monotonic()
+    flood_s = 0.6
+    while time.monotonic() - start < flood_s:
+        loop.notify_command()
+        time.sleep(period / 4)
+    flood_wall = time.monotonic() - start
+    flood_sim = world.sim_time
+    assert flood_sim < 1.5 * flood_wall + period, f"{flood_sim:.2f} s sim in {flood_wall:.2f} s wall"
+    # After the flood the world goes on at once: it has not run ahead of the wall clock to wait for.
+    time.sleep(0.3)
+    assert world.sim_time - flood_sim >= 3 * period, f"after the flood: {world.sim_time - flood_sim:.3f} s sim"
+    loop.request_stop()
+    thread.join(1.0)
+    assert not thread.is_alive()
+    world.close()
+
+
+def test_realtime_applies_the_commands_once_per_period():
+    # The commands that arrived during a period are applied together at its end, not one advance each.
+    world = HuskyWorld(WorldConfig(world="husky", mode="realtime", fast=False))
+    applied = []
+    loop = SimLoop(world, lambda observation: None, lambda: applied.append(world.step_count))
+    thread = threading.Thread(target=loop.run, daemon=True)
+    thread.start()
+    start = time.monotonic()
+    notified = 0
+    while time.monotonic() - start < 0.4:
+        loop.notify_command()
+        notified += 1
+        time.sleep(world.config.control_period / 4)
+    loop.request_stop()
+    thread.join(1.0)
+    periods = world.step_count // world.config.control_period_steps
+    assert len(applied) == periods  # one apply per advance, whatever the number of commands
+    assert periods < 0.5 * notified, f"{periods} periods for {notified} commands"
+    world.close()
+
+
 def test_lockstep_started_paused_publishes_the_first_observation_on_unpause():
     world = HuskyWorld(WorldConfig(world="husky", mode="lockstep", fast=True, paused=True))
     published = []

@@ -2,7 +2,10 @@
 
 Real time (``mode: realtime``): each turn applies the commands that arrived, advances one control period and
 publishes what is due, then sleeps until the wall clock catches up (``fast``: no sleep, as fast as it can).
-Commands are applied at control-period boundaries in the loop's thread.
+Commands are applied at control-period boundaries in the loop's thread: however many arrive in a period, the
+world advances once, in arrival order (so the newest Twist is in force), and a command never cuts the sleep
+short. Sim time thus follows the wall clock whatever the command rate, as in Gazebo; only lockstep advances
+per answer.
 
 Lockstep (``mode: lockstep``): publish the observation, then wait until a command arrives after that publish
 (``notify_command``), or ``lockstep_timeout`` wall seconds pass (if > 0), or ``step_now`` is called; then apply
@@ -106,6 +109,17 @@ class SimLoop:
                 if not self._stop:
                     self._cond.wait(seconds)
 
+    def _sleep_until(self, deadline: float) -> None:
+        """Sleep until ``wall_clock() >= deadline`` or a stop request. The real-time pacing uses this: a
+        notification (a command, a wake) must not end the sleep early, or each command would advance the
+        world by another period and sim time would run ahead of the wall clock (issue #14)."""
+        with self._cond:
+            while not self._stop:
+                remaining = deadline - self.wall_clock()
+                if remaining <= 0:
+                    return
+                self._cond.wait(remaining)
+
     def _clear_answer(self) -> None:
         with self._cond:
             self._answered = False
@@ -135,7 +149,7 @@ class SimLoop:
             next_wall += config.control_period
             delay = next_wall - self.wall_clock()
             if delay > 0:
-                self._sleep(delay)
+                self._sleep_until(next_wall)
             elif delay < -0.25:  # far behind (slow machine, debugger): do not burst to catch up
                 next_wall = self.wall_clock()
 
