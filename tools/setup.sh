@@ -1,11 +1,24 @@
 #!/usr/bin/env bash
 # Idempotent set-up for a fresh Debian 12 machine: Debian's ROS 1 packages, the venv, the catkin workspace.
 # Every step checks first and does nothing when it is already done, so a second run takes seconds.
+# Concurrent runs wait for each other (a flock on .setup.lock) and apt waits for the dpkg lock, so two
+# `make` targets started at once, or an apt run elsewhere on the machine, do not make the set-up fail.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 VENV=$ROOT/.venv
 WS=$ROOT/.catkin_ws
+LOCK=$ROOT/.setup.lock     # ignored (.gitignore); outside .catkin_ws so that `make clean` cannot remove it mid-run
+LOCK_WAIT_S=1800           # a first set-up (apt, torch, catkin_make) takes minutes; a hung one should not block forever
+DPKG_LOCK_WAIT_S=600
+
+# 0. One set-up at a time: a second run waits here, then finds every step done. fd 9 holds the lock until exit.
+exec 9>"$LOCK"
+if ! flock -n 9; then
+  echo "[setup] another set-up is running; waiting for it (lock $LOCK)"
+  flock -w "$LOCK_WAIT_S" 9 \
+    || { echo "[setup] gave up after ${LOCK_WAIT_S} s waiting for $LOCK (held by: $(fuser "$LOCK" 2>/dev/null || echo '?'))" >&2; exit 1; }
+fi
 
 APT_PACKAGES=(
   ros-core catkin ros-message-generation python3-genpy python3-nose
@@ -25,8 +38,11 @@ done
 if [ ${#missing[@]} -gt 0 ]; then
   echo "[setup] apt: installing ${missing[*]}"
   SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  # Wait for another apt/dpkg (unattended-upgrades, a colleague's install) instead of failing on its lock.
+  # 9>&-: a daemon a package might start must not inherit and keep the set-up lock.
+  APT=($SUDO apt-get -o DPkg::Lock::Timeout="$DPKG_LOCK_WAIT_S")
+  "${APT[@]}" update -qq 9>&-
+  DEBIAN_FRONTEND=noninteractive "${APT[@]}" install -y -qq --no-install-recommends "${missing[@]}" >/dev/null 9>&-
 fi
 
 # 2. The venv, from Debian's interpreter so that rospy and friends are visible.
