@@ -15,9 +15,14 @@ nothing here reads the wall clock. Subclasses (HuskyWorld, Ur10World) add the ro
 """
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import math
 import os
+import re
+import sys
 import tempfile
+import threading
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -58,6 +63,61 @@ class _Spawned:
     config: ModelConfig
     urdf_xml: Optional[str] = None
     orientation: Optional[Quaternion] = None
+
+
+# pybullet's C code reports through printf: a b3Warning (b3Error, ...) is "b3Warning[file,line]:\n" followed by
+# the message, with no newline after it. The URDF importer warns twice per link without an <inertial> (the
+# message, then the link's name); husky.urdf has six such frame-only links, so every load printed a screen of
+# them (HuskyWorld gives those links their mass after loading). The client's connect prints a lone "argv[0]=".
+# Neither says anything a user can act on.
+_B3_MESSAGE = re.compile(r"(b3[A-Za-z]+)\[([^\]\n]*),(\d+)\]:\n")  # b3Warning, b3Error, ...: kind, file, line
+_NO_INERTIA = ("b3Warning", "BulletUrdfImporter.cpp", "126")
+_CONNECT_NOISE = "argv[0]=\n"
+_C_OUTPUT_LOCK = threading.Lock()  # fd 1 and 2 are process-wide: one redirection at a time
+
+
+def filter_pybullet_output(text: str) -> str:
+    """``text`` (pybullet's C output) without the URDF importer's no-inertia warnings and the connect's
+    ``argv[0]=`` line; every other message is kept as it was printed."""
+    parts = _B3_MESSAGE.split(text.replace(_CONNECT_NOISE, ""))
+    kept = [parts[0]]
+    for i in range(1, len(parts), 4):
+        kind, source, line, message = parts[i:i + 4]
+        if (kind, os.path.basename(source), line) != _NO_INERTIA:
+            kept.append(f"{kind}[{source},{line}]:\n{message}")
+    return "".join(kept)
+
+
+@contextlib.contextmanager
+def quiet_pybullet_output():
+    """Send fd 1 and 2 to temporary files while pybullet runs, then write back to each what
+    ``filter_pybullet_output`` keeps. Only redirecting the file descriptors reaches the C code's printf.
+    Dropping everything would also hide a real error (a missing mesh) and other threads' output in the window,
+    so the rest is passed on, a few milliseconds late."""
+    libc = ctypes.CDLL(None)
+    with _C_OUTPUT_LOCK, tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        captures = {1: out, 2: err}
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()
+        libc.fflush(None)  # what C stdio buffered before belongs to the real fds
+        saved = {fd: os.dup(fd) for fd in captures}
+        try:
+            for fd, capture in captures.items():
+                os.dup2(capture.fileno(), fd)
+            yield
+        finally:
+            for stream in (sys.stdout, sys.stderr):
+                stream.flush()
+            libc.fflush(None)  # what printf buffered while redirected belongs to the captures
+            for fd, capture in captures.items():
+                os.dup2(saved[fd], fd)
+                os.close(saved[fd])
+                capture.seek(0)
+                kept = filter_pybullet_output(capture.read().decode("utf-8", "replace"))
+                if kept:
+                    if not kept.endswith("\n"):  # b3 messages end without one: keep the next line off this one
+                        kept += "\n"
+                    os.write(fd, kept.encode("utf-8"))
 
 
 def resolve_urdf(path: str) -> str:
@@ -101,7 +161,8 @@ class World:
     def __init__(self, config: WorldConfig):
         config.validate()  # fills the kind's default models; raises ConfigError naming a bad key
         self.config = config
-        self.client = bullet_client.BulletClient(pybullet.GUI if config.gui else pybullet.DIRECT)
+        with quiet_pybullet_output():
+            self.client = bullet_client.BulletClient(pybullet.GUI if config.gui else pybullet.DIRECT)
         self.paused = False
         self.step_count = 0
         self.rng = np.random.default_rng(config.seed)
@@ -253,8 +314,9 @@ class World:
             path = resolve_urdf(model.urdf)
         quat = orientation if orientation is not None else self.client.getQuaternionFromEuler(model.rpy)
         try:
-            body = self.client.loadURDF(path, model.position, quat, useFixedBase=model.fixed_base,
-                                        flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+            with quiet_pybullet_output():
+                body = self.client.loadURDF(path, model.position, quat, useFixedBase=model.fixed_base,
+                                            flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
         except pybullet.error as exc:
             raise WorldError(f"model {model.name!r}: cannot load URDF {model.urdf!r}: {exc}") from None
         self._bodies[model.name] = body
