@@ -37,6 +37,41 @@ class ModelConfig:
 
 
 @dataclasses.dataclass
+class AlgorithmConfig:
+    name: str = "supervised"
+    """The learning rule: ``supervised`` (the model learns the ``@supervisor`` signal; the thesis's rule),
+    ``td3``, ``ddpg`` (TD3 without policy delay and target smoothing) or ``sac``, which learn from the
+    ``@reward`` and ``@episode_end`` transfer functions. With an RL rule, ``model`` describes the policy:
+    ``input_shapes`` the observation, ``output_shape`` the action (SAC's policy outputs twice that: mean and
+    log standard deviation, which tf_node sets up itself)."""
+    action_low: List[float] = dataclasses.field(default_factory=list)
+    """RL: the action's lower bounds, one per dimension (empty = -1 each). The policy acts in [-1, 1], scaled
+    to the bounds before the ``@action`` TF sees it; the replay memory keeps the [-1, 1] action."""
+    action_high: List[float] = dataclasses.field(default_factory=list)
+    """RL: the action's upper bounds (empty = +1 each)."""
+    gamma: float = 0.99
+    """RL: discount factor."""
+    tau: float = 0.005
+    """RL: Polyak averaging rate of the target networks."""
+    critic_hidden: List[int] = dataclasses.field(default_factory=lambda: [256, 256])
+    """RL: hidden widths of each critic (an MLP over the flattened observation and the action)."""
+    critic_learning_rate: float = 0.0
+    """RL: the critics' step size; 0 = ``learners.learning_rate``."""
+    policy_delay: int = 2
+    """TD3: one policy and target update every this many critic updates (DDPG: 1)."""
+    target_noise: float = 0.2
+    """TD3: standard deviation of the target policy smoothing noise (DDPG: 0)."""
+    target_noise_clip: float = 0.5
+    """TD3: the smoothing noise is clipped to +- this."""
+    initial_temperature: float = 1.0
+    """SAC: the entropy temperature alpha at the start (SB3's ``ent_coef='auto'`` starts at 1.0)."""
+    learn_temperature: bool = True
+    """SAC: learn alpha toward ``target_entropy``; false keeps ``initial_temperature``."""
+    target_entropy_per_dim: float = -1.0
+    """SAC: target entropy per action dimension (SB3's default: -1, so -action_dim in total)."""
+
+
+@dataclasses.dataclass
 class LearnerConfig:
     count: int = 1
     """Number of learners n; each draws its own mini-batches and updates the shared parameters."""
@@ -60,6 +95,10 @@ class LearnerConfig:
     With ``actors.cpus`` this keeps a learner from evicting the actor's caches and time slices."""
     updates_per_step: int = 1
     """Serial mode only: learner updates run after each actor step."""
+    updates_per_sample: float = 0.0
+    """Thread and process modes: each learner keeps its updates at most this many per sample inserted into
+    the replay memory, divided by the number of learners (0 = as fast as it can). 1.0 with one learner is
+    Stable-Baselines3's ``train_freq=1, gradient_steps=1``: one gradient step per environment step."""
     start_learning: bool = True
     """Learning is on when the actors start; ``~stop_learning`` and ``~start_learning`` toggle it."""
 
@@ -92,6 +131,10 @@ class ActorConfig:
     timing_detail: bool = False
     """Also record each step's context switches (two ``getrusage`` calls, about 1 us a step): the benchmark
     uses them to tell why a step took long (preempted by another task, or blocked waiting)."""
+    exploration: List[float] = dataclasses.field(default_factory=list)
+    """RL: each actor's exploration scale, one per namespace (Ape-X gives each actor its own): TD3's and
+    DDPG's Gaussian noise standard deviation in the [-1, 1] action space, SAC's multiplier of the policy's
+    own standard deviation. Empty = 0.1 for TD3/DDPG and 1.0 for SAC, for every actor."""
     realtime_priority: int = 0
     """SCHED_FIFO priority (1-99) for the threads that run actor steps; 0 = the normal class. It keeps other
     tasks from taking the actor's core mid-step (issue 6: the largest steps). Needs CAP_SYS_NICE or an rtprio
@@ -144,6 +187,28 @@ class EvaluationConfig:
 
 
 @dataclasses.dataclass
+class EpisodeConfig:
+    max_steps: int = 0
+    """RL: an episode reaching this many actor steps ends as a time limit (it bootstraps); 0 = only the
+    ``@episode_end`` TF ends episodes."""
+    random_steps: int = -1
+    """RL: actions are drawn uniformly from the bounds until the replay memory holds this many transitions
+    (SB3's ``learning_starts``); -1 = ``replay.min_size``."""
+    eval_every_steps: int = 0
+    """RL: every this many environment steps (all actors together), actor 0 runs ``eval_episodes``
+    evaluation episodes without exploration, whose transitions are not stored; 0 = no evaluation."""
+    eval_episodes: int = 10
+    """RL: episodes per evaluation; episode ``i`` of each evaluation has ``episode.eval_index == i``, so the
+    reset TF can set up the same held-out goal each time."""
+    log_csv: str = ""
+    """RL: CSV of every finished episode (actor, evaluation flag, steps, return, success); empty = none."""
+    eval_csv: str = ""
+    """RL: CSV of each evaluation (env steps, updates, success rate, mean return); empty = none."""
+    tensorboard_dir: str = ""
+    """RL: TensorBoard event files of episode returns and evaluations (torch.utils.tensorboard); empty = none."""
+
+
+@dataclasses.dataclass
 class TransferConfig:
     files: List[str] = dataclasses.field(default_factory=list)
     """Transfer-function files to load, relative to the package's transfer_functions/ or absolute."""
@@ -171,7 +236,8 @@ class RosConfig:
 @dataclasses.dataclass
 class NodeConfig:
     seed: int = 0
-    """The experiment's one seed: model initialisation, replay sampling, offline splits."""
+    """The experiment's one seed: model initialisation, replay sampling, offline splits, exploration."""
+    algorithm: AlgorithmConfig = dataclasses.field(default_factory=AlgorithmConfig)
     model: ModelConfig = dataclasses.field(default_factory=ModelConfig)
     learners: LearnerConfig = dataclasses.field(default_factory=LearnerConfig)
     replay: ReplayConfig = dataclasses.field(default_factory=ReplayConfig)
@@ -179,6 +245,7 @@ class NodeConfig:
     offline: OfflineConfig = dataclasses.field(default_factory=OfflineConfig)
     transfer: TransferConfig = dataclasses.field(default_factory=TransferConfig)
     evaluation: EvaluationConfig = dataclasses.field(default_factory=EvaluationConfig)
+    episodes: EpisodeConfig = dataclasses.field(default_factory=EpisodeConfig)
     ros: RosConfig = dataclasses.field(default_factory=RosConfig)
     checkpoint_path: str = "tf_node_checkpoint.pt"
     """Default file for the save/load services (relative to the ROS home / working directory)."""
@@ -198,6 +265,17 @@ class NodeConfig:
         return os.path.normpath(os.path.join(self.config_dir or os.getcwd(), os.path.expanduser(path)))
 
 
+ALGORITHMS = ("supervised", "td3", "ddpg", "sac")
+
+
+def action_bounds(config: NodeConfig):
+    """(low, high) of an RL action, with the defaults of -1 and +1 filled in."""
+    dim = config.model.output_shape[0]
+    low = list(config.algorithm.action_low) or [-1.0] * dim
+    high = list(config.algorithm.action_high) or [1.0] * dim
+    return [float(v) for v in low], [float(v) for v in high]
+
+
 def validate(config: NodeConfig) -> NodeConfig:
     """Cross-field checks; raises :class:`ConfigError` naming the key."""
     if not config.actors.namespaces:
@@ -212,6 +290,31 @@ def validate(config: NodeConfig) -> NodeConfig:
     if not 0 <= config.actors.realtime_priority <= 99:
         raise ConfigError(f"actors.realtime_priority: 0 (normal class) or a SCHED_FIFO priority 1-99, got "
                           f"{config.actors.realtime_priority}")
+    algorithm = config.algorithm
+    if algorithm.name not in ALGORITHMS:
+        raise ConfigError(f"algorithm.name: one of {', '.join(ALGORITHMS)}, got {algorithm.name!r}")
+    if algorithm.name != "supervised":
+        if len(config.model.output_shape) != 1:
+            raise ConfigError(f"model.output_shape: an RL policy's action is one vector, got {config.model.output_shape}")
+        dim = config.model.output_shape[0]
+        for key in ("action_low", "action_high"):
+            bounds = getattr(algorithm, key)
+            if bounds and len(bounds) != dim:
+                raise ConfigError(f"algorithm.{key}: {len(bounds)} values for an action of {dim}")
+        low, high = action_bounds(config)
+        if any(lo >= hi for lo, hi in zip(low, high)):
+            raise ConfigError(f"algorithm.action_low must be below action_high in every dimension: {low} vs {high}")
+        if config.actors.exploration and len(config.actors.exploration) != len(config.actors.namespaces):
+            raise ConfigError(f"actors.exploration: {len(config.actors.exploration)} scales for "
+                              f"{len(config.actors.namespaces)} actors (one per namespace, or none)")
+        if config.offline.enabled:
+            raise ConfigError("offline.enabled: the offline stage trains supervised models only so far; "
+                              f"algorithm.name is {algorithm.name!r}")
+        if config.evaluation.dataset:
+            raise ConfigError("evaluation.dataset: a test set of (input, target) pairs needs algorithm.name: "
+                              "supervised; RL evaluates with episodes (episodes.eval_every_steps)")
+    if config.learners.updates_per_sample < 0:
+        raise ConfigError(f"learners.updates_per_sample: must be >= 0, got {config.learners.updates_per_sample}")
     if config.learners.batch_size < 1:
         raise ConfigError(f"learners.batch_size: must be >= 1, got {config.learners.batch_size}")
     for i, shape in enumerate(config.model.input_shapes):

@@ -18,8 +18,10 @@ from typing import Any, Callable, Dict, List, Optional
 import numpy as np
 import torch
 
-from tf_node.config import NodeConfig
+from tf_node.algorithms import build_algorithm, policy_model_config
+from tf_node.config import NodeConfig, action_bounds
 from tf_node.core.actor import Actor, RejectCounter, SampleRejected
+from tf_node.core.episodes import EpisodeRecord, EpisodeStats, EvaluationResult
 from tf_node.core.affinity import pin_to_cpus
 from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, SKIPPED, TEST_LOSS, UPDATES, VERSION,
                                   dataset_tensors, load_dataset)
@@ -27,6 +29,7 @@ from tf_node.core.offline import OfflineReport, OfflineTrainer
 from tf_node.core.pairing import Pairer
 from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
 from tf_node.core.replay import ReplayMemory
+from tf_node.core.rl_actor import EpisodeLog, RlActor, Schedule
 from tf_node.core.runner import LearnerPool
 from tf_node.core.timing import STAGES, TimingLog
 from tf_node.models import build_model, count_parameters
@@ -35,6 +38,8 @@ from tf_node.transfer.errors import FlawedRecord
 from tf_node.transfer.loader import Adapter, TransferManager
 
 CHECKPOINT_FORMAT = 1
+DEFAULT_EXPLORATION = {"td3": 0.1, "ddpg": 0.1, "sac": 1.0}
+"""Each actor's exploration scale when ``actors.exploration`` is empty (SB3's documented TD3 noise, 0.1)."""
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TRANSFER_DIR = os.path.join(PACKAGE_DIR, "transfer_functions")
 
@@ -65,7 +70,13 @@ class System:
         self.phase = "building"
         torch.set_num_threads(max(1, config.model.threads))
         self.transfer_files = [resolve_transfer_file(f, config) for f in config.transfer.files]
-        self.model = build_model(config.model, config.seed)
+        self.model = build_model(policy_model_config(config), config.seed)
+        self.algorithm = build_algorithm(config, self.model)
+        """The learning rule, owning every network; ``self.model`` is its policy, what the actors run."""
+        self.episode_stats = EpisodeStats()
+        self.episode_sinks: List[Callable[[EpisodeRecord], None]] = []
+        self.evaluation_sinks: List[Callable[[EvaluationResult], None]] = []
+        """The ROS node's publishers of finished episodes and evaluations (tf_node/Episode, tf_node/Evaluation)."""
         self.rejects = RejectCounter()
         self._reject_seen: Dict[str, int] = {}
         self.offline_report: Optional[OfflineReport] = None
@@ -110,30 +121,52 @@ class System:
         process = config.learners.mode == "process"
         context = torch.multiprocessing.get_context("spawn") if process else None
         self.store = ParameterStore(self.model, shared=process, mp_context=context)
-        self.replay = ReplayMemory(config.model.input_shapes, config.model.output_shape, config.replay.capacity,
-                                   config.replay.min_size, shared=process, mp_context=context)
-        self.learners = LearnerPool(config.learners, self.model, self.replay, self.store, config.seed,
+        self.replay = ReplayMemory.with_fields(self.algorithm.replay_fields(), config.replay.capacity,
+                                               config.replay.min_size, shared=process, mp_context=context)
+        self.learners = LearnerPool(config.learners, self.algorithm, self.replay, self.store, config.seed,
                                     self._evaluation_spec(), config.model.threads, context)
         serial = config.learners.mode == "serial"
         self.actors: List[Actor] = []
+        rl = self.algorithm.reinforcement
+        if rl:
+            episodes = config.episodes
+            self.schedule = Schedule(episodes.eval_every_steps, episodes.eval_episodes)
+            self.episode_log = EpisodeLog(config.resolve(episodes.log_csv), config.resolve(episodes.eval_csv),
+                                          config.resolve(episodes.tensorboard_dir))
+            low, high = action_bounds(config)
+            scales = config.actors.exploration or [DEFAULT_EXPLORATION[config.algorithm.name]] * len(
+                config.actors.namespaces)
         for i, _ in enumerate(config.actors.namespaces):
             client = ParameterClient(self.store, clone_model(self.model, config.model.device),
                                      config.actors.update_period_steps, config.actors.update_period_s)
-            self.actors.append(Actor(
-                i, (lambda i=i: self.transfer.functions(i)), client, self.replay, self.rejects,
-                Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),
-                TimingLog(config.actors.timing_log_size, config.actors.timing_detail), self._on_reject,
-                self.learners.step_serial if serial else None, config.model.device,
-                config.actors.realtime_priority, self.warn))
+            options = dict(timing=TimingLog(config.actors.timing_log_size, config.actors.timing_detail),
+                           on_reject=self._on_reject, after_step=self.learners.step_serial if serial else None,
+                           device=config.model.device, realtime_priority=config.actors.realtime_priority,
+                           log=self.warn)
+            functions = (lambda i=i: self.transfer.functions(i))
+            if rl:
+                random_steps = config.episodes.random_steps if config.episodes.random_steps >= 0 \
+                    else config.replay.min_size
+                self.actors.append(RlActor(
+                    i, functions, client, self.replay, self.rejects, self.algorithm.selector(), low, high,
+                    scales[i], config.seed, self.schedule, self.episode_stats, config.episodes.max_steps,
+                    random_steps, self._on_episode, self._on_evaluation, **options))
+            else:
+                self.actors.append(Actor(i, functions, client, self.replay, self.rejects,
+                                         Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),
+                                         **options))
         self.transfer = TransferManager(self.transfer_files, self.adapter, config.actors.namespaces,
                                         config.model.input_shapes, config.model.output_shape,
-                                        config.transfer.params, self._report)
+                                        config.transfer.params, self._report, reinforcement=rl)
+        for i, actor in enumerate(self.actors):
+            self.transfer.episodes[i] = getattr(actor, "episode", None)
         self.learners.start()
         if config.load_checkpoint:
             self.load(config.resolve(config.load_checkpoint))
         self.transfer.start(self.actors)
         self.phase = "running"
-        self.log(f"running: {len(self.actors)} actor(s), {config.learners.count} {config.learners.mode} learner(s), "
+        self.log(f"running: {config.algorithm.name}, {len(self.actors)} actor(s), "
+                 f"{config.learners.count} {config.learners.mode} learner(s), "
                  f"{count_parameters(self.model)} parameters, TFs {', '.join(self.transfer.loaded()) or 'none'}")
 
     def _evaluation_spec(self) -> Optional[Dict[str, Any]]:
@@ -175,8 +208,13 @@ class System:
                 actor.flush_backlog()  # every sample an actor has stored goes into the checkpoint
             state = {
                 "format": CHECKPOINT_FORMAT,
+                "algorithm": self.algorithm.name,
                 "model_config": dataclasses.asdict(self.config.model),
                 "model": {k: v.detach().cpu().clone() for k, v in self.model.state_dict().items()},
+                # An RL rule's every network (policy, critics, targets, SAC's temperature); the policy also
+                # stands alone under "model", so a policy can be loaded for acting without the rest.
+                "networks": ({k: v.detach().cpu().clone() for k, v in self.algorithm.state_dict().items()}
+                             if self.algorithm.reinforcement else {}),
                 "learners": self.learners.get_states(),
                 "replay": self.replay.state_dict(),
                 "parameter_version": self.store.version,
@@ -206,6 +244,10 @@ class System:
         state = torch.load(path, map_location="cpu", weights_only=True)
         if state.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"{path}: unknown checkpoint format {state.get('format')!r}")
+        saved_algorithm = state.get("algorithm", "supervised")
+        if saved_algorithm != self.algorithm.name:
+            raise ValueError(f"{path}: algorithm.name is {saved_algorithm!r} in the checkpoint, "
+                             f"{self.algorithm.name!r} here")
         saved = state["model_config"]
         for key in ("kind", "input_shapes", "output_shape"):
             mine = dataclasses.asdict(self.config.model)[key]
@@ -219,7 +261,17 @@ class System:
             if theirs != ours:
                 raise ValueError(f"{path}: model tensor {key} is {theirs} in the checkpoint, {ours} here "
                                  f"(model.hidden or model.kwargs differ?)")
+        networks = state.get("networks") or {}
+        if self.algorithm.reinforcement:
+            mine = self.algorithm.state_dict()
+            wrong = sorted(k for k in set(mine) | set(networks)
+                           if k not in networks or k not in mine or networks[k].shape != mine[k].shape)
+            if wrong:
+                raise ValueError(f"{path}: networks differ from this node's {self.algorithm.name} "
+                                 f"(algorithm.critic_hidden?): {', '.join(wrong[:5])}")
         with self._save_lock, self.learners.held():
+            if networks:
+                self.algorithm.load_state_dict(networks)
             self.model.load_state_dict(state["model"])
             self.store.publish(self.model)
             self.store.set_version(int(state["parameter_version"]))
@@ -267,6 +319,8 @@ class System:
             "transfer_functions": self.transfer.loaded() if hasattr(self, "transfer") else [],
             "flawed": [str(r) for r in self.transfer.flawed_records()] if hasattr(self, "transfer") else [],
             "learners_alive": self.learners.alive() if hasattr(self, "learners") else [],
+            "algorithm": self.config.algorithm.name,
+            "episodes": self.episode_stats.summary() if self.algorithm.reinforcement else {},
         }
 
     def timing_rows(self) -> Dict[str, np.ndarray]:
@@ -283,6 +337,20 @@ class System:
         np.savez(temporary, stages=np.array(STAGES), columns=np.array(columns),
                  scheduling=np.array([actor.scheduling for actor in self.actors]), **rows)
         os.replace(temporary, path)
+
+    # -- episodes (RL) ----------------------------------------------------------------------------------
+    def _on_episode(self, record: EpisodeRecord) -> None:
+        self.episode_log.episode(self.schedule.env_steps, record)
+        for sink in self.episode_sinks:
+            sink(record)
+
+    def _on_evaluation(self, result: EvaluationResult) -> None:
+        updates = sum(s["updates"] for s in self.learner_stats())
+        self.episode_log.evaluation(result, updates)
+        self.log(f"evaluation at {result.env_steps} env steps: success {result.success_rate:.0%}, "
+                 f"return {result.mean_return:.2f} +- {result.std_return:.2f} over {result.episodes} episodes")
+        for sink in self.evaluation_sinks:
+            sink(result)
 
     # -- errors ---------------------------------------------------------------------------------------------
     def _report(self, record: FlawedRecord) -> None:
@@ -304,3 +372,5 @@ class System:
             self.transfer.shutdown()
         if hasattr(self, "learners"):
             self.learners.stop()
+        if hasattr(self, "episode_log"):
+            self.episode_log.close()

@@ -178,7 +178,7 @@ def test_learner_state_dict_round_trip():
     other = Learner(0, model, replay, ParameterStore(model), LearnerConfig(batch_size=4), seed=0)
     other.load_state_dict(state)
     assert other.updates == 3 and int(other.stats[0, UPDATES]) == 3
-    assert other.optimizer.state_dict()["state"][0]["step"] == state["optimizer"]["state"][0]["step"]
+    assert other.optimizer.state_dict()["state"][0]["step"] == state["optimizers"]["model"]["state"][0]["step"]
 
 
 @pytest.mark.parametrize("name", ["mse", "l1", "huber"])

@@ -178,7 +178,7 @@ def test_concurrent_add_and_sample_keep_counts_consistent():
 
 def test_try_add_many_never_waits_for_a_held_lock():
     memory = ReplayMemory([[2]], [1], capacity=10)
-    samples = [([torch.tensor([1.0, 2.0])], torch.tensor([3.0])), ([torch.tensor([4.0, 5.0])], torch.tensor([6.0]))]
+    samples = [(torch.tensor([1.0, 2.0]), torch.tensor([3.0])), (torch.tensor([4.0, 5.0]), torch.tensor([6.0]))]
     memory._lock.acquire()  # a learner sampling right now
     try:
         assert memory.try_add_many(samples) is False
@@ -196,7 +196,7 @@ def test_inserts_of_small_and_large_shapes_store_the_exact_values():
     samples = [([torch.randn(3), torch.randn(2, 3), torch.randn(100)], torch.randn(70)) for _ in range(6)]
     for inputs, target in samples[:3]:
         memory.add(inputs, target)
-    assert memory.try_add_many(samples[3:])
+    assert memory.try_add_many([(*inputs, target) for inputs, target in samples[3:]])
     state = memory.state_dict()
     for i, (inputs, target) in enumerate(samples[2:]):
         for k, value in enumerate(inputs):

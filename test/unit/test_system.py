@@ -157,7 +157,7 @@ def test_start_learning_false_in_the_config(tmp_path, systems):
 # -- checkpoints -------------------------------------------------------------------------------------------
 def _optimizer_tensors(system):
     (state,) = system.learners.get_states()
-    return state["updates"], {(k, name): v for k, s in state["optimizer"]["state"].items()
+    return state["updates"], {(k, name): v for k, s in state["optimizers"]["model"]["state"].items()
                               for name, v in s.items() if isinstance(v, torch.Tensor)}
 
 

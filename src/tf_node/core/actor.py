@@ -206,7 +206,7 @@ class Actor:
         else:
             pair = self.pairer.add_state(stamp_of(msg), tuple(inputs))
         if pair is not None:
-            self._backlog.append(pair)
+            self._backlog.append((*pair[0], pair[1]))  # a replay row: input_0.., target
             self.stored += 1
         self._store_backlog()
 
@@ -216,8 +216,8 @@ class Actor:
         if not self._backlog:
             return
         if len(self._backlog) >= self.MAX_BACKLOG:
-            for held_inputs, held_target in self._backlog:
-                self.replay.add(held_inputs, held_target)
+            for row in self._backlog:
+                self.replay.add_row(row)
             self._backlog.clear()
         elif self.replay.try_add_many(self._backlog):
             self._backlog.clear()
@@ -226,8 +226,8 @@ class Actor:
         """Store the samples still waiting for the replay lock (before a checkpoint, at shutdown)."""
         with self._lock:
             held = len(self._backlog)
-            for inputs, target in self._backlog:
-                self.replay.add(inputs, target)
+            for row in self._backlog:
+                self.replay.add_row(row)
             self._backlog.clear()
             return held
 
@@ -244,6 +244,6 @@ class Actor:
         with self._lock:  # the backlog is the actor's; a control step holds this lock for well under 1 ms
             pair = self.pairer.add_target(stamp_of(msg), target)
             if pair is not None:
-                self._backlog.append(pair)
+                self._backlog.append((*pair[0], pair[1]))
                 self.stored += 1
             self._store_backlog()

@@ -8,23 +8,22 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import math
 import os
 import signal
 import time
-from typing import Any, Callable, Dict, Optional, Sequence
+from typing import Any, Dict, Optional, Sequence, Union
 
 import numpy as np
 import torch
 from torch import nn
 
+from tf_node.algorithms.base import Algorithm
+from tf_node.algorithms.supervised import (LOSSES, OPTIMIZERS, Supervised, make_loss,  # noqa: F401
+                                           make_optimizer, supervised_forward, supervised_output)
 from tf_node.config import LearnerConfig
 from tf_node.core.affinity import pin_to_cpus
 from tf_node.core.parameters import ParameterStore
 from tf_node.core.replay import ReplayMemory
-
-LOSSES: Dict[str, Callable[[], nn.Module]] = {"mse": nn.MSELoss, "l1": nn.L1Loss, "huber": nn.HuberLoss}
-OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD, "rmsprop": torch.optim.RMSprop}
 
 # Columns of the shared stats tensor, one row per learner (shared memory in process mode).
 UPDATES, LOSS, LOSS_EMA, TEST_LOSS, VERSION, EVALS, SKIPPED = range(7)
@@ -33,32 +32,6 @@ MAX_CONSECUTIVE_FAILURES = 100
 """A learner whose update raises this many times in a row stops (the node reports it); fewer are skipped."""
 # Control flags, one shared int tensor for all learners.
 STOP, LEARNING = range(2)
-
-
-def supervised_forward(model: nn.Module) -> Callable[..., torch.Tensor]:
-    """What computes the output the supervising signal is compared with: ``model.supervised`` where the model
-    defines it, else the model itself. A model may act with one output and learn another: the reaching net's
-    closed-loop variant acts with the next waypoint, a fixed bounded step toward the goal it estimates, and
-    learns the goal (:class:`tf_node.models.reach_cnn.ReachCNN`)."""
-    supervised = getattr(model, "supervised", None)
-    return supervised if supervised is not None else model
-
-
-def supervised_output(model: nn.Module, inputs: Sequence[torch.Tensor]) -> torch.Tensor:
-    """The output the supervising signal is compared with (:func:`supervised_forward`) for ``inputs``."""
-    return supervised_forward(model)(*inputs)
-
-
-def make_loss(name: str) -> nn.Module:
-    if name not in LOSSES:
-        raise ValueError(f"learners.loss: unknown {name!r}; choose from {sorted(LOSSES)}")
-    return LOSSES[name]()
-
-
-def make_optimizer(name: str, parameters, learning_rate: float) -> torch.optim.Optimizer:
-    if name not in OPTIMIZERS:
-        raise ValueError(f"learners.optimizer: unknown {name!r}; choose from {sorted(OPTIMIZERS)}")
-    return OPTIMIZERS[name](parameters, lr=learning_rate)
 
 
 def load_dataset(path: str) -> Dict[str, np.ndarray]:
@@ -133,56 +106,65 @@ class Evaluator:
 
 
 class Learner:
-    """One asynchronous learner: its own optimizer over the shared working model."""
+    """One asynchronous learner: its own optimizers over the shared networks of the learning rule."""
 
-    def __init__(self, index: int, model: nn.Module, replay: ReplayMemory, store: ParameterStore,
+    def __init__(self, index: int, algorithm: Union[Algorithm, nn.Module], replay: ReplayMemory, store: ParameterStore,
                  config: LearnerConfig, seed: int, stats: Optional[torch.Tensor] = None,
                  evaluator: Optional[Evaluator] = None, evaluate_every: int = 100,
-                 update_lock: Optional[Any] = None):
+                 update_lock: Optional[Any] = None, learners: int = 1):
         self.index = index
-        # Thread learners share the model's tensors and their autograd version counters: another thread's
+        # Thread learners share the networks' tensors and their autograd version counters: another thread's
         # optimizer step between this one's forward and backward pass would make the backward raise.
         # Process learners (separate tensor objects over shared storage) update Hogwild-style, unlocked.
         self.update_lock = update_lock if update_lock is not None else contextlib.nullcontext()
-        self.model = model
+        if not isinstance(algorithm, Algorithm):  # a bare model learns supervised, with learners.loss
+            algorithm = Supervised(algorithm, [], [], config.loss)
+        self.algorithm = algorithm
+        self.model = algorithm.policy
         self.replay = replay
         self.store = store
         self.config = config
-        self.loss = make_loss(config.loss)
-        self.optimizer = make_optimizer(config.optimizer, model.parameters(), config.learning_rate)
+        self.optimizers = algorithm.make_optimizers(config)
         self.generator = torch.Generator().manual_seed(seed + 7919 * (index + 1))
         self.stats = stats if stats is not None else torch.zeros(1, STATS_COLUMNS, dtype=torch.float64)
         self.row = index if stats is not None else 0
         # A numpy view of this learner's row (the same, possibly shared, memory): a store there costs 0.1 us
         # against 1-2 us for indexing the tensor, and step() makes four of them per update.
         self._row = self.stats[self.row].numpy()
-        self._supervised = supervised_forward(model)  # looked up once: the model does not change
         self.evaluator = evaluator
         self.evaluate_every = max(1, evaluate_every)
         self.updates = int(self.stats[self.row, UPDATES])
-        self.device = next(model.parameters()).device
+        self.device = next(algorithm.parameters()).device
+        # learners.updates_per_sample: this learner's share of the updates allowed per inserted sample.
+        self.updates_per_sample = config.updates_per_sample / max(1, learners)
         self._started = time.monotonic()
+
+    @property
+    def optimizer(self) -> torch.optim.Optimizer:
+        """The first optimizer (supervised learning has one)."""
+        return next(iter(self.optimizers.values()))
+
+    @property
+    def paced(self) -> bool:
+        """True while ``learners.updates_per_sample`` allows no further update (wait for more samples)."""
+        return bool(self.updates_per_sample) and self.updates >= self.replay.inserted * self.updates_per_sample
 
     def step(self) -> Optional[float]:
         """One update; None (and nothing changes) while the replay memory is below ``min_size``."""
         if not self.replay.ready:
             return None
-        inputs, target = self.replay.sample(self.config.batch_size, self.generator)
+        columns = self.replay.sample_columns(self.config.batch_size, self.generator)
         if self.device.type != "cpu":
-            inputs, target = [x.to(self.device) for x in inputs], target.to(self.device)
+            columns = [x.to(self.device) for x in columns]
         row = self._row
         with self.update_lock:
-            if not self.model.training:  # train() visits every submodule: 15 us per update for a 3x50 MLP
-                self.model.train()
-            self.optimizer.zero_grad(set_to_none=True)
-            loss = self.loss(self._supervised(*inputs), target)
-            value = float(loss.detach())
-            if not math.isfinite(value):
-                # A diverging batch must not write NaN into the shared weights every actor runs: skip it.
+            if not self.algorithm.training:  # train() visits every submodule: 15 us per update for a 3x50 MLP
+                self.algorithm.train()
+            value = self.algorithm.update(columns, self.optimizers, self.updates + 1, self.generator)
+            if value is None:
+                # A diverging batch must not write NaN into the shared weights every actor runs: skipped.
                 row[SKIPPED] += 1
                 return None
-            loss.backward()
-            self.optimizer.step()
         self.updates += 1
         row[UPDATES] = self.updates
         row[LOSS] = value
@@ -199,18 +181,24 @@ class Learner:
         return value
 
     def state_dict(self) -> Dict[str, Any]:
-        return {"optimizer": self.optimizer.state_dict(), "updates": self.updates}
+        return {"updates": self.updates,
+                "optimizers": {name: optimizer.state_dict() for name, optimizer in self.optimizers.items()}}
 
     def load_state_dict(self, state: Dict[str, Any]) -> None:
-        self.optimizer.load_state_dict(state["optimizer"])
+        # Checkpoints written before the RL rules hold the one supervised optimizer as "optimizer".
+        saved = state["optimizers"] if "optimizers" in state else {next(iter(self.optimizers)): state["optimizer"]}
+        if set(saved) != set(self.optimizers):
+            raise ValueError(f"learner state has optimizers {sorted(saved)}, this rule uses {sorted(self.optimizers)}")
+        for name, optimizer in self.optimizers.items():
+            optimizer.load_state_dict(saved[name])
         self.updates = int(state["updates"])
         self.stats[self.row, UPDATES] = self.updates
 
 
-def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: ParameterStore,
+def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: ParameterStore,
                  config: LearnerConfig, seed: int, stats: torch.Tensor, control: torch.Tensor, connection,
                  evaluation: Optional[Dict[str, Any]] = None, threads: int = 1, in_process: bool = False,
-                 update_lock: Optional[Any] = None) -> None:
+                 update_lock: Optional[Any] = None, learners: int = 1) -> None:
     """Body of a learner thread or process: update until STOP, serving commands on ``connection``."""
     if in_process:
         # Ctrl-C reaches the whole process group: the node stops its learners itself (STOP, then terminate).
@@ -218,8 +206,8 @@ def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: Para
         torch.set_num_threads(max(1, threads))
         pin_to_cpus(config.cpus)
     evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
-    learner = Learner(index, model, replay, store, config, seed, stats, evaluator,
-                      evaluation["every"] if evaluation else 100, update_lock)
+    learner = Learner(index, algorithm, replay, store, config, seed, stats, evaluator,
+                      evaluation["every"] if evaluation else 100, update_lock, learners)
     connection.send(("ready", None, 0))
     min_interval = 1.0 / config.max_updates_per_s if config.max_updates_per_s > 0 else 0.0
     held = False
@@ -250,7 +238,7 @@ def learner_loop(index: int, model: nn.Module, replay: ReplayMemory, store: Para
             else:
                 connection.send(("ok", value, sequence))
             continue
-        if held or not int(control[LEARNING]) or not replay.ready:
+        if held or not int(control[LEARNING]) or not replay.ready or learner.paced:
             connection.poll(0.002)  # idle without spinning, but wake at once for a command
             continue
         if min_interval:

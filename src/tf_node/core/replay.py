@@ -1,6 +1,8 @@
-"""The replay memory: a bounded ring of (inputs, target) samples with uniform random mini-batches.
+"""The replay memory: a bounded ring of samples with uniform random mini-batches.
 
-Storage is preallocated tensors, one per model input plus the target, so that with ``shared=True`` the
+A sample is a row of named columns that the learning rule lays out (``Algorithm.replay_fields``):
+``input_0.., target`` for supervised learning, ``obs_0.., action, reward, next_obs_0.., terminal`` for the
+RL rules' transitions. Storage is one preallocated tensor per column, so that with ``shared=True`` the
 memory lives in shared memory and learner processes sample from what the actors in the main process
 insert. A single lock guards each insert and each sample; both are a few tensor copies.
 """
@@ -12,6 +14,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import torch
 
 Batch = Tuple[List[torch.Tensor], torch.Tensor]
+Row = Sequence[torch.Tensor]
+"""One sample: a tensor per column, in the memory's field order, without a batch dimension."""
 
 
 FEW_NUMBERS = 64
@@ -24,46 +28,55 @@ def few_numbers(shape: Sequence[int]) -> bool:
     return len(shape) == 1 and shape[0] <= FEW_NUMBERS
 
 
+def supervised_fields(input_shapes: Sequence[Sequence[int]], target_shape: Sequence[int]):
+    return [(f"input_{i}", tuple(s)) for i, s in enumerate(input_shapes)] + [("target", tuple(target_shape))]
+
+
 class ReplayMemory:
-    """Capacity-bounded experience store; the oldest sample is dropped when full."""
+    """Capacity-bounded experience store; the oldest sample is dropped when full.
+
+    ``ReplayMemory(input_shapes, target_shape, capacity)`` holds supervised pairs;
+    :meth:`with_fields` any row layout (an RL rule's transitions)."""
 
     # Counters in one int64 tensor so that they are shared with learner processes too.
     INSERTED, SAMPLED, DROPPED, SIZE, CURSOR = range(5)
 
     def __init__(self, input_shapes: Sequence[Sequence[int]], target_shape: Sequence[int], capacity: int,
-                 min_size: int = 0, shared: bool = False, mp_context=None):
+                 min_size: int = 0, shared: bool = False, mp_context=None, fields=None):
         if capacity < 1:
             raise ValueError(f"replay capacity must be >= 1, got {capacity}")
         self.capacity = int(capacity)
         self.min_size = int(min_size)
-        self.input_shapes = [tuple(s) for s in input_shapes]
-        self.target_shape = tuple(target_shape)
-        self._inputs = [torch.zeros((self.capacity, *shape)) for shape in self.input_shapes]
-        self._target = torch.zeros((self.capacity, *self.target_shape))
+        self.fields = [(name, tuple(shape)) for name, shape in
+                       (fields if fields is not None else supervised_fields(input_shapes, target_shape))]
+        self._columns = [torch.zeros((self.capacity, *shape)) for _, shape in self.fields]
         self._counters = torch.zeros(5, dtype=torch.int64)
         if shared:
-            for tensor in self._inputs + [self._target, self._counters]:
+            for tensor in self._columns + [self._counters]:
                 tensor.share_memory_()
             self._lock = (mp_context or torch.multiprocessing.get_context("spawn")).Lock()
         else:
             self._lock = threading.Lock()
         self._make_views()
 
+    @classmethod
+    def with_fields(cls, fields: Sequence[Tuple[str, Sequence[int]]], capacity: int, min_size: int = 0,
+                    shared: bool = False, mp_context=None) -> "ReplayMemory":
+        return cls([], [], capacity, min_size, shared, mp_context, fields=fields)
+
     def _make_views(self) -> None:
         # numpy views of the same (possibly shared) memory: an insert is a few array stores instead of a
         # dozen small tensor operations (about 20 us less per actor step, measured in the benchmark).
         self._counts = self._counters.numpy()
-        self._input_arrays = [store.numpy() for store in self._inputs]
-        self._target_array = self._target.numpy()
+        self._arrays = [store.numpy() for store in self._columns]
         # A few numbers in one dimension are stored from a Python list (0.5 us) rather than a numpy view of
         # the tensor (0.9 us); float32 -> float -> float32 is exact.
-        self._input_small = [few_numbers(shape) for shape in self.input_shapes]
-        self._target_small = few_numbers(self.target_shape)
+        self._small = [few_numbers(shape) for _, shape in self.fields]
 
     def __getstate__(self) -> Dict:
         # Pickled into a learner process: send the tensors (shared by handle), rebuild the views there.
         state = self.__dict__.copy()
-        for key in ("_counts", "_input_arrays", "_target_array", "_input_small", "_target_small"):
+        for key in ("_counts", "_arrays", "_small"):
             state.pop(key)
         return state
 
@@ -79,37 +92,45 @@ class ReplayMemory:
         """Enough samples for learning to start (``min_size``)."""
         return len(self) >= max(1, self.min_size)
 
+    @property
+    def inserted(self) -> int:
+        """Samples inserted since the start (a shared-memory load: learners pace themselves with it)."""
+        return int(self._counts[self.INSERTED])
+
     def counts(self) -> Dict[str, int]:
         inserted, sampled, dropped, size, _ = (int(c) for c in self._counts)
         return {"size": size, "capacity": self.capacity,
                 "inserted": inserted, "sampled": sampled, "dropped": dropped}
 
     def add(self, inputs: Sequence[torch.Tensor], target: torch.Tensor) -> None:
-        """Store one sample (no batch dimension); shapes were checked by the transfer layer."""
-        with self._lock:
-            self._insert(inputs, target)
+        """Store one supervised sample (no batch dimension); shapes were checked by the transfer layer."""
+        self.add_row((*inputs, target))
 
-    def try_add_many(self, samples: Sequence[Tuple[Sequence[torch.Tensor], torch.Tensor]]) -> bool:
-        """Store ``samples`` only if the lock is free right now; False (nothing stored) if a learner holds it.
+    def add_row(self, row: Row) -> None:
+        """Store one row (a tensor per field, in order)."""
+        with self._lock:
+            self._insert(row)
+
+    def try_add_many(self, rows: Sequence[Row]) -> bool:
+        """Store ``rows`` only if the lock is free right now; False (nothing stored) if a learner holds it.
 
         The actor's path: a learner process that is preempted while holding the lock (sampling) must not
-        stall the control loop for a time slice; the actor keeps the samples and tries again next step.
+        stall the control loop for a time slice; the actor keeps the rows and tries again next step.
         """
         if not self._lock.acquire(False):
             return False
         try:
-            for inputs, target in samples:
-                self._insert(inputs, target)
+            for row in rows:
+                self._insert(row)
         finally:
             self._lock.release()
         return True
 
-    def _insert(self, inputs: Sequence[torch.Tensor], target: torch.Tensor) -> None:
+    def _insert(self, row: Row) -> None:
         counts = self._counts
         slot = int(counts[self.CURSOR])
-        for array, small, value in zip(self._input_arrays, self._input_small, inputs):
+        for array, small, value in zip(self._arrays, self._small, row):
             array[slot] = value.tolist() if small else value.numpy()
-        self._target_array[slot] = target.tolist() if self._target_small else target.numpy()
         counts[self.CURSOR] = (slot + 1) % self.capacity
         counts[self.INSERTED] += 1
         if counts[self.SIZE] == self.capacity:
@@ -117,40 +138,45 @@ class ReplayMemory:
         else:
             counts[self.SIZE] += 1
 
-    def sample(self, batch_size: int, generator: Optional[torch.Generator] = None) -> Batch:
-        """A uniform random mini-batch (with replacement) of copies; raises if the memory is empty."""
+    def sample_columns(self, batch_size: int, generator: Optional[torch.Generator] = None) -> List[torch.Tensor]:
+        """A uniform random mini-batch (with replacement): one tensor per field, copies; raises if empty."""
         with self._lock:
             size = len(self)
             if size == 0:
                 raise RuntimeError("cannot sample from an empty replay memory")
             index = torch.randint(size, (batch_size,), generator=generator)
-            batch = ([store.index_select(0, index) for store in self._inputs], self._target.index_select(0, index))
+            batch = [store.index_select(0, index) for store in self._columns]
             self._counts[self.SAMPLED] += batch_size
             return batch
 
+    def sample(self, batch_size: int, generator: Optional[torch.Generator] = None) -> Batch:
+        """A supervised mini-batch: (inputs, target), the last column being the target."""
+        columns = self.sample_columns(batch_size, generator)
+        return columns[:-1], columns[-1]
+
     def state_dict(self) -> Dict[str, torch.Tensor]:
-        """Contents in insertion order (oldest first), for checkpoints."""
+        """Contents in insertion order (oldest first), one entry per field name, for checkpoints."""
         with self._lock:
             size, cursor = len(self), int(self._counters[self.CURSOR])
             order = torch.arange(cursor - size, cursor) % self.capacity
-            state = {f"input_{i}": store.index_select(0, order) for i, store in enumerate(self._inputs)}
-            state["target"] = self._target.index_select(0, order)
+            state = {name: store.index_select(0, order) for (name, _), store in zip(self.fields, self._columns)}
             state["counters"] = self._counters.clone()
             return state
 
     def load_state_dict(self, state: Dict[str, torch.Tensor]) -> None:
-        target = state["target"]
-        inputs = [state[f"input_{i}"] for i in range(len(self._inputs))]
-        for i, (value, shape) in enumerate(zip(inputs, self.input_shapes)):
-            if tuple(value.shape[1:]) != shape:
-                raise ValueError(f"checkpoint replay input_{i} has shape {tuple(value.shape[1:])}, memory {shape}")
-        if tuple(target.shape[1:]) != self.target_shape:
-            raise ValueError(f"checkpoint replay target has shape {tuple(target.shape[1:])}, memory {self.target_shape}")
-        keep = min(len(target), self.capacity)
+        for name, shape in self.fields:
+            if name not in state:
+                raise ValueError(f"checkpoint replay has no {name!r} (it holds {sorted(k for k in state if k != 'counters')})")
+            if tuple(state[name].shape[1:]) != shape:
+                raise ValueError(f"checkpoint replay {name} has shape {tuple(state[name].shape[1:])}, memory {shape}")
+        values = [state[name] for name, _ in self.fields]
+        lengths = {len(v) for v in values}
+        if len(lengths) != 1:
+            raise ValueError(f"checkpoint replay columns differ in length: {sorted(lengths)}")
+        keep = min(lengths.pop(), self.capacity)
         with self._lock:
-            for store, value in zip(self._inputs, inputs):
+            for store, value in zip(self._columns, values):
                 store[:keep].copy_(value[len(value) - keep:])
-            self._target[:keep].copy_(target[len(target) - keep:])
             self._counters.copy_(state["counters"])
             # Slots 0..keep-1 now hold the samples oldest first; the next insert overwrites the oldest.
             self._counters[self.SIZE] = keep

@@ -14,8 +14,8 @@ import time
 from typing import Any, Dict, Iterator, List, Optional
 
 import torch
-from torch import nn
 
+from tf_node.algorithms.base import Algorithm
 from tf_node.config import LearnerConfig
 from tf_node.core.learner import LEARNING, STATS_COLUMNS, STOP, Learner, learner_loop
 from tf_node.core.parameters import ParameterStore
@@ -23,12 +23,12 @@ from tf_node.core.replay import ReplayMemory
 
 
 class LearnerPool:
-    def __init__(self, config: LearnerConfig, model: nn.Module, replay: ReplayMemory, store: ParameterStore,
+    def __init__(self, config: LearnerConfig, algorithm: Algorithm, replay: ReplayMemory, store: ParameterStore,
                  seed: int, evaluation: Optional[Dict[str, Any]] = None, threads: int = 1, mp_context=None):
         self.config = config
         self.mode = config.mode
         self.count = config.count
-        self.model = model
+        self.algorithm = algorithm
         self.replay = replay
         self.store = store
         self.seed = seed
@@ -58,17 +58,18 @@ class LearnerPool:
 
             for i in range(self.count):
                 evaluator = Evaluator(**self.evaluation["evaluator"]) if (self.evaluation and i == 0) else None
-                self._serial.append(Learner(i, self.model, self.replay, self.store, self.config, self.seed,
-                                            self.stats, evaluator, self.evaluation["every"] if evaluator else 100))
+                self._serial.append(Learner(i, self.algorithm, self.replay, self.store, self.config, self.seed,
+                                            self.stats, evaluator, self.evaluation["every"] if evaluator else 100,
+                                            learners=self.count))
         else:
             if self.mode == "process":
-                self.model.share_memory()
+                self.algorithm.share_memory()  # every network of the rule: policy, critics, targets
             update_lock = threading.Lock() if self.mode == "thread" else None
             for i in range(self.count):
                 mine, theirs = self.context.Pipe()
-                args = (i, self.model, self.replay, self.store, self.config, self.seed, self.stats, self.control,
-                        theirs, self.evaluation if i == 0 else None, self.threads, self.mode == "process",
-                        update_lock)
+                args = (i, self.algorithm, self.replay, self.store, self.config, self.seed, self.stats,
+                        self.control, theirs, self.evaluation if i == 0 else None, self.threads,
+                        self.mode == "process", update_lock, self.count)
                 if self.mode == "process":
                     worker = self.context.Process(target=learner_loop, args=args, name=f"tf_node-learner-{i}",
                                                   daemon=True)

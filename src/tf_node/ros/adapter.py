@@ -9,6 +9,7 @@ import rospy
 
 class RosAdapter:
     def __init__(self, queue_size: int = 1, tcp_nodelay: bool = True, synchronous_publish: bool = True):
+        self._proxies = {}
         self.queue_size = queue_size
         self.tcp_nodelay = tcp_nodelay
         self.synchronous_publish = synchronous_publish
@@ -31,3 +32,15 @@ class RosAdapter:
             # queue_size=None is rospy's synchronous publishing; it warns because it is usually a mistake.
             warnings.simplefilter("ignore")
             return rospy.Publisher(topic, msg_type, queue_size=None, tcp_nodelay=self.tcp_nodelay)
+
+    def call_service(self, name: str, srv_type: type, args: tuple, fields: dict, timeout: float) -> Any:
+        """A reset TF's service call (in the actor's thread): waits up to ``timeout`` for the service."""
+        proxy = self._proxies.get((name, srv_type))
+        if proxy is None:
+            rospy.wait_for_service(name, timeout)
+            proxy = self._proxies[(name, srv_type)] = rospy.ServiceProxy(name, srv_type)
+        try:
+            return proxy(*args, **fields)
+        except rospy.ServiceException:
+            self._proxies.pop((name, srv_type), None)  # a restarted world: connect again next time
+            raise

@@ -37,6 +37,9 @@ class FakeAdapter:
         self.subscriptions: Dict[int, Tuple[str, type, Callable]] = {}
         self.publishers: Dict[str, FakePublisher] = {}
         self.listeners: Dict[str, List[Callable]] = collections.defaultdict(list)
+        self.services: Dict[str, Callable] = {}
+        """Service name -> handler(*args, **fields), for reset TFs; ``calls`` records each call."""
+        self.calls: List[Tuple[str, tuple, dict]] = []
         self._ids = 0
         self._lock = threading.Lock()
 
@@ -73,3 +76,10 @@ class FakeAdapter:
     def published(self, topic: str) -> List[Any]:
         publisher = self.publishers.get(topic)
         return publisher.messages if publisher else []
+
+    def call_service(self, name: str, srv_type: type, args: tuple, fields: dict, timeout: float) -> Any:
+        self.calls.append((name, args, fields))
+        handler = self.services.get(name)
+        if handler is None:
+            raise RuntimeError(f"service {name} is not available (waited {timeout:.1f} s)")
+        return handler(*args, **fields)

@@ -17,8 +17,22 @@ user, creates the subscribers and publishers through an adapter. Four kinds exis
 ``@latest(name, topic, msg_type)`` (stacks on any of the above)
     binds keyword argument ``name`` to the latest message received on ``topic`` (``None`` before the first).
 
+For the RL rules (``algorithm.name: td3 | ddpg | sac``) three more kinds, without a topic of their own:
+
+``@reward``
+    ``f(msg, action, ...) -> float``: the reward of the step that led to world-state message ``msg``, with
+    ``action`` the action taken there (scaled to the declared bounds).
+``@episode_end``
+    ``f(msg, ...) -> terminal(success=...) | time_limit(success=...) | None``: whether ``msg`` ends the
+    episode, as a terminal state (no bootstrap) or a time limit (bootstrap).
+``@episode_reset``
+    ``f(world, episode, ...)``: set up the next episode through the world's services
+    (``world.call("set_model_state", SetModelState, request)``, names resolved in the actor's namespace) and
+    store what the other TFs need (the goal) in ``episode.data``.
+
 A function that also takes a parameter named ``params`` receives the ``transfer.params`` mapping of the
-node's config, so constants live in the YAML file rather than in the code.
+node's config, so constants live in the YAML file rather than in the code; one named ``episode`` receives
+the actor's current :class:`tf_node.core.episodes.Episode` (its number, step, evaluation flag and data).
 
 Topic names follow ROS rules: a relative name (``odom``) is resolved in each actor's namespace, so the same
 file serves m actors, each with its own world; an absolute name (``/clock``) is shared.
@@ -31,7 +45,12 @@ from typing import Any, Callable, Dict, Optional, Tuple
 WORLD_STATE = "world_state"
 SUPERVISOR = "supervisor"
 ACTION = "action"
-KINDS = (WORLD_STATE, SUPERVISOR, ACTION)
+REWARD = "reward"
+EPISODE_END = "episode_end"
+EPISODE_RESET = "episode_reset"
+KINDS = (WORLD_STATE, SUPERVISOR, ACTION, REWARD, EPISODE_END, EPISODE_RESET)
+TOPICLESS = (REWARD, EPISODE_END, EPISODE_RESET)
+"""Kinds that read the world-state message (or the world's services) rather than a topic of their own."""
 
 _ATTRIBUTE = "__tf_node_declaration__"
 
@@ -104,6 +123,29 @@ def _kind_decorator(kind: str) -> Callable[[str, type], Callable[[Callable], Cal
 world_state = _kind_decorator(WORLD_STATE)
 supervisor = _kind_decorator(SUPERVISOR)
 action = _kind_decorator(ACTION)
+
+
+def _topicless_decorator(kind: str) -> Callable:
+    """``@kind`` or ``@kind()``: the function is declared as a ``kind`` TF."""
+
+    def decorate(function: Callable) -> Callable:
+        declaration = _declare(function)
+        if declaration.kind is not None and declaration.kind != kind:
+            declaration.kind_conflict = f"both @{declaration.kind} and @{kind}"
+        declaration.kind = kind
+        return function
+
+    def decorator(function: Optional[Callable] = None) -> Callable:
+        return decorate if function is None else decorate(function)
+
+    decorator.__name__ = kind
+    decorator.__doc__ = f"Declare the function as the {kind} transfer function (reads the world-state message)."
+    return decorator
+
+
+reward = _topicless_decorator(REWARD)
+episode_end = _topicless_decorator(EPISODE_END)
+episode_reset = _topicless_decorator(EPISODE_RESET)
 
 
 def latest(name: str, topic: str, msg_type: type) -> Callable[[Callable], Callable]:

@@ -23,10 +23,13 @@ import numpy as np
 import torch
 
 from tf_node.core.actor import SampleRejected
+from tf_node.core.episodes import EpisodeEnd, as_episode_end
 from tf_node.core.replay import few_numbers
 from tf_node.transfer import errors
-from tf_node.transfer.decorators import ACTION, SUPERVISOR, WORLD_STATE, Binding, declaration_of
+from tf_node.transfer.decorators import (ACTION, EPISODE_END, EPISODE_RESET, KINDS, REWARD, SUPERVISOR,
+                                         TOPICLESS, WORLD_STATE, Binding, declaration_of)
 from tf_node.transfer.errors import FlawedRecord
+from tf_node.transfer.services import WorldServices
 
 _module_ids = itertools.count()
 
@@ -38,6 +41,7 @@ class Adapter(Protocol):
     def subscribe(self, topic: str, msg_type: type, callback: Callable[[Any], None]) -> Any: ...
     def unsubscribe(self, handle: Any) -> None: ...
     def advertise(self, topic: str, msg_type: type) -> Any: ...
+    def call_service(self, name: str, srv_type: type, args: tuple, fields: dict, timeout: float) -> Any: ...
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,6 +55,10 @@ class TransferFunction:
     function: Callable
     wants_params: bool
     line: int
+    wants_episode: bool = False
+    """Has a parameter named ``episode``: gets the actor's current Episode."""
+    wants_world: bool = False
+    """Has a parameter named ``world``: gets the actor's WorldServices (reset TFs)."""
 
     @functools.cached_property  # read on every call of the function (a basename per call before)
     def label(self) -> str:
@@ -59,7 +67,7 @@ class TransferFunction:
     @functools.cached_property
     def plain(self) -> bool:
         """Called with its positional arguments only: no ``@latest`` bindings, no ``params``."""
-        return not self.bindings and not self.wants_params
+        return not self.bindings and not self.wants_params and not self.wants_episode and not self.wants_world
 
 
 def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
@@ -92,21 +100,24 @@ def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
         line = errors.first_line(value) or 0
         if declaration.kind is None:
             flawed.append(FlawedRecord(path, name, errors.NO_DEFINITION,
-                                       "@latest without @world_state, @supervisor or @action", line))
+                                       "@latest without a kind (@world_state, @supervisor, @action, "
+                                       "@reward, @episode_end or @episode_reset)", line))
             continue
         if declaration.kind_conflict:
             flawed.append(FlawedRecord(path, name, errors.DUPLICATE,
                                        f"one function cannot be {declaration.kind_conflict}", line))
             continue
-        wants_params = "params" in inspect.signature(value).parameters
+        parameters = inspect.signature(value).parameters
         functions.append(TransferFunction(value.__name__, path, declaration.kind, declaration.topic,
-                                          declaration.msg_type, declaration.bindings, value, wants_params, line))
+                                          declaration.msg_type, declaration.bindings, value, "params" in parameters,
+                                          line, "episode" in parameters, "world" in parameters))
     names = [f.name for f in functions]
     for name in sorted({n for n in names if names.count(n) > 1}):
         flawed.append(FlawedRecord(path, name, errors.DUPLICATE, f"Duplicate definition name {name!r}"))
     if not functions and not flawed:
         flawed.append(FlawedRecord(path, "", errors.NO_DEFINITION,
-                                   "no transfer function declared (use @world_state, @supervisor or @action)"))
+                                   "no transfer function declared (use @world_state, @supervisor, @action, @reward, "
+                                   "@episode_end or @episode_reset)"))
     return functions, flawed
 
 
@@ -167,12 +178,19 @@ class ActorFunctions:
     """The :class:`~tf_node.core.actor.StepFunctions` of one actor: calls, conversions and checks."""
 
     def __init__(self, manager: "TransferManager", namespace: str, world_state: _Slot,
-                 supervisor: Optional[_Slot], actions: Sequence[Tuple[_Slot, Any]]):
+                 supervisor: Optional[_Slot], actions: Sequence[Tuple[_Slot, Any]], index: int = 0,
+                 reward: Optional[_Slot] = None, episode_end: Optional[_Slot] = None,
+                 episode_reset: Optional[_Slot] = None):
         self.manager = manager
         self.namespace = namespace
+        self.index = index
         self.world_state = world_state
         self.supervisor = supervisor
         self.actions = list(actions)
+        self.reward = reward
+        self.episode_end_function = episode_end
+        self.episode_reset = episode_reset
+        self.world = WorldServices(manager.adapter, namespace)
         self.same_topic_supervisor = (supervisor is not None and
                                       manager.resolve(supervisor.current.topic, namespace) ==
                                       manager.resolve(world_state.current.topic, namespace))
@@ -187,6 +205,10 @@ class ActorFunctions:
                 kwargs = {b.name: self.latest.get((b.topic, self.namespace)) for b in function.bindings}
                 if function.wants_params:
                     kwargs["params"] = self.manager.params
+                if function.wants_episode:
+                    kwargs["episode"] = self.manager.episodes[self.index]
+                if function.wants_world:
+                    kwargs["world"] = self.world
                 result = function.function(*args, **kwargs)
         except SampleRejected:
             raise
@@ -241,6 +263,37 @@ class ActorFunctions:
             publisher.publish(message)
 
 
+    # -- RL ---------------------------------------------------------------------------------------------
+    def to_reward(self, msg: Any, action: torch.Tensor) -> float:
+        """The ``@reward`` TF's value for the step that led to ``msg``; rejected unless a finite number."""
+        if self.reward is None:
+            raise SampleRejected("no_reward_function", "no loaded @reward transfer function")
+        result = self._call(self.reward, msg, action)
+        label = self.reward.current.label
+        try:
+            value = float(result.item() if isinstance(result, (torch.Tensor, np.ndarray)) else result)
+        except (TypeError, ValueError) as error:
+            raise SampleRejected("not_a_number", f"{label} returned {type(result).__name__}, not a number: {error}")
+        if not math.isfinite(value):
+            raise SampleRejected("not_finite", f"{label} reward is {value}")
+        return value
+
+    def episode_end(self, msg: Any) -> Optional[EpisodeEnd]:
+        """What the ``@episode_end`` TF says of ``msg`` (None without one: only the time limit ends episodes)."""
+        if self.episode_end_function is None:
+            return None
+        result = self._call(self.episode_end_function, msg)
+        try:
+            return as_episode_end(result)
+        except TypeError as error:
+            raise SampleRejected("bad_episode_end", f"{self.episode_end_function.current.label} {error}")
+
+    def reset(self) -> None:
+        """Run the ``@episode_reset`` TF (none: episodes simply go on from where the last one ended)."""
+        if self.episode_reset is not None:
+            self._call(self.episode_reset)
+
+
 def _is_number_list(value: Any) -> bool:
     return isinstance(value, list) and all(isinstance(v, (int, float)) for v in value)
 
@@ -254,8 +307,12 @@ class TransferManager:
 
     def __init__(self, files: Sequence[str], adapter: Adapter, namespaces: Sequence[str],
                  input_shapes: Sequence[Sequence[int]], output_shape: Sequence[int],
-                 params: Optional[Dict[str, Any]] = None, report: Callable[[FlawedRecord], None] = lambda r: None):
+                 params: Optional[Dict[str, Any]] = None, report: Callable[[FlawedRecord], None] = lambda r: None,
+                 reinforcement: bool = False):
         self.files = [os.path.abspath(f) for f in files]
+        self.reinforcement = reinforcement
+        self.episodes: List[Any] = [None] * len(namespaces)
+        """Actor i's current Episode (set by the RL actors), handed to TFs with an ``episode`` parameter."""
         self.adapter = adapter
         self.namespaces = list(namespaces)
         self.input_shapes = [tuple(s) for s in input_shapes]
@@ -388,11 +445,12 @@ class TransferManager:
 
     def _rewire(self) -> List[FlawedRecord]:
         with self._lock:
-            by_kind: Dict[str, List[_Slot]] = {WORLD_STATE: [], SUPERVISOR: [], ACTION: []}
+            by_kind: Dict[str, List[_Slot]] = {kind: [] for kind in KINDS}
             for slot in self._slots.values():
                 by_kind[slot.current.kind].append(slot)
             problems = []
-            for kind, most in ((WORLD_STATE, 1), (SUPERVISOR, 1)):
+            single = (WORLD_STATE, SUPERVISOR, REWARD, EPISODE_END, EPISODE_RESET)
+            for kind, most in ((kind, 1) for kind in single):
                 if len(by_kind[kind]) > most:
                     labels = ", ".join(sorted(s.current.label for s in by_kind[kind]))
                     problems.append(FlawedRecord(by_kind[kind][-1].current.file, "", errors.DUPLICATE,
@@ -400,10 +458,14 @@ class TransferManager:
             if not by_kind[WORLD_STATE]:
                 problems.append(FlawedRecord(self.files[0] if self.files else "", "", errors.NO_DEFINITION,
                                              "no @world_state function in the loaded files; the actors are idle"))
+            if self.reinforcement and not by_kind[REWARD]:
+                problems.append(FlawedRecord(self.files[0] if self.files else "", "", errors.NO_DEFINITION,
+                                             "no @reward function in the loaded files: the RL rule has nothing to "
+                                             "learn from; transitions are dropped"))
             self._wiring_problems = problems
             for record in problems:
                 self.report(record)
-            if not by_kind[WORLD_STATE] or len(by_kind[WORLD_STATE]) > 1 or len(by_kind[SUPERVISOR]) > 1:
+            if not by_kind[WORLD_STATE] or any(len(by_kind[kind]) > 1 for kind in single):
                 return problems  # keep the previous wiring
             world_state = by_kind[WORLD_STATE][0]
             supervisor = by_kind[SUPERVISOR][0] if by_kind[SUPERVISOR] else None
@@ -435,7 +497,9 @@ class TransferManager:
                     if pub_key not in self._publishers:
                         self._publishers[pub_key] = self.adapter.advertise(topic, slot.current.msg_type)
                     actions.append((slot, self._publishers[pub_key]))
-                self._active[i] = ActorFunctions(self, namespace, world_state, supervisor, actions)
+                first = {kind: (by_kind[kind][0] if by_kind[kind] else None) for kind in TOPICLESS}
+                self._active[i] = ActorFunctions(self, namespace, world_state, supervisor, actions, i,
+                                                 first[REWARD], first[EPISODE_END], first[EPISODE_RESET])
             return problems
 
 

@@ -1,0 +1,305 @@
+"""The RL actor: one control step with exploration, the transition it completes, and episode ends and resets.
+
+One :meth:`RlActor.on_world_state` call, in the thread that received the world-state message:
+
+    receive  the world-state TF gives the observation o'
+    save     if an episode is running, the reward TF and the episode-end TF read the same message, and the
+             transition (o, a, r, o', terminal) of the previous step goes to the replay memory
+             (not in evaluation episodes)
+    reset    if the episode ended: the reset TF sets up the next one (through the world's services), and a
+             neutral action (the middle of the bounds) is published so a lockstep world advances into it
+    compute  otherwise: policy forward on the actor's parameter snapshot, then the algorithm's action
+             selector (exploration scale of this actor; 0 in an evaluation episode); uniform random actions
+             until the replay memory holds ``random_steps`` transitions
+    publish  the action, clipped into [-1, 1] (counted when it had to be) and scaled to the declared bounds
+
+Transitions are built here, from the TFs' results, and only flow toward the replay memory.
+"""
+from __future__ import annotations
+
+import csv
+import os
+import threading
+import time
+from typing import Any, Callable, List, Optional, Protocol, Sequence, Tuple
+
+import numpy as np
+import torch
+
+from tf_node.core.actor import Actor, SampleRejected, StepFunctions, forward_sample, stamp_of
+from tf_node.core.episodes import (Episode, EpisodeEnd, EpisodeRecord, EpisodeStats, EvaluationResult,
+                                   evaluation_result, time_limit)
+
+
+class RlStepFunctions(StepFunctions, Protocol):
+    def to_reward(self, msg: Any, action: torch.Tensor) -> float: ...
+    def episode_end(self, msg: Any) -> Optional[EpisodeEnd]: ...
+    def reset(self) -> None: ...
+
+
+class Schedule:
+    """What all actors of a node share: the count of environment steps (training steps of all actors), and
+    when the next evaluation is due. Actor 0 runs the evaluations, at its next episode boundary."""
+
+    def __init__(self, eval_every_steps: int = 0, eval_episodes: int = 10):
+        self.eval_every_steps = int(eval_every_steps)
+        self.eval_episodes = int(eval_episodes)
+        self.env_steps = 0
+        self._next_eval = self.eval_every_steps
+        self._lock = threading.Lock()
+
+    def count_step(self) -> int:
+        with self._lock:
+            self.env_steps += 1
+            return self.env_steps
+
+    def evaluation_due(self) -> bool:
+        """True once per interval: the caller then runs one evaluation."""
+        with self._lock:
+            if not self.eval_every_steps or self.env_steps < self._next_eval:
+                return False
+            while self._next_eval <= self.env_steps:
+                self._next_eval += self.eval_every_steps
+            return True
+
+
+class EpisodeLog:
+    """CSV rows of finished episodes and of evaluations, and TensorBoard scalars (both optional)."""
+
+    EPISODE_COLUMNS = ("wall_s", "env_steps", "actor", "evaluation", "steps", "return", "success", "terminal")
+    EVAL_COLUMNS = ("wall_s", "env_steps", "learner_updates", "episodes", "success_rate", "mean_return",
+                    "std_return", "mean_steps")
+
+    def __init__(self, episode_csv: str = "", eval_csv: str = "", tensorboard_dir: str = ""):
+        self._lock = threading.Lock()
+        self._started = time.monotonic()
+        self.episode_csv = self._open(episode_csv, self.EPISODE_COLUMNS)
+        self.eval_csv = self._open(eval_csv, self.EVAL_COLUMNS)
+        self.writer = None
+        if tensorboard_dir:
+            from torch.utils.tensorboard import SummaryWriter  # needs the tensorboard package
+
+            self.writer = SummaryWriter(tensorboard_dir)
+
+    @staticmethod
+    def _open(path: str, columns: Sequence[str]) -> str:
+        if path:
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            with open(path, "w", newline="") as stream:
+                csv.writer(stream).writerow(columns)
+        return path
+
+    def _append(self, path: str, row: Sequence[Any]) -> None:
+        with open(path, "a", newline="") as stream:
+            csv.writer(stream).writerow(row)
+
+    def episode(self, env_steps: int, record: EpisodeRecord) -> None:
+        with self._lock:
+            wall = round(time.monotonic() - self._started, 3)
+            if self.episode_csv:
+                self._append(self.episode_csv, (wall, env_steps, record.actor, int(record.evaluation), record.steps,
+                                                round(record.episode_return, 5), int(record.success),
+                                                int(record.terminal)))
+            if self.writer is not None and not record.evaluation:
+                self.writer.add_scalar("rollout/episode_return", record.episode_return, env_steps)
+                self.writer.add_scalar("rollout/episode_success", float(record.success), env_steps)
+
+    def evaluation(self, result: EvaluationResult, learner_updates: int) -> None:
+        with self._lock:
+            wall = round(time.monotonic() - self._started, 3)
+            if self.eval_csv:
+                self._append(self.eval_csv, (wall, result.env_steps, learner_updates, result.episodes,
+                                             round(result.success_rate, 4), round(result.mean_return, 5),
+                                             round(result.std_return, 5), round(result.mean_steps, 2)))
+            if self.writer is not None:
+                self.writer.add_scalar("eval/success_rate", result.success_rate, result.env_steps)
+                self.writer.add_scalar("eval/mean_return", result.mean_return, result.env_steps)
+                self.writer.flush()
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+
+
+class RlActor(Actor):
+    """One actor-world pair of an RL rule: explores, completes transitions, ends and resets episodes."""
+
+    def __init__(self, index: int, functions: Callable[[], RlStepFunctions], parameters, replay, rejects,
+                 selector, low: Sequence[float], high: Sequence[float], exploration: float, seed: int,
+                 schedule: Schedule, episode_stats: EpisodeStats, max_steps: int = 0, random_steps: int = 0,
+                 on_episode: Optional[Callable[[EpisodeRecord], None]] = None,
+                 on_evaluation: Optional[Callable[[EvaluationResult], None]] = None, **actor_options):
+        super().__init__(index, functions, parameters, replay, rejects, **actor_options)
+        self.selector = selector
+        self.low = torch.tensor(low, dtype=torch.float32)
+        self.high = torch.tensor(high, dtype=torch.float32)
+        self.exploration = float(exploration)
+        self.generator = torch.Generator().manual_seed(seed + 1000003 * (index + 1))
+        self.episode = Episode(index, np.random.default_rng(seed + 7 * (index + 1)))
+        self.schedule = schedule
+        self.episode_stats = episode_stats
+        self.max_steps = int(max_steps)
+        self.random_steps = int(random_steps)
+        self.on_episode = on_episode
+        self.on_evaluation = on_evaluation
+        self._previous: Optional[Tuple[Tuple[torch.Tensor, ...], torch.Tensor, torch.Tensor]] = None
+        self._needs_reset = True  # the first episode starts with a reset too: it sets up the goal
+        self._last_stamp: Optional[float] = None
+        self._evaluation_left = 0
+        self._evaluation_records: List[EpisodeRecord] = []
+        self.transitions = 0
+
+    def scale(self, action: torch.Tensor) -> torch.Tensor:
+        """[-1, 1] -> the declared bounds."""
+        return self.low + (action + 1.0) * 0.5 * (self.high - self.low)
+
+    def on_world_state(self, msg: Any, received: Optional[float] = None) -> Optional[torch.Tensor]:
+        with self._lock:
+            start = received if received is not None else time.perf_counter()
+            others = start - self._last_end if self._last_end is not None else 0.0
+            stamp = stamp_of(msg)
+            if stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp:
+                return None  # a state from before the last reset (real-time worlds), or a repeat
+            functions = self.functions()
+            if self._needs_reset:
+                self._reset(functions, msg, stamp)
+                self._last_end = time.perf_counter()
+                return None
+            try:
+                observation = functions.to_input(msg)
+            except SampleRejected as error:
+                self._reject(error)
+                self._previous = None  # no transition spans the dropped state
+                self._publish_neutral(functions, msg)  # a lockstep world goes on
+                self._last_end = time.perf_counter()
+                return None
+            if observation is None:
+                self._last_end = time.perf_counter()
+                return None
+            t_received = time.perf_counter()
+            if self._previous is not None and self._complete(functions, msg, observation):
+                self._reset(functions, msg, stamp)
+                self._last_end = time.perf_counter()
+                return None
+            t_saved = time.perf_counter()
+            action = self._act(observation)
+            t_computed = time.perf_counter()
+            scaled = self.scale(action)
+            try:
+                functions.publish_actions(scaled, msg)
+            except SampleRejected as error:
+                self._reject(error)
+            self._previous = (observation, action, scaled)
+            self.episode.step += 1
+            if not self.episode.evaluation:
+                self.schedule.count_step()
+            end = time.perf_counter()
+            self.timing.record(t_received - start, t_computed - t_saved, end - t_computed, t_saved - t_received, others)
+            self._last_end = end
+        if self.after_step is not None and not self.episode.evaluation:
+            self.after_step()  # serial mode: the learner steps here
+        return scaled
+
+    # -- one step's pieces (the caller holds self._lock) -------------------------------------------------
+    def _act(self, observation: Sequence[torch.Tensor]) -> torch.Tensor:
+        if not self.episode.evaluation and self.replay.inserted < self.random_steps:
+            shape = (len(self.low),)
+            return torch.rand(shape, generator=self.generator) * 2.0 - 1.0
+        self.parameters.maybe_refresh()
+        with torch.inference_mode():
+            if self._on_cpu:
+                output = forward_sample(self.parameters.model, observation)
+            else:
+                output = self.parameters.model(*[x.to(self.device).unsqueeze(0) for x in observation])[0].cpu()
+        scale = 0.0 if self.episode.evaluation else self.exploration
+        action = self.selector.select(output, scale, self.generator)
+        if not bool(torch.isfinite(action).all()):
+            # A policy that diverged must not drive the robot with NaN: act in the middle and count it.
+            self.rejects.add("action_not_finite")
+            return torch.zeros_like(action)
+        clipped = action.clamp(-1.0, 1.0)
+        if not torch.equal(clipped, action):
+            with self.episode_stats._lock:
+                self.episode_stats.actions_clipped += 1
+        return clipped
+
+    def _complete(self, functions: RlStepFunctions, msg: Any, observation: Tuple[torch.Tensor, ...]) -> bool:
+        """Store the previous step's transition; True if the episode ended with this state."""
+        previous_observation, previous_action, previous_scaled = self._previous
+        end: Optional[EpisodeEnd] = None
+        try:
+            end = functions.episode_end(msg)
+        except SampleRejected as error:
+            self._reject(error)  # a flawed episode TF: the episode goes on (the time limit still ends it)
+        if end is None and self.max_steps and self.episode.step >= self.max_steps:
+            end = time_limit()
+        try:
+            reward = functions.to_reward(msg, previous_scaled)
+        except SampleRejected as error:
+            self._reject(error)  # the transition is dropped; the episode and its return go on
+            reward = None
+        if reward is not None:
+            self.episode.episode_return += reward
+            if not self.episode.evaluation:
+                terminal = 1.0 if end is not None and end.terminal else 0.0
+                self._backlog.append((*previous_observation, previous_action, torch.tensor([reward]),
+                                      *observation, torch.tensor([terminal])))
+                self.stored += 1
+                self.transitions += 1
+                self._store_backlog()
+        if end is None:
+            return False
+        self._finish(end)
+        return True
+
+    def _finish(self, end: EpisodeEnd) -> None:
+        episode = self.episode
+        record = EpisodeRecord(self.index, episode.evaluation, episode.step, episode.episode_return,
+                               end.success, end.terminal)
+        self.episode_stats.add(record)
+        if self.on_episode is not None:
+            self.on_episode(record)
+        if episode.evaluation:
+            self._evaluation_records.append(record)
+            if len(self._evaluation_records) >= self.schedule.eval_episodes:
+                result = evaluation_result(self.schedule.env_steps, self._evaluation_records)
+                self._evaluation_records = []
+                self.episode_stats.add_evaluation(result)
+                if self.on_evaluation is not None:
+                    self.on_evaluation(result)
+        self._needs_reset = True
+
+    def _reset(self, functions: RlStepFunctions, msg: Any, stamp: Optional[float]) -> None:
+        """Set up the next episode through the reset TF; on failure it is tried again at the next state."""
+        episode = self.episode
+        if not episode.evaluation or not self._evaluation_left:
+            # Between episodes: start an evaluation if one is due (actor 0 runs them), else train on.
+            if self.index == 0 and self.schedule.evaluation_due():
+                self._evaluation_left = self.schedule.eval_episodes
+        evaluating = self._evaluation_left > 0
+        episode.evaluation = evaluating
+        episode.eval_index = self.schedule.eval_episodes - self._evaluation_left if evaluating else -1
+        episode.step, episode.episode_return = 0, 0.0
+        episode.data.clear()
+        self._previous = None
+        try:
+            functions.reset()
+        except SampleRejected as error:
+            self._reject(error)
+            with self.episode_stats._lock:
+                self.episode_stats.resets_failed += 1
+            self._needs_reset = True  # tried again with the next state
+        else:
+            self._needs_reset = False
+            episode.number += 1
+            if evaluating:
+                self._evaluation_left -= 1
+        # States stamped up to now were taken before the reset took effect.
+        self._last_stamp = stamp
+        self._publish_neutral(functions, msg)
+
+    def _publish_neutral(self, functions: RlStepFunctions, msg: Any) -> None:
+        try:
+            functions.publish_actions(self.scale(torch.zeros(len(self.low))), msg)
+        except SampleRejected as error:
+            self._reject(error)
