@@ -3,7 +3,7 @@ SHELL := /bin/bash
 RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
-.PHONY: setup demo demo-linear test unit rostest vdp reach bench clean
+.PHONY: setup demo demo-linear test unit rostest vdp reach bench husky-tracking clean
 
 setup:
 	@bash tools/setup.sh
@@ -36,6 +36,10 @@ reach: setup
 
 bench: setup
 	$(RUN) python -m tf_node.bench.run --out results/bench
+
+# How the bullet Husky follows cmd_vel over a grid of Twists (~30 s): results/husky/tracking.{json,md,png}
+husky-tracking: setup
+	$(RUN) python -m tf_node.sim.husky_tracking --out results/husky
 
 clean:
 	rm -rf .catkin_ws .pytest_cache

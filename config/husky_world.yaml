@@ -19,9 +19,13 @@ models:                      # loaded at start and on reset_world
   - {name: husky, urdf: husky/husky.urdf, position: [0.0, 0.0, 0.02], rpy: [0.0, 0.0, 0.0]}
 husky:
   wheel_radius: 0.17775               # m (husky.urdf)
+  wheel_radius_multiplier: 0.9888     # effective rolling radius / wheel_radius (calibrated, docs/worlds.md)
   wheel_separation: 0.5708            # m between left and right wheels (husky.urdf)
-  wheel_separation_multiplier: 1.875  # skid-steer slip factor for turning (as husky_control)
+  wheel_separation_multiplier: 1.808  # skid-steer effective track / separation (calibrated, docs/worlds.md)
   max_linear_speed: 1.0               # m/s, |linear.x| clamped
   max_angular_speed: 2.0              # rad/s, |angular.z| clamped
   max_wheel_torque: 100.0             # N m per wheel
+  wheel_friction: 1.0                 # Coulomb coefficient wheel-ground, every direction (husky.urdf)
+  slip_velocity: 0.05                 # m/s: friction grows with slip below this (regularised Coulomb)
+  chassis_com: [-0.00065, -0.00085, 0.09947]  # base_link centre of mass, m (x: Clearpath's husky_description)
   cmd_timeout: 0.0                    # sim s after the last Twist when the wheels stop; 0 = never

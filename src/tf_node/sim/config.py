@@ -35,20 +35,45 @@ class ModelConfig:
 
 @dataclass
 class HuskyConfig:
-    """Differential (skid-steer) drive of the Husky, like husky_control's diff_drive_controller."""
+    """Skid-steer drive of the Husky, like husky_control's diff_drive_controller, and its wheels' contact.
+
+    The two multipliers are calibrated against measurement (``python -m tf_node.sim.husky_tracking
+    --calibrate``, docs/worlds.md): with them a Twist is tracked within 10 % over |linear| <= 1 m/s,
+    |angular| <= 1.5 rad/s. Change the friction or the chassis and calibrate again.
+    """
 
     wheel_radius: float = 0.17775
     """Wheel radius in metres (husky.urdf)."""
+    wheel_radius_multiplier: float = 0.9888
+    """Effective rolling radius / wheel_radius (diff_drive_controller's ``wheel_radius_multiplier``): the
+    tyre sinks about 4 mm into the soft ground contact (husky.urdf's contact stiffness), so it rolls on a
+    smaller radius. Calibrated: straight drives at 0.5 and 1 m/s."""
     wheel_separation: float = 0.5708
     """Distance between the left and right wheel centres in metres (husky.urdf)."""
-    wheel_separation_multiplier: float = 1.875
-    """Skid-steer slip factor applied to the separation for turning (husky_control uses 1.875)."""
+    wheel_separation_multiplier: float = 1.808
+    """Effective track / wheel_separation for turning (diff_drive_controller's skid-steer factor; husky_control
+    uses 1.875). Turning in place a skid-steer robot drags its wheels sideways, so the wheels must run faster
+    than the bare separation says. Calibrated: in-place turns at 0.5 to 1.5 rad/s."""
     max_linear_speed: float = 1.0
     """Limit on |linear.x| in m/s; faster commands are clamped."""
     max_angular_speed: float = 2.0
     """Limit on |angular.z| in rad/s; faster commands are clamped."""
     max_wheel_torque: float = 100.0
     """Motor torque limit per wheel in N m."""
+    wheel_friction: float = 1.0
+    """Coulomb friction coefficient between a wheel and what it touches, the same in every direction
+    (husky.urdf's lateral_friction and Gazebo mu1 = mu2 = 1.0)."""
+    slip_velocity: float = 0.05
+    """Slip speed in m/s below which a wheel's friction force grows in proportion to its slip instead of being
+    the full mu N (regularised Coulomb friction, like Drake's stiction tolerance or ODE's slip). It keeps the
+    explicit friction step stable at the 4 ms physics step; tracking does not depend on it (0.01 to 0.2 give
+    the same yaw rates within 1 %)."""
+    chassis_com: Optional[List[float]] = field(default_factory=lambda: [-0.00065, -0.00085, 0.09947])
+    """Centre of mass of ``base_link`` in its frame, metres, written into the robot's URDF at load; null keeps
+    the URDF's. pybullet_data's husky.urdf (2015) has it at x = -0.087, which puts two thirds of the weight on
+    the rear axle, so the Husky turned about a point near its rear wheels (0.15 m/s of drift per rad/s of an
+    in-place turn). Clearpath's current husky_description has x = -0.00065 (inertial_link); y and z are the
+    URDF's."""
     cmd_timeout: float = 0.0
     """Sim seconds after the last Twist when the wheels stop; 0 keeps the last command forever."""
 
@@ -198,10 +223,14 @@ class WorldConfig:
         for key in ("eye", "target", "up"):
             _check_vector(getattr(cam, key), 3, f"ur10.camera.{key}")
         h = self.husky
-        for key in ("wheel_radius", "wheel_separation", "wheel_separation_multiplier", "max_linear_speed",
-                    "max_angular_speed", "max_wheel_torque"):
+        for key in ("wheel_radius", "wheel_radius_multiplier", "wheel_separation", "wheel_separation_multiplier",
+                    "max_linear_speed", "max_angular_speed", "max_wheel_torque", "slip_velocity"):
             if not getattr(h, key) > 0:
                 raise ConfigError(f"husky.{key}: must be > 0, got {getattr(h, key)!r}")
+        if not h.wheel_friction >= 0:
+            raise ConfigError(f"husky.wheel_friction: must be >= 0, got {h.wheel_friction!r}")
+        if h.chassis_com is not None:
+            _check_vector(h.chassis_com, 3, "husky.chassis_com")
 
     def to_dict(self) -> Dict[str, Any]:
         """Plain nested dict (YAML-able)."""

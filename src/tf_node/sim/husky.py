@@ -5,20 +5,34 @@
     world.step(250)                      # one second at the default 4 ms step
     x, y, yaw = world.base_pose()
 
-Odometry is ground truth (like Gazebo's p3d plugin): the pose and velocity of ``base_link`` in the world,
-which is also the ``odom`` frame.
+Odometry is ground truth (like Gazebo's p3d plugin): the pose of ``base_link`` in the world, which is also the
+``odom`` frame, and its mean velocity over the last control period.
+
+**Wheel friction.** The wheels' friction with the ground is computed here, not by bullet: bullet's multibody
+solver puts each contact's two friction directions along fixed axes of the contact plane (btPlaneSpace1 of the
+normal: the world's x and y on flat ground) and clamps them there, so a skid-steer turn, in which every wheel
+slides, got a friction force that depended on the heading: the Husky stick-slipped between 0.15 and 1.5 rad/s
+on a 1 rad/s command, at half the commanded rate on average. Bullet still makes the contacts and their normal
+forces (wheels on the ground, the URDF's soft contact); each physics step every wheel then gets the Coulomb
+force ``-mu N slip / sqrt(|slip|^2 + slip_velocity^2)`` at the centre of its contact patch (below the hub,
+at the contact depth), opposite to the slip of the tyre over the ground in any direction, and the body it
+touches gets the reaction. The wheel motors (velocity control, ``max_wheel_torque``) turn the wheels against
+it, so how far the robot turns and drives is the physics of a skid-steer robot: friction, wheel torque, load.
 """
 from __future__ import annotations
 
+import collections
 import math
+import os
+import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
-from typing import List, Optional, Tuple
+from typing import Deque, List, Optional, Sequence, Tuple
 
 import numpy as np
 import pybullet
 
-from .config import HuskyConfig, WorldConfig
-from .world import World, WorldError
+from .config import HuskyConfig, ModelConfig, WorldConfig
+from .world import Quaternion, Vector3, World, WorldError, resolve_urdf
 
 WHEEL_JOINTS = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
 """The four wheel joints (husky.urdf); left wheels are the first and third."""
@@ -34,9 +48,27 @@ def wheel_velocities(linear: float, angular: float, config: HuskyConfig) -> Tupl
     v = float(np.clip(linear, -config.max_linear_speed, config.max_linear_speed))
     w = float(np.clip(angular, -config.max_angular_speed, config.max_angular_speed))
     half_track = 0.5 * config.wheel_separation * config.wheel_separation_multiplier
-    left = (v - w * half_track) / config.wheel_radius
-    right = (v + w * half_track) / config.wheel_radius
+    radius = config.wheel_radius * config.wheel_radius_multiplier
+    left = (v - w * half_track) / radius
+    right = (v + w * half_track) / radius
     return (left, right, left, right)
+
+
+def urdf_with_chassis_com(path: str, com: Sequence[float]) -> str:
+    """The URDF at ``path`` as text, with ``base_link``'s inertial origin at ``com`` and every relative mesh
+    file name made absolute (the text is loaded from another folder). Raises WorldError if there is no
+    base_link inertial."""
+    root = ElementTree.parse(path).getroot()
+    origin = root.find("./link[@name='base_link']/inertial/origin")
+    if origin is None:
+        raise WorldError(f"{path}: no <link name='base_link'> with an <inertial><origin> to put chassis_com in")
+    origin.set("xyz", " ".join(repr(float(v)) for v in com))
+    folder = os.path.dirname(os.path.abspath(path))
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name and "://" not in name and not os.path.isabs(name):
+            mesh.set("filename", os.path.join(folder, name))
+    return ElementTree.tostring(root, encoding="unicode")
 
 
 @dataclass
@@ -51,6 +83,41 @@ class Odometry:
     """Linear velocity in the base_link frame, m/s."""
     angular: Tuple[float, float, float]
     """Angular velocity in the base_link frame, rad/s."""
+
+
+def _quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions (x, y, z, w)."""
+    (ax, ay, az, aw), (bx, by, bz, bw) = a, b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
+
+
+def _rotation_matrix(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def mean_twist(before: Tuple[Vector3, Quaternion], after: Tuple[Vector3, Quaternion],
+               seconds: float) -> Tuple[Vector3, Vector3]:
+    """Mean linear and angular velocity (base frame) of a frame that moved from pose ``before`` to ``after``
+    in ``seconds``: the displacement over the time, in the frame's orientation halfway between the two (exact
+    for a constant twist up to the chord of the arc, 4e-5 relative at 1.5 rad/s over 20 ms), and the rotation
+    vector of the relative rotation over the time. In float64 with atan2: a 20 ms rotation is a few 1e-4 rad,
+    which pybullet's getAxisAngleFromQuaternion (acos of w) rounds away."""
+    (p0, q0), (p1, q1) = before, after
+    q0 = np.asarray(q0, dtype=float)
+    delta = _quaternion_product(q0 * np.array([-1.0, -1.0, -1.0, 1.0]), np.asarray(q1, dtype=float))
+    if delta[3] < 0.0:  # the same rotation the short way round
+        delta = -delta
+    sine = float(np.linalg.norm(delta[:3]))
+    angle = 2.0 * math.atan2(sine, delta[3])
+    axis = delta[:3] / sine if sine > 0.0 else np.zeros(3)
+    halfway = _quaternion_product(q0, np.append(axis * math.sin(0.25 * angle), math.cos(0.25 * angle)))
+    linear = _rotation_matrix(halfway).T @ ((np.asarray(p1, dtype=float) - np.asarray(p0, dtype=float)) / seconds)
+    angular = axis * (angle / seconds)
+    return tuple(float(v) for v in linear), tuple(float(v) for v in angular)
 
 
 class HuskyWorld(World):
@@ -73,6 +140,11 @@ class HuskyWorld(World):
         # husky.urdf leaves the frame-only links without inertia; pybullet would give each 1 kg and a unit inertia.
         for link in [-1] + [links[n] for n in _DUMMY_LINKS if n in links]:
             c.changeDynamics(self.robot, link, mass=0.01, localInertiaDiagonal=[1e-5] * 3)
+        # The wheels' friction is _apply_wheel_friction's (module docstring); bullet's would act twice.
+        for wheel in self.wheel_indices:
+            c.changeDynamics(self.robot, wheel, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0)
+        self._pose_history: Deque[Tuple[Vector3, Quaternion]] = collections.deque(
+            maxlen=self.config.control_period_steps)
         self.command = (0.0, 0.0)
         self._command_time = 0.0
         self._set_wheels(0.0, 0.0)
@@ -95,6 +167,61 @@ class HuskyWorld(World):
         timeout = self.config.husky.cmd_timeout
         if timeout > 0 and self.command != (0.0, 0.0) and self.sim_time - self._command_time >= timeout:
             self._set_wheels(0.0, 0.0)
+        self._pose_history.append(self.base_link_pose())
+        self._apply_wheel_friction()
+
+    def _load(self, model: ModelConfig, urdf_xml: Optional[str] = None,
+              orientation: Optional[Quaternion] = None) -> int:
+        com = self.config.husky.chassis_com
+        if model.name == self.config.robot_model and not urdf_xml and com is not None:
+            urdf_xml = urdf_with_chassis_com(resolve_urdf(model.urdf), com)
+        return super()._load(model, urdf_xml, orientation)
+
+    # ---------------------------------------------------------------------------------------- friction
+    def _apply_wheel_friction(self) -> None:
+        """Coulomb friction at every wheel's contact patch with each body it touches (module docstring).
+
+        The contacts and normal forces are bullet's from the last step. The patch is the wheel's point at the
+        contact depth straight below the hub along the contact normal: a cylinder on a plane gets its contact
+        points on the tyre's two edges, from one or two steps back, and friction applied there, one step late,
+        dragged the wheel (speed in turns 8 % lower, loads on the wrong side)."""
+        c = self.client
+        husky = self.config.husky
+        for wheel in self.wheel_indices:
+            contacts = c.getContactPoints(bodyA=self.robot, linkIndexA=wheel)
+            if not contacts:
+                continue
+            state = c.getLinkState(self.robot, wheel, computeLinkVelocity=1)
+            hub, hub_velocity, spin = np.array(state[0]), np.array(state[6]), np.array(state[7])
+            touching = {}
+            for contact in contacts:
+                touching.setdefault((contact[2], contact[4]), []).append(contact)
+            for (other, other_link), points in touching.items():
+                normal_force = sum(p[9] for p in points)
+                if normal_force <= 0.0:
+                    continue
+                normal = sum(np.array(p[7]) * p[9] for p in points)  # on the other body, towards the wheel
+                normal /= np.linalg.norm(normal)
+                depth = sum(float(np.dot(hub - np.array(p[6]), normal)) * p[9] for p in points) / normal_force
+                patch = hub - depth * normal
+                slip = hub_velocity + np.cross(spin, patch - hub) - self._point_velocity(other, other_link, patch)
+                slip -= normal * float(np.dot(slip, normal))
+                scale = husky.wheel_friction * normal_force / math.sqrt(float(np.dot(slip, slip))
+                                                                        + husky.slip_velocity ** 2)
+                force = -scale * slip
+                c.applyExternalForce(self.robot, wheel, force.tolist(), patch.tolist(), pybullet.WORLD_FRAME)
+                c.applyExternalForce(other, other_link, (-force).tolist(), patch.tolist(), pybullet.WORLD_FRAME)
+
+    def _point_velocity(self, body: int, link: int, point: np.ndarray) -> np.ndarray:
+        """World velocity of the material point of ``body``'s ``link`` (-1: base) now at ``point``."""
+        c = self.client
+        if link < 0:
+            centre = np.array(c.getBasePositionAndOrientation(body)[0])
+            linear, angular = c.getBaseVelocity(body)
+        else:
+            state = c.getLinkState(body, link, computeLinkVelocity=1)
+            centre, linear, angular = np.array(state[0]), state[6], state[7]
+        return np.array(linear) + np.cross(np.array(angular), point - centre)
 
     # -------------------------------------------------------------------------------------------- state
     def base_link_pose(self) -> Tuple[Tuple[float, float, float], Tuple[float, float, float, float]]:
@@ -112,6 +239,15 @@ class HuskyWorld(World):
         yaw = self.client.getEulerFromQuaternion(orientation)[2]
         return (position[0], position[1], yaw)
 
+    def set_model_state(self, name: str, position: Sequence[float], orientation: Sequence[float] = (0, 0, 0, 1),
+                        linear_velocity: Sequence[float] = (0, 0, 0),
+                        angular_velocity: Sequence[float] = (0, 0, 0)) -> None:
+        """World.set_model_state; moving the robot also starts its odometry's velocity window anew (a
+        teleport is not motion)."""
+        super().set_model_state(name, position, orientation, linear_velocity, angular_velocity)
+        if name == self.config.robot_model:
+            self._pose_history.clear()
+
     def set_base_pose(self, x: float, y: float, yaw: float) -> None:
         """Teleport the Husky to (x, y, yaw) on the ground, at rest (wheel commands unchanged)."""
         start_z = next(m.position[2] for m in self.config.models if m.name == self.config.robot_model)
@@ -119,12 +255,22 @@ class HuskyWorld(World):
         self.set_model_state(self.config.robot_model, (x, y, start_z), quat)
 
     def odometry(self) -> Odometry:
-        """Ground-truth odometry of base_link: pose in odom (= world), twist in base_link."""
+        """Ground-truth odometry of base_link: pose in odom (= world) now; twist in base_link, the mean over the
+        last control period (``control_period_steps`` physics steps, or those since the last reset or teleport).
+
+        A mean, not the velocity at this instant: a controller acting once per period wants what the robot did
+        over it, and the instant's velocity of a skid-steer body carries the contacts' step-to-step jitter.
+        Straight after a reset or a teleport (no step yet) it is the body's velocity at this instant."""
         position, orientation = self.base_link_pose()
-        linear, angular = self.client.getBaseVelocity(self.robot)
-        rotation = np.array(self.client.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-        return Odometry(position, orientation, tuple(rotation.T @ np.array(linear)),
-                        tuple(rotation.T @ np.array(angular)))
+        if self._pose_history:
+            seconds = len(self._pose_history) * self.config.time_step
+            linear, angular = mean_twist(self._pose_history[0], (position, orientation), seconds)
+        else:
+            world_linear, world_angular = self.client.getBaseVelocity(self.robot)
+            rotation = np.array(self.client.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+            linear = tuple(float(v) for v in rotation.T @ np.array(world_linear))
+            angular = tuple(float(v) for v in rotation.T @ np.array(world_angular))
+        return Odometry(position, orientation, linear, angular)
 
     def joint_names(self) -> List[str]:
         """Names of the published joints (the wheels)."""
