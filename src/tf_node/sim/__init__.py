@@ -2,8 +2,9 @@
 
 Everything here is ROS-free except ``node.py`` (the rospy wrapper, imported only by scripts/bullet_sim):
 ``config`` (typed dataclasses from YAML), ``world`` (pybullet world: models, stepping, model state, reset),
-``husky`` (diff drive, wheel friction, odometry), ``husky_tracking`` (how well it follows cmd_vel), ``ur10`` (arm, kinematics, camera), ``trajectory`` (joint_trajectory_controller
-interpolation), ``lockstep`` (when the world advances: real time or lockstep).
+``husky`` (diff drive, wheel friction, odometry), ``husky_tracking`` (how well it follows cmd_vel), ``ur10``
+(arm, kinematics, camera), ``trajectory`` (joint_trajectory_controller interpolation), ``lockstep`` (when the
+world advances: real time or lockstep).
 """
 from .config import CameraConfig, ConfigError, HuskyConfig, ModelConfig, Ur10Config, WorldConfig
 from .husky import HuskyWorld, wheel_velocities

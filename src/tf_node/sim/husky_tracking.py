@@ -274,15 +274,17 @@ def markdown(points: Sequence[TrackingPoint], config: WorldConfig, figures: Dict
 
 def plot(points: Sequence[TrackingPoint], path: str) -> None:
     """Command against measurement: yaw rate per commanded yaw rate (one line per linear command), speed per
-    commanded speed (one line per angular command), with the tolerance band."""
+    commanded speed (one line per angular command; signed as the forward velocity), both with the tolerance
+    band, and each command's larger error as a fraction of its tolerance."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax_yaw, ax_speed) = plt.subplots(1, 2, figsize=(11, 4.6))
-    for ax, key, cmd_key, group_key, label, group_label in (
-            (ax_yaw, "yaw_rate", "angular_cmd", "linear_cmd", "yaw rate (rad/s)", "linear"),
-            (ax_speed, "forward", "linear_cmd", "angular_cmd", "forward speed (m/s)", "angular")):
+    fig, (ax_yaw, ax_speed, ax_map) = plt.subplots(1, 3, figsize=(16, 4.8))
+    for ax, measured, cmd_key, group_key, label, group_label in (
+            (ax_yaw, lambda p: p.yaw_rate, "angular_cmd", "linear_cmd", "yaw rate (rad/s)", "linear"),
+            (ax_speed, lambda p: math.copysign(p.speed, p.forward), "linear_cmd", "angular_cmd", "speed (m/s)",
+             "angular")):
         commands = sorted({getattr(p, cmd_key) for p in points})
         span = np.linspace(min(commands), max(commands), 50)
         band = np.maximum(REL_TOL * np.abs(span), ABS_TOL)
@@ -290,14 +292,30 @@ def plot(points: Sequence[TrackingPoint], path: str) -> None:
         ax.plot(span, span, color="0.5", lw=0.8, label="measured = commanded")
         for group in sorted({getattr(p, group_key) for p in points}):
             row = sorted((p for p in points if getattr(p, group_key) == group), key=lambda p: getattr(p, cmd_key))
-            ax.plot([getattr(p, cmd_key) for p in row], [getattr(p, key) for p in row], "o-", ms=4,
+            ax.plot([getattr(p, cmd_key) for p in row], [measured(p) for p in row], "o-", ms=4,
                     label=f"{group_label} {group:+.1f}")
         ax.set_xlabel(f"commanded {label}")
         ax.set_ylabel(f"measured {label}")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     ax_yaw.set_title("yaw rate, by commanded linear speed")
-    ax_speed.set_title("forward speed, by commanded yaw rate")
+    ax_speed.set_title("speed, by commanded yaw rate")
+    linears = sorted({p.linear_cmd for p in points})
+    angulars = sorted({p.angular_cmd for p in points})
+    worst = np.full((len(linears), len(angulars)), np.nan)
+    for p in points:
+        worst[linears.index(p.linear_cmd), angulars.index(p.angular_cmd)] = max(
+            p.yaw_error / tolerance(p.angular_cmd), p.speed_error / tolerance(p.linear_cmd))
+    image = ax_map.imshow(worst, origin="lower", cmap="RdYlGn_r", vmin=0.0, vmax=2.0, aspect="auto")
+    for i in range(len(linears)):
+        for j in range(len(angulars)):
+            ax_map.text(j, i, f"{worst[i, j]:.2f}", ha="center", va="center", fontsize=8)
+    ax_map.set_xticks(range(len(angulars)), [f"{w:+.1f}" for w in angulars])
+    ax_map.set_yticks(range(len(linears)), [f"{v:+.1f}" for v in linears])
+    ax_map.set_xlabel("commanded angular.z (rad/s)")
+    ax_map.set_ylabel("commanded linear.x (m/s)")
+    ax_map.set_title("larger error / tolerance (<= 1 passes)")
+    fig.colorbar(image, ax=ax_map)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
