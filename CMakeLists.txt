@@ -8,6 +8,8 @@ catkin_python_setup()
 
 add_message_files(FILES
   ActorTiming.msg
+  Episode.msg
+  Evaluation.msg
   LearnerStats.msg
   NodeStatus.msg
   TFError.msg

@@ -52,13 +52,13 @@ class Critic(nn.Module):
 
 
 class GaussianNoise(ActionSelector):
-    """tanh of the policy output plus N(0, scale) noise per dimension, clipped to [-1, 1] (TD3's and DDPG's
-    exploration; Ape-X gives each actor its own scale)."""
+    """tanh of the policy output plus N(0, scale) noise per dimension (TD3's and DDPG's exploration; Ape-X gives
+    each actor its own scale). The actor clips the result into [-1, 1] and counts the actions it had to clip."""
 
     def select(self, output: torch.Tensor, scale: float, generator: torch.Generator) -> torch.Tensor:
         action = torch.tanh(output)
         if scale > 0:
-            action = (action + scale * torch.randn(action.shape, generator=generator)).clamp_(-1.0, 1.0)
+            action = action + scale * torch.randn(action.shape, generator=generator)
         return action
 
 

@@ -5,7 +5,9 @@ Services (in the node's private namespace): ``start_learning``, ``stop_learning`
 (tf_node/Checkpoint), ``get_status`` (tf_node/GetStatus).
 Topics: ``loss`` and ``test_loss`` (std_msgs/Float32), ``replay_size`` (std_msgs/UInt32),
 ``parameter_version`` (std_msgs/UInt64), ``status`` (tf_node/NodeStatus), ``learner_stats``
-(tf_node/LearnerStats), ``actor_timing`` (tf_node/ActorTiming), ``tf_errors`` (tf_node/TFError).
+(tf_node/LearnerStats), ``actor_timing`` (tf_node/ActorTiming), ``tf_errors`` (tf_node/TFError); with an
+RL rule also ``episodes`` (tf_node/Episode, one per finished episode) and ``evaluation`` (tf_node/Evaluation,
+latched), ``episode_return`` and ``success_rate`` (std_msgs/Float32: the last evaluation's, for rqt_plot).
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 
 from tf_node.config import ConfigError, NodeConfig, load_config
 from tf_node.core.timing import window_figures
-from tf_node.msg import ActorTiming, LearnerStats, NodeStatus, TFError
+from tf_node.msg import ActorTiming, Episode, Evaluation, LearnerStats, NodeStatus, TFError
 from tf_node.ros.adapter import RosAdapter
 from tf_node.srv import Checkpoint, CheckpointResponse, GetStatus, GetStatusResponse
 from tf_node.system import System
@@ -46,6 +48,13 @@ class TfNode:
         self.version_pub = rospy.Publisher("~parameter_version", UInt64, queue_size=1)
         self.learner_pub = rospy.Publisher("~learner_stats", LearnerStats, queue_size=10)
         self.timing_pub = rospy.Publisher("~actor_timing", ActorTiming, queue_size=10)
+        if self.system.algorithm.reinforcement:
+            self.episode_pub = rospy.Publisher("~episodes", Episode, queue_size=100)
+            self.evaluation_pub = rospy.Publisher("~evaluation", Evaluation, queue_size=10, latch=True)
+            self.eval_return_pub = rospy.Publisher("~episode_return", Float32, queue_size=10, latch=True)
+            self.eval_success_pub = rospy.Publisher("~success_rate", Float32, queue_size=10, latch=True)
+            self.system.episode_sinks.append(self.publish_episode)
+            self.system.evaluation_sinks.append(self.publish_evaluation)
         self._last_evals = 0
         self._last_updates: Dict[int, int] = {}
         self._last_stats_time = time.monotonic()
@@ -58,6 +67,24 @@ class TfNode:
                       kind=record.kind, severity=record.severity, message=record.message)
         msg.header.stamp = rospy.Time.now()
         self.errors.publish(msg)
+
+    # -- episodes (RL) -----------------------------------------------------------------------------------
+    def publish_episode(self, record) -> None:
+        msg = Episode(actor=record.actor, evaluation=record.evaluation, steps=record.steps,
+                      episode_return=record.episode_return, success=record.success, terminal=record.terminal,
+                      env_steps=self.system.schedule.env_steps)
+        msg.header.stamp = rospy.Time.now()
+        self.episode_pub.publish(msg)
+
+    def publish_evaluation(self, result) -> None:
+        msg = Evaluation(env_steps=result.env_steps,
+                         learner_updates=sum(s["updates"] for s in self.system.learner_stats()),
+                         episodes=result.episodes, success_rate=result.success_rate,
+                         mean_return=result.mean_return, std_return=result.std_return, mean_steps=result.mean_steps)
+        msg.header.stamp = rospy.Time.now()
+        self.evaluation_pub.publish(msg)
+        self.eval_return_pub.publish(Float32(result.mean_return))
+        self.eval_success_pub.publish(Float32(result.success_rate))
 
     # -- services ------------------------------------------------------------------------------------------
     def _trigger(self, action, done: str):

@@ -1,0 +1,216 @@
+"""The RL rules through the whole ROS-free system (System + FakeAdapter): transitions of one actor in
+order, terminal versus time-limit ends, resets through the world's services, evaluation episodes, bad
+rewards, failing resets, and a TD3 and a SAC run that learn the point task, serial and seeded."""
+import csv
+import os
+
+import pytest
+import torch
+from geometry_msgs.msg import Vector3, Vector3Stamped
+
+from tf_node.config import ConfigError, load_config
+from tf_node.system import System
+from tf_node.testing.fakes import FakeAdapter
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+POINT_TF = os.path.join(HERE, "tf_files", "rl_point.py")
+
+
+def point_config(tmp_path, name="td3", namespaces=("p0",), **sections):
+    values = {
+        "seed": 3,
+        "algorithm": {"name": name, "critic_hidden": [32, 32], "action_low": [-1.0], "action_high": [1.0]},
+        "model": {"input_shapes": [[1]], "output_shape": [1], "hidden": [32, 32]},
+        "learners": {"mode": "serial", "batch_size": 32, "learning_rate": 3e-3, "updates_per_step": 1},
+        "replay": {"capacity": 5000, "min_size": 100},
+        "actors": {"namespaces": list(namespaces)},
+        "episodes": {"max_steps": 25, "log_csv": str(tmp_path / "episodes.csv"),
+                     "eval_csv": str(tmp_path / "eval.csv")},
+        "transfer": {"files": [POINT_TF], "watch": False, "params": {}},
+        "checkpoint_path": str(tmp_path / "rl.pt"),
+    }
+    for key, value in sections.items():
+        values.setdefault(key, {}).update(value)
+    return load_config(values)
+
+
+class PointWorlds:
+    """One point world per namespace, lockstep: each command moves the point, then the next state comes."""
+
+    def __init__(self, system, namespaces):
+        self.system, self.adapter = system, system.adapter
+        self.x = {ns: 0.0 for ns in namespaces}
+        self.seq = {ns: 0 for ns in namespaces}
+        self.commands = {ns: [] for ns in namespaces}
+        for ns in namespaces:
+            self.adapter.services[f"/{ns}/reset_point"] = (lambda ns=ns: self.x.__setitem__(ns, 0.0))
+            self.adapter.listeners[f"/{ns}/point/cmd"].append(
+                lambda msg, ns=ns: self.commands[ns].append(msg.vector.x))
+
+    def publish(self, ns):
+        self.seq[ns] += 1
+        msg = Vector3Stamped(vector=Vector3(self.x[ns], 0.0, 0.0))
+        msg.header.seq = self.seq[ns]
+        msg.header.stamp.secs = self.seq[ns]
+        assert self.adapter.deliver(f"/{ns}/point/state", msg) == 1
+
+    def run(self, steps):
+        for _ in range(steps):
+            for ns in self.x:
+                self.publish(ns)
+                commands = self.commands[ns]
+                assert len(commands) == 1, f"{ns}: {len(commands)} answers to one state (lockstep needs one)"
+                self.x[ns] = max(-1.5, min(1.5, self.x[ns] + 0.2 * commands.pop()))
+
+
+@pytest.fixture
+def systems():
+    started = []
+
+    def make(config):
+        system = System(config, FakeAdapter(), log=lambda line: None)
+        system.start()
+        started.append(system)
+        return system
+
+    yield make
+    for system in started:
+        system.shutdown()
+
+
+def test_transitions_are_one_actors_steps_in_order(tmp_path, systems):
+    system = systems(point_config(tmp_path, learners={"start_learning": False}))
+    worlds = PointWorlds(system, ["p0"])
+    worlds.run(60)
+    state = system.replay.state_dict()
+    # Within an episode, each transition's next observation is the next transition's observation.
+    obs, next_obs, terminal = state["obs_0"][:, 0], state["next_obs_0"][:, 0], state["terminal"][:, 0]
+    rewards = state["reward"][:, 0]
+    chained = [torch.isclose(next_obs[i], obs[i + 1]) for i in range(len(obs) - 1)]
+    assert sum(chained) >= len(chained) - 6  # the breaks are episode boundaries (a new goal)
+    # The reward is -|x' - goal| = -|next observation|.
+    assert torch.allclose(rewards, -next_obs.abs())
+    assert system.status()["episodes"]["episodes"] >= 1
+    assert all(call[0] == "/p0/reset_point" for call in system.adapter.calls)
+
+
+def test_time_limit_bootstraps_and_arrival_is_terminal(tmp_path, systems):
+    # A huge step cost-free world: with random actions the time limit ends most episodes, arrivals some.
+    system = systems(point_config(tmp_path, episodes={"max_steps": 10}, learners={"start_learning": False},
+                                  replay={"min_size": 10000, "capacity": 10000}))
+    PointWorlds(system, ["p0"]).run(400)
+    state = system.replay.state_dict()
+    terminal, next_obs = state["terminal"][:, 0], state["next_obs_0"][:, 0]
+    assert terminal.sum() >= 1, "no arrival at all in 400 random steps"
+    assert torch.all(next_obs[terminal == 1].abs() < 0.05)  # terminal only where the goal was reached
+    rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
+    cut = [r for r in rows if r["terminal"] == "0"]
+    assert cut and all(int(r["steps"]) == 10 for r in cut) and all(r["success"] == "0" for r in cut)
+    assert all(r["success"] == "1" for r in rows if r["terminal"] == "1")
+    # The last transition of a cut episode is stored with terminal 0: the learner bootstraps from it.
+    assert len(terminal) - int(terminal.sum()) >= 9 * len(cut)
+
+
+def test_nan_rewards_are_dropped_and_counted(tmp_path, systems):
+    system = systems(point_config(tmp_path, transfer={"params": {"fail": "reward_nan"}},
+                                  learners={"start_learning": False}))
+    PointWorlds(system, ["p0"]).run(50)
+    reasons = system.status()["rejected_reasons"]
+    assert reasons.get("not_finite", 0) >= 8
+    assert torch.isfinite(system.replay.state_dict()["reward"]).all()
+
+
+def test_a_raising_reward_tf_is_recorded_and_the_actor_goes_on(tmp_path, systems):
+    records = []
+    config = point_config(tmp_path, transfer={"params": {"fail": "reward_raises"}}, learners={"start_learning": False})
+    system = System(config, FakeAdapter(), report=records.append, log=lambda line: None)
+    system.start()
+    try:
+        PointWorlds(system, ["p0"]).run(50)
+        assert any(r.function == "closer" and r.line > 0 and "no reward today" in r.message for r in records)
+        assert system.status()["rejected_reasons"].get("transfer_function_error", 0) >= 5
+        assert len(system.replay) > 30  # the other transitions are stored
+    finally:
+        system.shutdown()
+
+
+def test_a_failing_reset_ends_the_episode_and_is_tried_again(tmp_path, systems):
+    records = []
+    config = point_config(tmp_path, transfer={"params": {"fail": "reset"}}, episodes={"max_steps": 5},
+                          learners={"start_learning": False})
+    system = System(config, FakeAdapter(), report=records.append, log=lambda line: None)
+    system.start()
+    try:
+        PointWorlds(system, ["p0"]).run(60)  # the lockstep world got an answer to every state
+        summary = system.status()["episodes"]
+        assert summary["resets_failed"] >= 3 and summary["episodes"] >= 3
+        assert any(r.function == "new_goal" and "did not answer" in r.message for r in records)
+    finally:
+        system.shutdown()
+
+
+def test_out_of_bound_actions_are_clipped_and_counted(tmp_path, systems):
+    system = systems(point_config(tmp_path, actors={"exploration": [5.0]}, replay={"min_size": 1},
+                                  episodes={"random_steps": 0}, learners={"start_learning": False}))
+    worlds = PointWorlds(system, ["p0"])
+    seen = []
+    system.adapter.listeners["/p0/point/cmd"].append(lambda msg: seen.append(msg.vector.x))
+    worlds.run(40)
+    assert seen and max(abs(v) for v in seen) <= 1.0
+    assert system.status()["episodes"]["actions_clipped"] >= 10
+
+
+def test_evaluation_episodes_are_deterministic_and_not_stored(tmp_path, systems):
+    system = systems(point_config(tmp_path, episodes={"eval_every_steps": 50, "eval_episodes": 2, "max_steps": 10},
+                                  learners={"start_learning": False}))
+    PointWorlds(system, ["p0"]).run(150)
+    rows = list(csv.DictReader(open(tmp_path / "eval.csv")))
+    assert rows and all(int(r["episodes"]) == 2 for r in rows)
+    # No exploration, frozen parameters: every evaluation gives the same returns.
+    assert len({r["mean_return"] for r in rows}) == 1
+    episodes = list(csv.DictReader(open(tmp_path / "episodes.csv")))
+    training_steps = sum(int(r["steps"]) for r in episodes if r["evaluation"] == "0")
+    assert system.replay.counts()["inserted"] <= training_steps
+
+
+def test_rl_checkpoint_round_trip_keeps_every_network_and_the_transitions(tmp_path, systems):
+    system = systems(point_config(tmp_path, name="sac"))
+    PointWorlds(system, ["p0"]).run(150)
+    path = system.save()
+    other = systems(point_config(tmp_path, name="sac", learners={"start_learning": False}))
+    other.load(path)
+    for key, value in system.algorithm.state_dict().items():
+        assert torch.equal(value, other.algorithm.state_dict()[key]), key
+    assert torch.equal(system.replay.state_dict()["next_obs_0"], other.replay.state_dict()["next_obs_0"])
+    states = other.learners.get_states()
+    assert set(states[0]["optimizers"]) == {"policy", "critic", "temperature"}
+    wrong = systems(point_config(tmp_path, name="td3", learners={"start_learning": False}))
+    with pytest.raises(ValueError, match="algorithm.name is 'sac' in the checkpoint"):
+        wrong.load(path)
+
+
+def test_rl_config_errors_name_the_key(tmp_path):
+    with pytest.raises(ConfigError, match="algorithm.name"):
+        point_config(tmp_path, algorithm={"name": "ppo"})
+    with pytest.raises(ConfigError, match="algorithm.action_low"):
+        point_config(tmp_path, algorithm={"action_low": [-1.0, -1.0]})
+    with pytest.raises(ConfigError, match="actors.exploration"):
+        point_config(tmp_path, actors={"exploration": [0.1, 0.2]})
+
+
+LEARN_STEPS = 1200
+"""Environment steps of both actors together (one update each) after which TD3 and SAC have learned the
+point task below; the evaluation starts at the first episode boundary after them."""
+
+
+@pytest.mark.parametrize("name", ["td3", "sac"])
+def test_rule_learns_the_point_task_with_two_actors(tmp_path, systems, name):
+    """Two actor-world pairs with their own exploration scales feed one replay; after LEARN_STEPS steps the
+    deterministic policy reaches both held-out goals."""
+    scales = [0.1, 0.3] if name == "td3" else [1.0, 0.5]
+    system = systems(point_config(tmp_path, name=name, namespaces=("p0", "p1"), actors={"exploration": scales},
+                                  episodes={"eval_every_steps": LEARN_STEPS, "eval_episodes": 2}))
+    PointWorlds(system, ["p0", "p1"]).run(LEARN_STEPS)  # states per world; resets take some
+    evaluations = system.episode_stats.evaluations
+    assert evaluations, "no evaluation ran"
+    assert evaluations[-1].success_rate == 1.0, f"{name}: {evaluations[-1]}"
