@@ -99,6 +99,12 @@ class LearnerConfig:
     """Thread and process modes: each learner keeps its updates at most this many per sample inserted into
     the replay memory, divided by the number of learners (0 = as fast as it can). 1.0 with one learner is
     Stable-Baselines3's ``train_freq=1, gradient_steps=1``: one gradient step per environment step."""
+    max_update_lag: int = 0
+    """RL, with ``updates_per_sample``: an actor waits before acting while the learners are more than this many
+    updates behind the ratio (Acme's SampleToInsertRatio rate limiter), at most ``max_wait_s`` per step, so the
+    ratio holds from both sides; 0 = actors never wait for learners."""
+    max_wait_s: float = 1.0
+    """RL: longest an actor waits for the learners in one step (a stopped learner must not stop the actors)."""
     start_learning: bool = True
     """Learning is on when the actors start; ``~stop_learning`` and ``~start_learning`` toggle it."""
 
@@ -194,6 +200,9 @@ class EpisodeConfig:
     random_steps: int = -1
     """RL: actions are drawn uniformly from the bounds until the replay memory holds this many transitions
     (SB3's ``learning_starts``); -1 = ``replay.min_size``."""
+    max_env_steps: int = 0
+    """RL: after this many environment steps (all actors) the node writes its checkpoint and exits, for batch
+    runs such as ``make rl``; 0 = run until stopped."""
     eval_every_steps: int = 0
     """RL: every this many environment steps (all actors together), actor 0 runs ``eval_episodes``
     evaluation episodes without exploration, whose transitions are not stored; 0 = no evaluation."""

@@ -29,7 +29,7 @@ from tf_node.core.offline import OfflineReport, OfflineTrainer
 from tf_node.core.pairing import Pairer
 from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
 from tf_node.core.replay import ReplayMemory
-from tf_node.core.rl_actor import EpisodeLog, RlActor, Schedule
+from tf_node.core.rl_actor import EpisodeLog, RateLimiter, RlActor, Schedule
 from tf_node.core.runner import LearnerPool
 from tf_node.core.timing import STAGES, TimingLog
 from tf_node.models import build_model, count_parameters
@@ -134,6 +134,9 @@ class System:
             self.episode_log = EpisodeLog(config.resolve(episodes.log_csv), config.resolve(episodes.eval_csv),
                                           config.resolve(episodes.tensorboard_dir))
             low, high = action_bounds(config)
+            self.rate_limiter = RateLimiter(
+                self.replay, lambda: int(self.learners.stats[:, UPDATES].sum()), lambda: self.learners.learning,
+                config.learners.updates_per_sample, config.learners.max_update_lag, config.learners.max_wait_s)
             scales = config.actors.exploration or [DEFAULT_EXPLORATION[config.algorithm.name]] * len(
                 config.actors.namespaces)
         for i, _ in enumerate(config.actors.namespaces):
@@ -150,7 +153,8 @@ class System:
                 self.actors.append(RlActor(
                     i, functions, client, self.replay, self.rejects, self.algorithm.selector(), low, high,
                     scales[i], config.seed, self.schedule, self.episode_stats, config.episodes.max_steps,
-                    random_steps, self._on_episode, self._on_evaluation, **options))
+                    random_steps, self._on_episode, self._on_evaluation,
+                    self.rate_limiter if not serial else None, **options))
             else:
                 self.actors.append(Actor(i, functions, client, self.replay, self.rejects,
                                          Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),
@@ -320,7 +324,7 @@ class System:
             "flawed": [str(r) for r in self.transfer.flawed_records()] if hasattr(self, "transfer") else [],
             "learners_alive": self.learners.alive() if hasattr(self, "learners") else [],
             "algorithm": self.config.algorithm.name,
-            "episodes": self.episode_stats.summary() if self.algorithm.reinforcement else {},
+            "episodes": self._episode_summary() if self.algorithm.reinforcement else {},
         }
 
     def timing_rows(self) -> Dict[str, np.ndarray]:
@@ -338,7 +342,22 @@ class System:
                  scheduling=np.array([actor.scheduling for actor in self.actors]), **rows)
         os.replace(temporary, path)
 
+    def finished(self) -> str:
+        """Why the run is over ("" while it goes on): ``episodes.max_env_steps`` reached."""
+        budget = self.config.episodes.max_env_steps
+        if budget and self.algorithm.reinforcement and self.schedule.env_steps >= budget:
+            return f"episodes.max_env_steps: {self.schedule.env_steps} environment steps"
+        return ""
+
     # -- episodes (RL) ----------------------------------------------------------------------------------
+    def _episode_summary(self) -> Dict[str, Any]:
+        summary = self.episode_stats.summary()
+        if hasattr(self, "schedule"):
+            summary["env_steps"] = self.schedule.env_steps
+            summary["actor_waits"] = self.rate_limiter.waits
+            summary["actor_wait_timeouts"] = self.rate_limiter.timeouts
+        return summary
+
     def _on_episode(self, record: EpisodeRecord) -> None:
         self.episode_log.episode(self.schedule.env_steps, record)
         for sink in self.episode_sinks:

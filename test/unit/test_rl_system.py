@@ -214,3 +214,21 @@ def test_rule_learns_the_point_task_with_two_actors(tmp_path, systems, name):
     evaluations = system.episode_stats.evaluations
     assert evaluations, "no evaluation ran"
     assert evaluations[-1].success_rate == 1.0, f"{name}: {evaluations[-1]}"
+
+
+def test_rate_limiter_holds_one_update_per_transition_from_both_sides(tmp_path):
+    """A thread learner paced at one update per transition beyond min_size, and actors that wait when it lags:
+    after the run the updates are the transitions beyond min_size, give or take the allowed lag."""
+    config = point_config(tmp_path, learners={"mode": "thread", "updates_per_sample": 1.0, "max_update_lag": 4,
+                                               "max_wait_s": 5.0}, replay={"min_size": 50})
+    system = System(config, FakeAdapter(), log=lambda line: None)
+    system.start()
+    try:
+        PointWorlds(system, ["p0"]).run(400)
+        inserted = system.replay.counts()["inserted"]
+        updates = sum(s["updates"] for s in system.learner_stats())
+        assert inserted > 200
+        assert inserted - 50 - 4 - 1 <= updates <= inserted - 50 + 1
+        assert system.status()["episodes"]["actor_wait_timeouts"] == 0
+    finally:
+        system.shutdown()

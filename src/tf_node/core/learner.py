@@ -146,8 +146,12 @@ class Learner:
 
     @property
     def paced(self) -> bool:
-        """True while ``learners.updates_per_sample`` allows no further update (wait for more samples)."""
-        return bool(self.updates_per_sample) and self.updates >= self.replay.inserted * self.updates_per_sample
+        """True while ``learners.updates_per_sample`` allows no further update (wait for more samples). The
+        allowance counts from the ``replay.min_size``-th sample on, as SB3's from ``learning_starts``: no burst of
+        ``min_size`` updates when learning starts."""
+        if not self.updates_per_sample:
+            return False
+        return self.updates >= (self.replay.inserted - self.replay.min_size + 1) * self.updates_per_sample
 
     def step(self) -> Optional[float]:
         """One update; None (and nothing changes) while the replay memory is below ``min_size``."""

@@ -63,6 +63,35 @@ class Schedule:
             return True
 
 
+class RateLimiter:
+    """Keeps the learners' updates near ``ratio`` per inserted transition from the actors' side (Acme's
+    SampleToInsertRatio): :meth:`wait` returns at once unless the learners lag by more than ``max_lag``
+    updates, and gives up after ``max_wait_s`` (counted in ``timeouts``)."""
+
+    def __init__(self, replay, updates: Callable[[], int], learning: Callable[[], bool], ratio: float,
+                 max_lag: int, max_wait_s: float = 1.0):
+        self.replay, self.updates, self.learning = replay, updates, learning
+        self.ratio, self.max_lag, self.max_wait_s = float(ratio), int(max_lag), float(max_wait_s)
+        self.waits = 0
+        self.timeouts = 0
+
+    def lag(self) -> float:
+        """Updates the ratio allows by now (counted from the ``min_size``-th transition on, as SB3 counts from
+        ``learning_starts``) minus the updates done."""
+        return (self.replay.inserted - self.replay.min_size) * self.ratio - self.updates()
+
+    def wait(self) -> None:
+        if not self.max_lag or not self.learning() or not self.replay.ready or self.lag() <= self.max_lag:
+            return
+        self.waits += 1
+        deadline = time.monotonic() + self.max_wait_s
+        while self.lag() > self.max_lag:
+            if time.monotonic() > deadline:
+                self.timeouts += 1
+                return
+            time.sleep(0.0002)
+
+
 class EpisodeLog:
     """CSV rows of finished episodes and of evaluations, and TensorBoard scalars (both optional)."""
 
@@ -128,7 +157,8 @@ class RlActor(Actor):
                  selector, low: Sequence[float], high: Sequence[float], exploration: float, seed: int,
                  schedule: Schedule, episode_stats: EpisodeStats, max_steps: int = 0, random_steps: int = 0,
                  on_episode: Optional[Callable[[EpisodeRecord], None]] = None,
-                 on_evaluation: Optional[Callable[[EvaluationResult], None]] = None, **actor_options):
+                 on_evaluation: Optional[Callable[[EvaluationResult], None]] = None,
+                 rate_limiter: Optional[RateLimiter] = None, **actor_options):
         super().__init__(index, functions, parameters, replay, rejects, **actor_options)
         self.selector = selector
         self.low = torch.tensor(low, dtype=torch.float32)
@@ -142,6 +172,7 @@ class RlActor(Actor):
         self.random_steps = int(random_steps)
         self.on_episode = on_episode
         self.on_evaluation = on_evaluation
+        self.rate_limiter = rate_limiter
         self._previous: Optional[Tuple[Tuple[torch.Tensor, ...], torch.Tensor, torch.Tensor]] = None
         self._needs_reset = True  # the first episode starts with a reset too: it sets up the goal
         self._last_stamp: Optional[float] = None
@@ -181,6 +212,8 @@ class RlActor(Actor):
                 self._reset(functions, msg, stamp)
                 self._last_end = time.perf_counter()
                 return None
+            if self.rate_limiter is not None and not self.episode.evaluation:
+                self.rate_limiter.wait()  # inside "save": the time this step waited for the learners
             t_saved = time.perf_counter()
             action = self._act(observation)
             t_computed = time.perf_counter()

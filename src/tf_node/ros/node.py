@@ -207,6 +207,13 @@ class TfNode:
         try:
             while not rospy.is_shutdown():
                 self.system.poll()
+                reason = self.system.finished()
+                if reason:
+                    path = self.system.save()
+                    rospy.loginfo(f"tf_node: done ({reason}); checkpoint {path}")
+                    self.publish_stats()
+                    rospy.signal_shutdown(reason)
+                    break
                 if time.monotonic() >= next_stats:
                     next_stats += stats_period
                     self.publish_stats()

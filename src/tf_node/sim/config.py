@@ -99,7 +99,8 @@ class CameraConfig:
     far: float = 5.0
     """Far clipping plane, metres."""
     rate: float = 10.0
-    """Image and CameraInfo rate in Hz in real-time mode (lockstep publishes one per control period)."""
+    """Image and CameraInfo rate in Hz in real-time mode (lockstep publishes one per control period); 0 turns the
+    camera off (an RL task that sees joint states only need not pay for a render every step)."""
     depth: bool = True
     """Also publish the depth image of the same render (``camera/depth/image_raw``, 32FC1, metres along the
     optical axis, as gazebo_ros's depth camera): an RGB-D camera such as a Kinect or a RealSense."""
@@ -218,8 +219,8 @@ class WorldConfig:
             raise ConfigError(f"ur10.camera: width and height must be >= 1, got {cam.width}x{cam.height}")
         if not 0 < cam.fov_deg < 180:
             raise ConfigError(f"ur10.camera.fov_deg: must be in (0, 180), got {cam.fov_deg}")
-        if not cam.rate > 0:
-            raise ConfigError(f"ur10.camera.rate: must be > 0, got {cam.rate}")
+        if not cam.rate >= 0:
+            raise ConfigError(f"ur10.camera.rate: must be >= 0 (0 = camera off), got {cam.rate}")
         for key in ("eye", "target", "up"):
             _check_vector(getattr(cam, key), 3, f"ur10.camera.{key}")
         h = self.husky

@@ -146,7 +146,8 @@ class BulletSimNode:
             self._publish_state(stamp)
             while self._next_state <= t + eps:
                 self._next_state += 1.0 / self.config.publish_rate
-        if isinstance(self.world, Ur10World) and (observation or t + eps >= self._next_camera):
+        if isinstance(self.world, Ur10World) and self.config.ur10.camera.rate > 0 and (
+                observation or t + eps >= self._next_camera):
             self._publish_camera(stamp)
             while self._next_camera <= t + eps:
                 self._next_camera += 1.0 / self.config.ur10.camera.rate

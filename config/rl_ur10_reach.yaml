@@ -1,11 +1,11 @@
-# tf_node config of case study 3 (RL): the Husky drives to goals up to 3 m away, learning from reward with
+# tf_node config of case study 3 (RL): the UR10 reaches random spheres, learning from reward with
 # TD3, m = 2 actor-world pairs feeding one replay memory. Every key: src/tf_node/config.py.
-# roslaunch tf_node rl_husky.launch      (make rl writes one copy per seed with its paths)
+# roslaunch tf_node rl.launch task:=ur10_reach   (make rl writes one copy per seed with its paths)
 seed: 0
 algorithm:
   name: td3                 # td3 | ddpg | sac
-  action_low: [-1.0, -1.5]  # Twist linear.x (m/s), angular.z (rad/s): tf_node.tasks.husky_goal bounds
-  action_high: [1.0, 1.5]
+  action_low: [-0.1, -0.1, -0.1]   # joint steps per period (rad): tf_node.tasks.ur10_reach bounds
+  action_high: [0.1, 0.1, 0.1]
   gamma: 0.99
   tau: 0.005
   critic_hidden: [64, 64]
@@ -14,8 +14,8 @@ algorithm:
   target_noise_clip: 0.5
 model:
   kind: mlp                 # the policy
-  input_shapes: [[5]]       # the goal in the base frame, its distance, the base twist
-  output_shape: [2]         # the action
+  input_shapes: [[12]]      # acted joints, end effector, sphere, sphere - end effector
+  output_shape: [3]         # the action: pan, lift, elbow steps
   hidden: [64, 64]
   activation: relu
 learners:
@@ -29,20 +29,19 @@ replay:
   capacity: 100000
   min_size: 1000            # learning starts (SB3's learning_starts); random actions until then
 actors:
-  namespaces: [husky0, husky1]   # one bullet world each (launch/rl_husky.launch)
+  namespaces: [world0, world1]   # one bullet world each (launch/rl.launch)
   exploration: [0.1, 0.2]        # each actor its own Gaussian noise scale (Ape-X)
 episodes:
-  max_steps: 150            # 15 s of sim time at the world's 0.1 s control period: the time limit
+  max_steps: 50             # 5 s of sim time at the world's 0.1 s control period: the time limit
   eval_every_steps: 2000
   eval_episodes: 20
   log_csv: rl_episodes.csv
   eval_csv: rl_eval.csv
   tensorboard_dir: ""
 transfer:
-  files: [rl_husky_goal.py]
+  files: [rl_ur10_reach.py]
   watch: true
   params:
-    start_z: 0.02
-    husky_goal: {}          # tf_node.tasks.husky_goal.HuskyGoalParams overrides
+    ur10_reach: {}          # tf_node.tasks.ur10_reach.Ur10ReachParams overrides
 stats_rate_hz: 2.0
-checkpoint_path: rl_husky.pt
+checkpoint_path: rl_ur10.pt

@@ -1,0 +1,18 @@
+<launch>
+  <!-- One UR10 world of the RL study: lockstep, fast, no /clock (several run under one master). -->
+  <arg name="namespace"/>
+  <arg name="seed" default="0"/>
+  <include file="$(find tf_node)/launch/ur10_world.launch">
+    <arg name="config" value="$(find tf_node)/config/rl_ur10_world.yaml"/>
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="frame_prefix" value="$(arg namespace)/"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="mode" value="lockstep"/>
+    <arg name="fast" value="true"/>
+    <arg name="publish_clock" value="false"/>
+    <arg name="use_sim_time" value="false"/>
+    <!-- An observation published before tf_node subscribed is republished after this long without an answer. -->
+    <arg name="lockstep_timeout" value="2.0"/>
+    <arg name="camera_rate" value="0.0"/>  <!-- the task sees joint states only: no render per step -->
+  </include>
+</launch>

@@ -1,0 +1,48 @@
+"""Learning curves of the RL study: success rate and return against environment steps, tf_node's and
+SB3's, mean +- std over seeds."""
+from __future__ import annotations
+
+import os
+from typing import Any, Dict, List
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+LABELS = {"ours": "tf_node over ROS (2 actors)", "sb3": "Stable-Baselines3 (gymnasium env)"}
+COLOURS = {"ours": "tab:blue", "sb3": "tab:orange"}
+
+
+def _band(runs: List[Dict[str, Any]], key: str):
+    """Curves of several seeds on a common grid of env steps (each seed's points interpolated)."""
+    curves = [r["curve"] for r in runs if r.get("curve")]
+    if not curves:
+        return None
+    grid = np.array(sorted({p["env_steps"] for p in curves[0]}))
+    values = np.array([np.interp(grid, [p["env_steps"] for p in c], [p[key] for p in c]) for c in curves])
+    return grid, values.mean(0), values.std(0)
+
+
+def learning_curves(task: str, runs: Dict[str, List[Dict[str, Any]]], path: str, title: str) -> str:
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for framework, framework_runs in runs.items():
+        for axis, key, name in ((axes[0], "success_rate", "success rate"), (axes[1], "mean_return", "return")):
+            band = _band(framework_runs, key)
+            if band is None:
+                continue
+            grid, mean, std = band
+            axis.plot(grid, mean, color=COLOURS[framework], label=f"{LABELS[framework]}, {len(framework_runs)} seeds")
+            axis.fill_between(grid, mean - std, mean + std, color=COLOURS[framework], alpha=0.2)
+            axis.set_xlabel("environment steps")
+            axis.set_ylabel(f"held-out {name}")
+    axes[0].axhline(0.8, color="grey", linestyle=":", linewidth=1)
+    axes[0].set_ylim(-0.02, 1.02)
+    axes[0].legend(loc="lower right", fontsize=8)
+    figure.suptitle(title)
+    figure.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
