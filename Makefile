@@ -34,6 +34,10 @@ vdp: setup
 reach: setup
 	$(RUN) python -m tf_node.studies.reach.run_all --config config/reach_full.yaml
 
+# Case study 3: TD3 in tf_node over ROS (2 worlds, one replay) beside Stable-Baselines3, 3 seeds per task.
+rl: setup
+	$(RUN) python -m tf_node.studies.rl.run_all --config config/rl_full.yaml
+
 bench: setup
 	$(RUN) python -m tf_node.bench.run --out results/bench
 
