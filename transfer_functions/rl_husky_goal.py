@@ -72,7 +72,8 @@ def reached(msg, episode):
 
 @action("cmd_vel", Twist)
 def drive(action, msg):
-    """The action (linear m/s, angular rad/s), already within algorithm.action_low/high."""
+    """The action (linear m/s, angular rad/s), already within algorithm.action_low/high (``msg`` is None for
+    the neutral action after a reset, which this command does not need)."""
     command = Twist()
     command.linear.x, command.angular.z = float(action[0]), float(action[1])
     return command

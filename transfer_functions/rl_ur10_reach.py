@@ -62,12 +62,15 @@ def reached(msg, episode):
 
 @action("arm_controller/command", JointTrajectory)
 def move(action, msg, episode):
-    """A one-point trajectory: the acted joints one bounded step on, reached one control period from now."""
+    """A one-point trajectory: the acted joints one bounded step on, reached one control period from now.
+
+    ``msg`` is None for the neutral action tf_node sends right after a reset: then hold the new start pose."""
     task = episode.data.get("task")
-    if task is None:  # the neutral action before the first reset set up a task: hold the arm where it is
+    if task is None:  # a reset that failed: send nothing, the world's own hold keeps the arm still
         return None
+    joints = task.start_positions if msg is None else _positions(msg)
     command = JointTrajectory(joint_names=list(JOINT_NAMES))
-    point = JointTrajectoryPoint(positions=task.command(_positions(msg), action))
+    point = JointTrajectoryPoint(positions=task.command(joints, action))
     point.time_from_start = rospy.Duration.from_sec(task.params.control_period)
     command.points.append(point)
     return command

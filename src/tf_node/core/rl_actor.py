@@ -7,7 +7,8 @@ One :meth:`RlActor.on_world_state` call, in the thread that received the world-s
              transition (o, a, r, o', terminal) of the previous step goes to the replay memory
              (not in evaluation episodes)
     reset    if the episode ended: the reset TF sets up the next one (through the world's services), and a
-             neutral action (the middle of the bounds) is published so a lockstep world advances into it
+             neutral action (the middle of the bounds, with ``msg=None`` for the action TFs: it answers no
+             state) is published so a lockstep world advances into it
     compute  otherwise: policy forward on the actor's parameter snapshot, then the algorithm's action
              selector (exploration scale of this actor; 0 in an evaluation episode); uniform random actions
              until the replay memory holds ``random_steps`` transitions
@@ -201,7 +202,7 @@ class RlActor(Actor):
             except SampleRejected as error:
                 self._reject(error)
                 self._previous = None  # no transition spans the dropped state
-                self._publish_neutral(functions, msg)  # a lockstep world goes on
+                self._publish_neutral(functions)  # a lockstep world goes on
                 self._last_end = time.perf_counter()
                 return None
             if observation is None:
@@ -329,10 +330,12 @@ class RlActor(Actor):
                 self._evaluation_left -= 1
         # States stamped up to now were taken before the reset took effect.
         self._last_stamp = stamp
-        self._publish_neutral(functions, msg)
+        self._publish_neutral(functions)
 
-    def _publish_neutral(self, functions: RlStepFunctions, msg: Any) -> None:
+    def _publish_neutral(self, functions: RlStepFunctions) -> None:
+        """The middle of the bounds, so a lockstep world advances. It answers no state: the action TFs get
+        ``msg=None`` (the last message is from before the reset; a command built on it would undo the reset)."""
         try:
-            functions.publish_actions(self.scale(torch.zeros(len(self.low))), msg)
+            functions.publish_actions(self.scale(torch.zeros(len(self.low))), None)
         except SampleRejected as error:
             self._reject(error)

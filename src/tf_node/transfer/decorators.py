@@ -26,7 +26,9 @@ For the RL rules (``algorithm.name: td3 | ddpg | sac``) three more kinds, withou
     ``f(msg, ...) -> terminal(success=...) | time_limit(success=...) | None``: whether ``msg`` ends the
     episode, as a terminal state (no bootstrap) or a time limit (bootstrap).
 ``@episode_reset``
-    ``f(world, episode, ...)``: set up the next episode through the world's services
+    ``f(world, episode, ...)``: set up the next episode through the world's services. After it the actor
+    publishes the neutral action (the middle of the bounds) through the ``@action`` TFs with ``msg=None``, so
+    a lockstep world advances into the new episode
     (``world.call("set_model_state", SetModelState, request)``, names resolved in the actor's namespace) and
     store what the other TFs need (the goal) in ``episode.data``.
 

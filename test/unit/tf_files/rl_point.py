@@ -50,5 +50,6 @@ def arrived(msg, episode):
 @action("point/cmd", Vector3Stamped)
 def move(action, msg):
     reply = Vector3Stamped(vector=Vector3(float(action[0]), 0.0, 0.0))
-    reply.header = msg.header
+    if msg is not None:  # None: the neutral action after a reset answers no state
+        reply.header = msg.header
     return reply
