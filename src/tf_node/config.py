@@ -154,7 +154,10 @@ class OfflineConfig:
     enabled: bool = False
     """Run the offline training stage before the actors start."""
     dataset: str = ""
-    """``.npz`` file with arrays ``input_0`` (``input_1``...) and ``target``; relative to the config file."""
+    """``.npz`` file with arrays ``input_0`` (``input_1``...) and ``target``; relative to the config file. With
+    an RL rule: transitions, arrays ``obs_0``.., ``action`` (in [-1, 1]), ``reward``, ``next_obs_0``..,
+    ``terminal`` (a checkpoint's replay as it stores them); test sets and test-loss stop conditions do not
+    apply then."""
     test_dataset: str = ""
     """Optional separate test set in the same format; otherwise ``test_fraction`` is split off."""
     test_fraction: float = 0.3
@@ -316,9 +319,6 @@ def validate(config: NodeConfig) -> NodeConfig:
         if config.actors.exploration and len(config.actors.exploration) != len(config.actors.namespaces):
             raise ConfigError(f"actors.exploration: {len(config.actors.exploration)} scales for "
                               f"{len(config.actors.namespaces)} actors (one per namespace, or none)")
-        if config.offline.enabled:
-            raise ConfigError("offline.enabled: the offline stage trains supervised models only so far; "
-                              f"algorithm.name is {algorithm.name!r}")
         if config.evaluation.dataset:
             raise ConfigError("evaluation.dataset: a test set of (input, target) pairs needs algorithm.name: "
                               "supervised; RL evaluates with episodes (episodes.eval_every_steps)")

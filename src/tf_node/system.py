@@ -25,7 +25,7 @@ from tf_node.core.episodes import EpisodeRecord, EpisodeStats, EvaluationResult
 from tf_node.core.affinity import pin_to_cpus
 from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, SKIPPED, TEST_LOSS, UPDATES, VERSION,
                                   dataset_tensors, load_dataset)
-from tf_node.core.offline import OfflineReport, OfflineTrainer
+from tf_node.core.offline import OfflineReport, OfflineTrainer, load_transitions, offline_rl
 from tf_node.core.pairing import Pairer
 from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
 from tf_node.core.replay import ReplayMemory
@@ -93,6 +93,8 @@ class System:
         if not offline.enabled:
             return None
         self.phase = "offline"
+        if self.algorithm.reinforcement:
+            return self._run_offline_rl(progress)
         shapes, out = self.config.model.input_shapes, self.config.model.output_shape
         path = self.config.resolve(offline.dataset)
         train = dataset_tensors(load_dataset(path), shapes, out, path)
@@ -112,6 +114,18 @@ class System:
         report = self.offline_report
         self.log(f"offline: {report.updates} updates, {report.epochs} epochs, {report.seconds:.1f} s, "
                  f"stopped by {report.stop_reason}, test loss {report.final_test_loss:.5f}")
+        return report
+
+    def _run_offline_rl(self, progress) -> OfflineReport:
+        offline = self.config.offline
+        path = self.config.resolve(offline.dataset)
+        columns = load_transitions(path, self.algorithm.replay_fields())
+        config = dataclasses.replace(offline, log_csv=self.config.resolve(offline.log_csv))
+        self.offline_report = offline_rl(self.algorithm, columns, config, self.config.learners, self.config.seed,
+                                         progress)
+        report = self.offline_report
+        self.log(f"offline ({self.algorithm.name}): {report.updates} updates on {len(columns[0])} transitions, "
+                 f"{report.seconds:.1f} s, stopped by {report.stop_reason}")
         return report
 
     def start(self) -> None:

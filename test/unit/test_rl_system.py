@@ -4,6 +4,7 @@ rewards, failing resets, and a TD3 and a SAC run that learn the point task, seri
 import csv
 import os
 
+import numpy as np
 import pytest
 import torch
 from geometry_msgs.msg import Vector3, Vector3Stamped
@@ -84,7 +85,7 @@ def test_transitions_are_one_actors_steps_in_order(tmp_path, systems):
     worlds.run(60)
     state = system.replay.state_dict()
     # Within an episode, each transition's next observation is the next transition's observation.
-    obs, next_obs, terminal = state["obs_0"][:, 0], state["next_obs_0"][:, 0], state["terminal"][:, 0]
+    obs, next_obs = state["obs_0"][:, 0], state["next_obs_0"][:, 0]
     rewards = state["reward"][:, 0]
     chained = [torch.isclose(next_obs[i], obs[i + 1]) for i in range(len(obs) - 1)]
     assert sum(chained) >= len(chained) - 6  # the breaks are episode boundaries (a new goal)
@@ -232,3 +233,60 @@ def test_rate_limiter_holds_one_update_per_transition_from_both_sides(tmp_path):
         assert system.status()["episodes"]["actor_wait_timeouts"] == 0
     finally:
         system.shutdown()
+
+
+def test_offline_stage_trains_an_rl_rule_on_recorded_transitions(tmp_path, systems):
+    """Random transitions of the point task in an .npz (the replay's columns); TD3 trained offline on them
+    reaches both held-out goals without a single online update."""
+    generator = np.random.default_rng(0)
+    obs = generator.uniform(-1.5, 1.5, (4000, 1)).astype(np.float32)
+    action = generator.uniform(-1, 1, (4000, 1)).astype(np.float32)
+    next_obs = obs + 0.2 * action
+    terminal = (np.abs(next_obs) < 0.05).astype(np.float32)
+    path = tmp_path / "transitions.npz"
+    np.savez(path, obs_0=obs, action=action, reward=-np.abs(next_obs), next_obs_0=next_obs, terminal=terminal)
+    config = point_config(tmp_path, offline={"enabled": True, "dataset": str(path), "max_updates": 1500,
+                                             "batch_size": 64, "max_epochs": 0, "log_csv": str(tmp_path / "off.csv")},
+                          learners={"start_learning": False}, replay={"min_size": 10},
+                          episodes={"eval_every_steps": 1, "eval_episodes": 2})
+    system = System(config, FakeAdapter(), log=lambda line: None)
+    report = system.run_offline()
+    assert report.updates == 1500 and report.stop_reason == "max_updates"
+    system.start()
+    try:
+        PointWorlds(system, ["p0"]).run(60)
+        assert system.episode_stats.evaluations and system.episode_stats.evaluations[0].success_rate == 1.0
+        assert sum(s["updates"] for s in system.learner_stats()) == 0  # learning stayed off online
+        assert len(list(csv.reader(open(tmp_path / "off.csv")))) > 5
+    finally:
+        system.shutdown()
+
+
+def test_offline_transitions_are_checked(tmp_path):
+    path = tmp_path / "bad.npz"
+    np.savez(path, obs_0=np.zeros((5, 1)), action=np.full((5, 1), 3.0), reward=np.zeros((5, 1)),
+             next_obs_0=np.zeros((5, 1)), terminal=np.zeros((5, 1)))
+    config = point_config(tmp_path, offline={"enabled": True, "dataset": str(path), "max_updates": 10})
+    with pytest.raises(ValueError, match="action values outside"):
+        System(config, FakeAdapter(), log=lambda line: None).run_offline()
+    np.savez(path, obs_0=np.zeros((5, 1)), action=np.zeros((5, 1)))
+    with pytest.raises(ValueError, match="missing reward"):
+        System(config, FakeAdapter(), log=lambda line: None).run_offline()
+
+
+def test_an_evaluation_judges_the_policy_of_its_start(tmp_path, systems):
+    """While actor 0 evaluates, actor 1 and the learner go on; actor 0's snapshot stays, and the evaluation's
+    point is at the env steps of its start."""
+    system = systems(point_config(tmp_path, namespaces=("p0", "p1"), replay={"min_size": 20},
+                                  episodes={"eval_every_steps": 150, "eval_episodes": 3, "max_steps": 10}))
+    versions = []
+    system.episode_sinks.append(lambda record: record.evaluation and versions.append(
+        (system.actors[0]._evaluation_started_at, system.actors[0].parameters.version)))
+    PointWorlds(system, ["p0", "p1"]).run(400)
+    by_start = {}
+    for start, version in versions:
+        by_start.setdefault(start, set()).add(version)
+    assert len(by_start) >= 2 and all(len(v) == 1 for v in by_start.values()), by_start
+    points = [e.env_steps for e in system.episode_stats.evaluations]
+    assert points == sorted(by_start)[:len(points)]
+    assert all(p % 150 <= 2 * 10 for p in points)  # due at a multiple, started at actor 0's next episode end

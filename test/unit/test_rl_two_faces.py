@@ -6,7 +6,6 @@ import inspect
 import os
 
 import numpy as np
-import pytest
 import torch
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState

@@ -17,15 +17,15 @@ policy's own, 0 the deterministic ``tanh(mean)`` of an evaluation episode).
 from __future__ import annotations
 
 import math
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, Optional, Sequence, Tuple
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-from tf_node.algorithms.base import ActionSelector, Algorithm, Field, frozen_copy, soft_update
+from tf_node.algorithms.base import ActionSelector
 from tf_node.algorithms.supervised import make_optimizer
-from tf_node.algorithms.td3 import Critic, split_transitions, transition_fields
+from tf_node.algorithms.td3 import TwinCritics, split_transitions
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 """SB3's bounds on the policy's log standard deviation."""
@@ -58,49 +58,31 @@ class SquashedGaussian(ActionSelector):
         return torch.tanh(mean + scale * log_std.exp() * torch.randn(mean.shape, generator=generator))
 
 
-class SAC(Algorithm):
+class SAC(TwinCritics):
     name = "sac"
 
     def __init__(self, policy: nn.Module, observation_shapes: Sequence[Sequence[int]], action_dim: int,
                  critic_hidden: Sequence[int] = (256, 256), activation: str = "relu", gamma: float = 0.99,
                  tau: float = 0.005, initial_temperature: float = 1.0, learn_temperature: bool = True,
                  target_entropy: Optional[float] = None, critic_learning_rate: float = 0.0):
-        super().__init__()
-        self.policy = policy
-        self.observation_shapes = [tuple(s) for s in observation_shapes]
-        self.action_dim = int(action_dim)
-        self.critic_1 = Critic(observation_shapes, action_dim, critic_hidden, activation)
-        self.critic_2 = Critic(observation_shapes, action_dim, critic_hidden, activation)
-        self.critic_1_target = frozen_copy(self.critic_1)
-        self.critic_2_target = frozen_copy(self.critic_2)
+        super().__init__(policy, observation_shapes, action_dim, critic_hidden, activation, gamma, tau,
+                         critic_learning_rate)
         if initial_temperature <= 0:
             raise ValueError(f"algorithm.initial_temperature must be > 0, got {initial_temperature}")
         self.log_alpha = nn.Parameter(torch.tensor([math.log(initial_temperature)]),
                                       requires_grad=bool(learn_temperature))
         self.learn_temperature = bool(learn_temperature)
         self.target_entropy = float(-self.action_dim if target_entropy is None else target_entropy)
-        self.gamma, self.tau = float(gamma), float(tau)
-        self.critic_learning_rate = float(critic_learning_rate)
-
-    @property
-    def reinforcement(self) -> bool:
-        return True
 
     @property
     def temperature(self) -> float:
         return float(self.log_alpha.detach().exp())
 
-    def replay_fields(self) -> List[Field]:
-        return transition_fields(self.observation_shapes, self.action_dim)
-
     def selector(self) -> ActionSelector:
         return SquashedGaussian()
 
     def make_optimizers(self, config) -> Dict[str, torch.optim.Optimizer]:
-        critic_rate = self.critic_learning_rate or config.learning_rate
-        optimizers = {"policy": make_optimizer(config.optimizer, self.policy.parameters(), config.learning_rate),
-                      "critic": make_optimizer(config.optimizer, list(self.critic_1.parameters())
-                                               + list(self.critic_2.parameters()), critic_rate)}
+        optimizers = super().make_optimizers(config)
         if self.learn_temperature:
             optimizers["temperature"] = make_optimizer(config.optimizer, [self.log_alpha], config.learning_rate)
         return optimizers
@@ -144,6 +126,5 @@ class SAC(Algorithm):
             optimizers["policy"].zero_grad(set_to_none=True)
             policy_loss.backward()
             optimizers["policy"].step()
-        soft_update(self.critic_1_target, self.critic_1, self.tau)
-        soft_update(self.critic_2_target, self.critic_2, self.tau)
+        self.update_critic_targets()
         return value

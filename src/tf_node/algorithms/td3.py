@@ -62,25 +62,22 @@ class GaussianNoise(ActionSelector):
         return action
 
 
-class TD3(Algorithm):
-    name = "td3"
+class TwinCritics(Algorithm):
+    """What TD3 and SAC share: a policy, two critics Q1, Q2(obs, action) with Polyak-averaged targets, the
+    transition replay columns, and one optimizer for the policy and one for both critics."""
 
     def __init__(self, policy: nn.Module, observation_shapes: Sequence[Sequence[int]], action_dim: int,
-                 critic_hidden: Sequence[int] = (256, 256), activation: str = "relu", gamma: float = 0.99,
-                 tau: float = 0.005, policy_delay: int = 2, target_noise: float = 0.2,
-                 target_noise_clip: float = 0.5, critic_learning_rate: float = 0.0):
+                 critic_hidden: Sequence[int], activation: str, gamma: float, tau: float,
+                 critic_learning_rate: float):
         super().__init__()
         self.policy = policy
         self.observation_shapes = [tuple(s) for s in observation_shapes]
         self.action_dim = int(action_dim)
         self.critic_1 = Critic(observation_shapes, action_dim, critic_hidden, activation)
         self.critic_2 = Critic(observation_shapes, action_dim, critic_hidden, activation)
-        self.policy_target = frozen_copy(policy)
         self.critic_1_target = frozen_copy(self.critic_1)
         self.critic_2_target = frozen_copy(self.critic_2)
         self.gamma, self.tau = float(gamma), float(tau)
-        self.policy_delay = max(1, int(policy_delay))
-        self.target_noise, self.target_noise_clip = float(target_noise), float(target_noise_clip)
         self.critic_learning_rate = float(critic_learning_rate)
 
     @property
@@ -90,14 +87,32 @@ class TD3(Algorithm):
     def replay_fields(self) -> List[Field]:
         return transition_fields(self.observation_shapes, self.action_dim)
 
-    def selector(self) -> ActionSelector:
-        return GaussianNoise()
-
     def make_optimizers(self, config) -> Dict[str, torch.optim.Optimizer]:
         critic_rate = self.critic_learning_rate or config.learning_rate
         return {"policy": make_optimizer(config.optimizer, self.policy.parameters(), config.learning_rate),
                 "critic": make_optimizer(config.optimizer, list(self.critic_1.parameters())
                                          + list(self.critic_2.parameters()), critic_rate)}
+
+    def update_critic_targets(self) -> None:
+        soft_update(self.critic_1_target, self.critic_1, self.tau)
+        soft_update(self.critic_2_target, self.critic_2, self.tau)
+
+
+class TD3(TwinCritics):
+    name = "td3"
+
+    def __init__(self, policy: nn.Module, observation_shapes: Sequence[Sequence[int]], action_dim: int,
+                 critic_hidden: Sequence[int] = (256, 256), activation: str = "relu", gamma: float = 0.99,
+                 tau: float = 0.005, policy_delay: int = 2, target_noise: float = 0.2,
+                 target_noise_clip: float = 0.5, critic_learning_rate: float = 0.0):
+        super().__init__(policy, observation_shapes, action_dim, critic_hidden, activation, gamma, tau,
+                         critic_learning_rate)
+        self.policy_target = frozen_copy(policy)
+        self.policy_delay = max(1, int(policy_delay))
+        self.target_noise, self.target_noise_clip = float(target_noise), float(target_noise_clip)
+
+    def selector(self) -> ActionSelector:
+        return GaussianNoise()
 
     def policy_action(self, observations: Sequence[torch.Tensor], target: bool = False) -> torch.Tensor:
         return torch.tanh((self.policy_target if target else self.policy)(*observations))
@@ -132,7 +147,6 @@ class TD3(Algorithm):
                 optimizers["policy"].zero_grad(set_to_none=True)
                 policy_loss.backward()
                 optimizers["policy"].step()
-            soft_update(self.critic_1_target, self.critic_1, self.tau)
-            soft_update(self.critic_2_target, self.critic_2, self.tau)
+            self.update_critic_targets()
             soft_update(self.policy_target, self.policy, self.tau)
         return value

@@ -5,11 +5,15 @@ with its own optimizer on the shared model (threads when n > 1; one loop when n 
 deterministic). The coordinator evaluates on ``test_batch`` random test samples every ``eval_every``
 updates, logs a CSV row, and stops at the first stop condition: loss threshold, epochs, updates, time, or
 early stopping (no improvement for ``early_stopping_patience`` evaluations; the best parameters return).
+
+An RL rule trains offline on recorded transitions instead (:func:`offline_rl`): the same stage, the same
+stop conditions but the test-loss ones, the rule's own update.
 """
 from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 import threading
 import time
 from typing import Callable, List, Optional
@@ -156,3 +160,81 @@ class OfflineTrainer:
         final = history[-1][-1] if history else self.evaluator.evaluate(self.model)
         return OfflineReport(self.updates, round(self.updates * batch / samples, 4), time.monotonic() - started,
                              state["reason"] or reason, final, min(best[0], final), history)
+
+
+# -- RL rules: offline training on recorded transitions -------------------------------------------------
+def load_transitions(path: str, fields) -> List[torch.Tensor]:
+    """An ``.npz`` of transitions, one array per replay field of the rule (``obs_0``.., ``action`` in [-1, 1],
+    ``reward``, ``next_obs_0``.., ``terminal``), as a checkpoint's replay holds them; shapes and values checked."""
+    import numpy as np
+
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"transition data set not found: {path}")
+    with np.load(path) as archive:
+        arrays = {key: archive[key] for key in archive.files}
+    missing = [name for name, _ in fields if name not in arrays]
+    if missing:
+        raise ValueError(f"{path}: needs arrays {', '.join(n for n, _ in fields)}; missing {', '.join(missing)}")
+    columns = []
+    for name, shape in fields:
+        array = arrays[name]
+        if tuple(array.shape[1:]) != tuple(shape):
+            raise ValueError(f"{path}: {name} has shape {array.shape[1:]}, the rule needs {tuple(shape)}")
+        tensor = torch.as_tensor(array, dtype=torch.float32)
+        if not torch.isfinite(tensor).all():
+            raise ValueError(f"{path}: {name} holds NaN or inf values")
+        columns.append(tensor)
+    lengths = {len(c) for c in columns}
+    if len(lengths) != 1 or not lengths.pop():
+        raise ValueError(f"{path}: the arrays must be non-empty and of one length, got "
+                         f"{ {n: len(c) for (n, _), c in zip(fields, columns)} }")
+    if "action" in arrays and (columns[[n for n, _ in fields].index("action")].abs() > 1.0 + 1e-6).any():
+        raise ValueError(f"{path}: action values outside [-1, 1] (store the action scaled, as the replay does)")
+    return columns
+
+
+def offline_rl(algorithm, columns: List[torch.Tensor], config: OfflineConfig, learner_config: LearnerConfig,
+               seed: int, progress: Optional[Callable[[int, float, float], None]] = None) -> OfflineReport:
+    """Update an RL rule on recorded transitions (one serial learner, seeded) until ``max_updates``,
+    ``max_epochs`` or ``max_seconds``; the CSV and the report hold the critic loss (no test loss)."""
+    from tf_node.core.learner import Evaluator, Learner
+    from tf_node.core.parameters import ParameterStore
+    from tf_node.core.replay import ReplayMemory
+
+    count = len(columns[0])
+    replay = ReplayMemory.with_fields(algorithm.replay_fields(), capacity=count)
+    for i in range(count):
+        replay.add_row([column[i] for column in columns])
+    updates_per_epoch = max(1, count // config.batch_size)
+    limits = [int(config.max_epochs * updates_per_epoch) if config.max_epochs > 0 else 0, config.max_updates]
+    limit = min([v for v in limits if v > 0], default=0)
+    if not limit and config.max_seconds <= 0:
+        raise ValueError("offline: an RL rule stops at max_epochs, max_updates or max_seconds; none is set")
+    learner = Learner(0, algorithm, replay, ParameterStore(algorithm.policy),
+                      dataclasses.replace(learner_config, batch_size=config.batch_size, updates_per_sample=0.0), seed)
+    log = Evaluator([torch.zeros(1, 1)], torch.zeros(1, 1), log_csv=config.log_csv,
+                    columns=("update", "epoch", "seconds", "train_loss", "test_loss")) if config.log_csv else None
+    started, losses, history = time.monotonic(), [], []
+    reason = "max_updates" if limit == config.max_updates else "max_epochs"
+    while True:
+        value = learner.step()
+        if value is not None:
+            losses.append(value)
+        seconds = time.monotonic() - started
+        done_by_time = config.max_seconds > 0 and seconds >= config.max_seconds
+        if learner.updates % config.eval_every == 0 or (limit and learner.updates >= limit) or done_by_time:
+            row = (learner.updates, round(learner.updates * config.batch_size / count, 4), round(seconds, 4),
+                   sum(losses) / len(losses) if losses else float("nan"), float("nan"))
+            losses.clear()
+            history.append(row)
+            if log is not None:
+                log.log(*row)
+            if progress is not None:
+                progress(learner.updates, row[3], row[4])
+        if done_by_time:
+            reason = "max_seconds"
+            break
+        if limit and learner.updates >= limit:
+            break
+    return OfflineReport(learner.updates, round(learner.updates * config.batch_size / count, 4),
+                         time.monotonic() - started, reason, float("nan"), float("nan"), history)

@@ -178,6 +178,7 @@ class RlActor(Actor):
         self._needs_reset = True  # the first episode starts with a reset too: it sets up the goal
         self._last_stamp: Optional[float] = None
         self._evaluation_left = 0
+        self._evaluation_started_at = 0
         self._evaluation_records: List[EpisodeRecord] = []
         self.transitions = 0
 
@@ -239,7 +240,10 @@ class RlActor(Actor):
         if not self.episode.evaluation and self.replay.inserted < self.random_steps:
             shape = (len(self.low),)
             return torch.rand(shape, generator=self.generator) * 2.0 - 1.0
-        self.parameters.maybe_refresh()
+        if not self.episode.evaluation:
+            # An evaluation judges the policy of its start: the snapshot stays as it was (SB3 and Acme's
+            # evaluators do the same), while the other actors and the learners go on.
+            self.parameters.maybe_refresh()
         with torch.inference_mode():
             if self._on_cpu:
                 output = forward_sample(self.parameters.model, observation)
@@ -296,7 +300,7 @@ class RlActor(Actor):
         if episode.evaluation:
             self._evaluation_records.append(record)
             if len(self._evaluation_records) >= self.schedule.eval_episodes:
-                result = evaluation_result(self.schedule.env_steps, self._evaluation_records)
+                result = evaluation_result(self._evaluation_started_at, self._evaluation_records)
                 self._evaluation_records = []
                 self.episode_stats.add_evaluation(result)
                 if self.on_evaluation is not None:
@@ -306,10 +310,12 @@ class RlActor(Actor):
     def _reset(self, functions: RlStepFunctions, msg: Any, stamp: Optional[float]) -> None:
         """Set up the next episode through the reset TF; on failure it is tried again at the next state."""
         episode = self.episode
-        if not episode.evaluation or not self._evaluation_left:
+        if not self._evaluation_left:
             # Between episodes: start an evaluation if one is due (actor 0 runs them), else train on.
             if self.index == 0 and self.schedule.evaluation_due():
                 self._evaluation_left = self.schedule.eval_episodes
+                self._evaluation_started_at = self.schedule.env_steps  # the x of its learning-curve point
+                self.parameters.refresh()  # the newest policy, then frozen for the evaluation
         evaluating = self._evaluation_left > 0
         episode.evaluation = evaluating
         episode.eval_index = self.schedule.eval_episodes - self._evaluation_left if evaluating else -1

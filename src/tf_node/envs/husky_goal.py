@@ -6,19 +6,15 @@ from typing import Any, Dict, Optional
 import gymnasium
 import numpy as np
 
+from tf_node.envs.common import rl_world_config
 from tf_node.sim.config import WorldConfig
 from tf_node.sim.husky import HuskyWorld
 from tf_node.tasks.husky_goal import ACTION_SIZE, OBSERVATION_SIZE, HuskyGoalParams, HuskyGoalTask, yaw_of
 
 
 def husky_rl_world_config(params: HuskyGoalParams, seed: int = 0) -> WorldConfig:
-    """The world of the RL study: the Husky world of ``config/rl_husky_world.yaml`` (one control period per
-    ``params.control_period``)."""
-    config = WorldConfig(world="husky", seed=seed, mode="lockstep", fast=True, publish_clock=False,
-                         robot_model="husky")
-    config.control_period_steps = int(round(params.control_period / config.time_step))
-    config.validate()
-    return config
+    """The world of config/rl_*_world.yaml for this task (its control period)."""
+    return rl_world_config("husky", params.control_period, seed)
 
 
 class HuskyGoalEnv(gymnasium.Env):

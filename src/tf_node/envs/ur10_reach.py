@@ -6,6 +6,7 @@ from typing import Any, Dict, Optional
 import gymnasium
 import numpy as np
 
+from tf_node.envs.common import rl_world_config
 from tf_node.sim.config import WorldConfig
 from tf_node.sim.trajectory import TrajectoryCommand, TrajectoryPoint
 from tf_node.sim.ur10 import JOINT_NAMES, Ur10World
@@ -13,12 +14,8 @@ from tf_node.tasks.ur10_reach import ACTION_SIZE, OBSERVATION_SIZE, Ur10ReachPar
 
 
 def ur10_rl_world_config(params: Ur10ReachParams, seed: int = 0) -> WorldConfig:
-    """The world of config/rl_ur10_world.yaml: lockstep, one control period per ``params.control_period``."""
-    config = WorldConfig(world="ur10", seed=seed, mode="lockstep", fast=True, publish_clock=False,
-                         robot_model="ur10")
-    config.control_period_steps = int(round(params.control_period / config.time_step))
-    config.validate()
-    return config
+    """The world of config/rl_*_world.yaml for this task (its control period)."""
+    return rl_world_config("ur10", params.control_period, seed)
 
 
 class Ur10ReachEnv(gymnasium.Env):

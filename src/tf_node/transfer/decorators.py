@@ -97,6 +97,15 @@ def _declare(function: Callable) -> Declaration:
     return declaration
 
 
+def _set_kind(function: Callable, kind: str) -> Declaration:
+    """Declare ``function`` of ``kind``; a second, different kind is recorded for the loader to report."""
+    declaration = _declare(function)
+    if declaration.kind is not None and declaration.kind != kind:
+        declaration.kind_conflict = f"both @{declaration.kind} and @{kind}"
+    declaration.kind = kind
+    return declaration
+
+
 def _check_topic(topic: Any, msg_type: Any) -> None:
     if not isinstance(topic, str) or not topic:
         raise ValueError(f"topic must be a non-empty string, got {topic!r}")
@@ -109,10 +118,8 @@ def _kind_decorator(kind: str) -> Callable[[str, type], Callable[[Callable], Cal
         _check_topic(topic, msg_type)
 
         def decorate(function: Callable) -> Callable:
-            declaration = _declare(function)
-            if declaration.kind is not None and declaration.kind != kind:
-                declaration.kind_conflict = f"both @{declaration.kind} and @{kind}"
-            declaration.kind, declaration.topic, declaration.msg_type = kind, topic, msg_type
+            declaration = _set_kind(function, kind)
+            declaration.topic, declaration.msg_type = topic, msg_type
             return function
 
         return decorate
@@ -131,10 +138,7 @@ def _topicless_decorator(kind: str) -> Callable:
     """``@kind`` or ``@kind()``: the function is declared as a ``kind`` TF."""
 
     def decorate(function: Callable) -> Callable:
-        declaration = _declare(function)
-        if declaration.kind is not None and declaration.kind != kind:
-            declaration.kind_conflict = f"both @{declaration.kind} and @{kind}"
-        declaration.kind = kind
+        _set_kind(function, kind)
         return function
 
     def decorator(function: Optional[Callable] = None) -> Callable:
