@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import os
+import shutil
 import time
 from typing import Any, Callable, Dict, List, Optional
 
@@ -78,9 +79,11 @@ def run_seed(task: str, config: TaskConfig, seed: int, work_dir: str,
              progress: Optional[Callable[[int], None]] = None) -> Dict[str, Any]:
     run_dir = os.path.join(work_dir, task, f"ours_seed{seed}")
     os.makedirs(run_dir, exist_ok=True)
+    # A rerun starts clean: an old CSV row, checkpoint or TensorBoard event file would mix into this run's.
     for name in ("eval.csv", "episodes.csv", "final.pt"):
         if os.path.exists(os.path.join(run_dir, name)):
             os.unlink(os.path.join(run_dir, name))
+    shutil.rmtree(os.path.join(run_dir, "tensorboard"), ignore_errors=True)
     node_config = write_node_config(package_path("config", f"rl_{task}.yaml"),
                                     node_overrides(task, config, seed, run_dir), os.path.join(run_dir, "tf_node.yaml"))
     master = PrivateMaster(run_dir)
