@@ -32,6 +32,7 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 catkin_install_python(PROGRAMS
   scripts/tf_node
+  scripts/tf_node_record
   scripts/demo_world
   scripts/bullet_sim
   scripts/reach_eval_ros

@@ -22,7 +22,7 @@ import torch
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 
-from tf_node.studies.vdp.oscillator import field
+from tf_node.studies.vdp.oscillator import field_xy
 from tf_node.studies.vdp.steering import SteeringConstants, steer, yaw_from_quaternion
 from tf_node.transfer import action, supervisor, world_state
 
@@ -41,8 +41,7 @@ def oscillator_velocity(msg, params):
     On the world-state topic itself, so tf_node pairs it with the very same message (exact pairing).
     """
     p = msg.pose.pose.position
-    velocity = field([p.x, p.y], float(params.get("mu", 1.0)))
-    return torch.tensor(velocity, dtype=torch.float32)
+    return torch.tensor(field_xy(p.x, p.y, float(params.get("mu", 1.0))), dtype=torch.float32)
 
 
 @action("cmd_vel", Twist)

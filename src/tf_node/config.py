@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from typing import Any, Dict, List, Mapping, Optional
+from typing import Any, Dict, List, Mapping, Optional, Union
 
 import yaml
 
@@ -107,6 +107,10 @@ class LearnerConfig:
     """RL: longest an actor waits for the learners in one step (a stopped learner must not stop the actors)."""
     start_learning: bool = True
     """Learning is on when the actors start; ``~stop_learning`` and ``~start_learning`` toggle it."""
+    exit_after_updates: int = 0
+    """Batch runs: once the learners have made this many updates (all together), stop learning, write the
+    checkpoint (``checkpoint_path``) and exit (status 0); 0 = run until shut down. Learners in threads or
+    processes may overshoot by the updates of one poll of the node (50 ms)."""
 
 
 @dataclasses.dataclass
@@ -153,13 +157,14 @@ class ActorConfig:
 class OfflineConfig:
     enabled: bool = False
     """Run the offline training stage before the actors start."""
-    dataset: str = ""
-    """``.npz`` file with arrays ``input_0`` (``input_1``...) and ``target``; relative to the config file. With
-    an RL rule: transitions, arrays ``obs_0``.., ``action`` (in [-1, 1]), ``reward``, ``next_obs_0``..,
-    ``terminal`` (a checkpoint's replay as it stores them); test sets and test-loss stop conditions do not
-    apply then."""
-    test_dataset: str = ""
-    """Optional separate test set in the same format; otherwise ``test_fraction`` is split off."""
+    dataset: Union[str, List[str]] = ""
+    """``.npz`` file with arrays ``input_0`` (``input_1``...) and ``target``, or recordings: a ``.bag``, a folder
+    of bags or a list of bags, read through this node's transfer functions (section ``bags``); relative to
+    the config file. With an RL rule: an ``.npz`` of transitions, arrays ``obs_0``.., ``action`` (in [-1, 1]),
+    ``reward``, ``next_obs_0``.., ``terminal`` (a checkpoint's replay as it stores them; bags do not give
+    transitions yet); test sets and test-loss stop conditions do not apply then."""
+    test_dataset: Union[str, List[str]] = ""
+    """Optional separate test set (``.npz`` or bags, as ``dataset``); otherwise ``test_fraction`` is split off."""
     test_fraction: float = 0.3
     """Share of ``dataset`` held out for testing when no ``test_dataset`` is given."""
     test_batch: int = 100
@@ -181,12 +186,15 @@ class OfflineConfig:
     """Evaluate (and log a CSV row) every this many updates."""
     log_csv: str = ""
     """CSV of update, epoch, seconds, train_loss, test_loss; empty = no file."""
+    exit_when_done: bool = False
+    """Batch runs: when the offline stage has stopped, write the checkpoint (``checkpoint_path``) and exit
+    (status 0) instead of starting the actors and learners, so a script can wait for the process to end."""
 
 
 @dataclasses.dataclass
 class EvaluationConfig:
-    dataset: str = ""
-    """``.npz`` test set (same format as ``offline.dataset``) evaluated while learning online; empty = off."""
+    dataset: Union[str, List[str]] = ""
+    """Test set (``.npz`` or bags, as ``offline.dataset``) evaluated while learning online; empty = off."""
     every_updates: int = 100
     """Evaluate after every this many updates of learner 0."""
     batch: int = 100
@@ -233,6 +241,23 @@ class TransferConfig:
 
 
 @dataclasses.dataclass
+class BagConfig:
+    reader: str = "auto"
+    """How bags are read: ``rosbags`` (pure Python, PyPI), ``rosbag`` (Debian's Python API) or ``auto``
+    (rosbags where it is installed: 2-3 times faster here, ``results/rosbag/read.json``)."""
+    remap: Dict[str, str] = dataclasses.field(default_factory=dict)
+    """Bag topic -> the topic the TFs read (resolved, e.g. ``/robot1/odom: /husky/odom``), for a recording
+    made under other names; topics not named are read as they are."""
+    cache: bool = True
+    """Keep the converted tensors of a bag data set, keyed by the bags (path, size, modification time), the
+    TF files' contents and ``transfer.params``: the next run with the same ones starts at once."""
+    cache_dir: str = ""
+    """Folder of the cache entries (one ``.npz`` per key); empty = ``$ROS_HOME/tf_node/bag_cache``."""
+    progress: bool = True
+    """A progress bar (stderr) while a bag data set is read."""
+
+
+@dataclasses.dataclass
 class RosConfig:
     queue_size: int = 1
     """Subscriber and publisher queue size of TF topics: 1 keeps only the newest world state."""
@@ -258,6 +283,7 @@ class NodeConfig:
     transfer: TransferConfig = dataclasses.field(default_factory=TransferConfig)
     evaluation: EvaluationConfig = dataclasses.field(default_factory=EvaluationConfig)
     episodes: EpisodeConfig = dataclasses.field(default_factory=EpisodeConfig)
+    bags: BagConfig = dataclasses.field(default_factory=BagConfig)
     ros: RosConfig = dataclasses.field(default_factory=RosConfig)
     checkpoint_path: str = "tf_node_checkpoint.pt"
     """Default file for the save/load services (relative to the ROS home / working directory)."""
@@ -335,14 +361,31 @@ def validate(config: NodeConfig) -> NodeConfig:
         if not config.offline.dataset:
             raise ConfigError("offline.dataset: offline.enabled is true but no dataset is named")
         for key in ("dataset", "test_dataset"):
-            path = config.resolve(getattr(config.offline, key))
-            if path and not os.path.isfile(path):
-                raise ConfigError(f"offline.{key}: file not found: {path}")
-    if config.evaluation.dataset and not os.path.isfile(config.resolve(config.evaluation.dataset)):
-        raise ConfigError(f"evaluation.dataset: file not found: {config.resolve(config.evaluation.dataset)}")
+            check_dataset(config, f"offline.{key}", getattr(config.offline, key))
+    check_dataset(config, "evaluation.dataset", config.evaluation.dataset)
+    if config.offline.exit_when_done and not config.offline.enabled:
+        raise ConfigError("offline.exit_when_done: needs offline.enabled (there is no offline stage to wait for)")
+    if config.learners.exit_after_updates < 0:
+        raise ConfigError(f"learners.exit_after_updates: must be >= 0, got {config.learners.exit_after_updates}")
+    if config.bags.reader not in ("auto", "rosbags", "rosbag"):
+        raise ConfigError(f"bags.reader: auto, rosbags or rosbag, got {config.bags.reader!r}")
     if config.load_checkpoint and not os.path.isfile(config.resolve(config.load_checkpoint)):
         raise ConfigError(f"load_checkpoint: file not found: {config.resolve(config.load_checkpoint)}")
     return config
+
+
+def check_dataset(config: NodeConfig, key: str, value: Union[str, List[str]]) -> None:
+    """A data-set key names an existing ``.npz`` or existing bags (a ``.bag``, a folder of them, a list)."""
+    if not value:
+        return
+    from tf_node.data.bags import DatasetError, expand, is_bag_spec  # no rosbag import: paths only
+    if is_bag_spec(value, config.resolve):
+        try:
+            expand(value, config.resolve, key)
+        except DatasetError as error:
+            raise ConfigError(str(error)) from error
+    elif not os.path.isfile(config.resolve(value)):
+        raise ConfigError(f"{key}: file not found: {config.resolve(value)}")
 
 
 def load_config(values: Optional[Mapping[str, Any]] = None, config_dir: str = "") -> NodeConfig:

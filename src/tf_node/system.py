@@ -58,6 +58,23 @@ def resolve_transfer_file(path: str, config: NodeConfig) -> str:
     raise ConfigError(f"transfer.files: {path!r} not found (looked in {', '.join(candidates)})")
 
 
+def _write_atomically(state: Dict[str, Any], path: str) -> None:
+    """``torch.save`` to a temp file in the same folder, fsync, rename: a reader never sees half a checkpoint."""
+    folder = os.path.dirname(path)
+    os.makedirs(folder, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".pt", dir=folder)
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            torch.save(state, stream)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
 class System:
     def __init__(self, config: NodeConfig, adapter: Adapter,
                  report: Callable[[FlawedRecord], None] = lambda record: None,
@@ -85,6 +102,8 @@ class System:
         self.store: Optional[ParameterStore] = None
         self.saved_version = 0
         """Parameter version inside the last checkpoint written (learning goes on after the save)."""
+        self.bag_reports: Dict[str, Any] = {}
+        """Data-set key -> :class:`tf_node.data.bags.BagReport` of each bag data set read."""
 
     # -- the main thread's stages ---------------------------------------------------------------------
     def run_offline(self, progress: Optional[Callable[[int, float, float], None]] = None) -> Optional[OfflineReport]:
@@ -95,12 +114,9 @@ class System:
         self.phase = "offline"
         if self.algorithm.reinforcement:
             return self._run_offline_rl(progress)
-        shapes, out = self.config.model.input_shapes, self.config.model.output_shape
-        path = self.config.resolve(offline.dataset)
-        train = dataset_tensors(load_dataset(path), shapes, out, path)
+        train = self.dataset("offline.dataset", offline.dataset)
         if offline.test_dataset:
-            test_path = self.config.resolve(offline.test_dataset)
-            test = dataset_tensors(load_dataset(test_path), shapes, out, test_path)
+            test = self.dataset("offline.test_dataset", offline.test_dataset)
         else:
             count = len(train[1])
             order = torch.randperm(count, generator=torch.Generator().manual_seed(self.config.seed))
@@ -118,6 +134,10 @@ class System:
 
     def _run_offline_rl(self, progress) -> OfflineReport:
         offline = self.config.offline
+        from tf_node.data import bags
+        if bags.is_bag_spec(offline.dataset, self.config.resolve):
+            raise bags.DatasetError(f"offline.dataset: bags give (input, target) samples only so far; "
+                                    f"{self.algorithm.name} trains offline on an .npz of transitions")
         path = self.config.resolve(offline.dataset)
         columns = load_transitions(path, self.algorithm.replay_fields())
         config = dataclasses.replace(offline, log_csv=self.config.resolve(offline.log_csv))
@@ -127,6 +147,51 @@ class System:
         self.log(f"offline ({self.algorithm.name}): {report.updates} updates on {len(columns[0])} transitions, "
                  f"{report.seconds:.1f} s, stopped by {report.stop_reason}")
         return report
+
+    def dataset(self, key: str, value) -> tuple:
+        """(input tensors, target) of a data-set key: an ``.npz``, or bags read through this node's TFs
+        (:mod:`tf_node.data.bags`), checked against the model's shapes either way."""
+        shapes, out = self.config.model.input_shapes, self.config.model.output_shape
+        from tf_node.data import bags
+        if bags.is_bag_spec(value, self.config.resolve):
+            settings = self.config.bags
+            arrays, report = bags.load_bags(
+                value, bags.Conversion.of(self.config, self.transfer_files), settings.reader, settings.cache,
+                self.config.resolve(settings.cache_dir), self.adapter.resolve, self.config.resolve,
+                settings.progress, key)
+            self.bag_reports[key] = report
+            self.log(f"{key}: {report.summary()}")
+            for error in report.errors[:3]:
+                self.warn(f"{key}: {error}")
+            where = f"{key} ({', '.join(report.bags)})"
+        else:
+            where = self.config.resolve(value)
+            arrays = load_dataset(where)
+        return dataset_tensors(arrays, shapes, out, where)
+
+    def save_offline(self, path: str = "") -> str:
+        """The checkpoint of a node that trained offline and will not start (``offline.exit_when_done``): the
+        model, an empty replay memory and no optimizer states, in the format :meth:`load` reads."""
+        path = os.path.abspath(path or self.config.resolve(self.config.checkpoint_path))
+        # An empty memory of capacity 1: its state holds no rows, and a full-size one could be gigabytes.
+        replay = ReplayMemory.with_fields(self.algorithm.replay_fields(), 1, 0)
+        updates = self.offline_report.updates if self.offline_report else 0
+        state = {
+            "format": CHECKPOINT_FORMAT,
+            "algorithm": self.algorithm.name,
+            "model_config": dataclasses.asdict(self.config.model),
+            "model": {k: v.detach().cpu().clone() for k, v in self.model.state_dict().items()},
+            # an RL rule trained offline: every network, as save() writes them
+            "networks": ({k: v.detach().cpu().clone() for k, v in self.algorithm.state_dict().items()}
+                         if self.algorithm.reinforcement else {}),
+            "learners": [],
+            "replay": replay.state_dict(),
+            "parameter_version": updates,
+            "actor_steps": 0,
+        }
+        _write_atomically(state, path)
+        self.saved_version = updates
+        return path
 
     def start(self) -> None:
         """Start the replay memory, the learners, the transfer functions and the actors."""
@@ -191,9 +256,7 @@ class System:
         evaluation = self.config.evaluation
         if not evaluation.dataset:
             return None
-        path = self.config.resolve(evaluation.dataset)
-        inputs, target = dataset_tensors(load_dataset(path), self.config.model.input_shapes,
-                                         self.config.model.output_shape, path)
+        inputs, target = self.dataset("evaluation.dataset", evaluation.dataset)
         if self.config.learners.mode == "process":
             for tensor in inputs + [target]:
                 tensor.share_memory_()
@@ -238,20 +301,8 @@ class System:
                 "parameter_version": self.store.version,
                 "actor_steps": self.actor_steps,
             }
-            folder = os.path.dirname(path)
-            os.makedirs(folder, exist_ok=True)
-            handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".pt", dir=folder)
-            try:
-                with os.fdopen(handle, "wb") as stream:
-                    torch.save(state, stream)
-                    stream.flush()
-                    os.fsync(stream.fileno())
-                os.replace(temporary, path)
-                self.saved_version = state["parameter_version"]
-            except BaseException:
-                if os.path.exists(temporary):
-                    os.unlink(temporary)
-                raise
+            _write_atomically(state, path)
+            self.saved_version = state["parameter_version"]
         return path
 
     def load(self, path: str = "") -> int:
@@ -304,6 +355,15 @@ class System:
                 self.log(f"load: checkpoint has {len(learner_states)} learner optimizer states, this node runs "
                          f"{self.learners.count}; optimizers start fresh")
         return int(state["parameter_version"])
+
+    def batch_done(self) -> Optional[str]:
+        """Why a batch run should end now (``learners.exit_after_updates`` reached), or None."""
+        limit = self.config.learners.exit_after_updates
+        if limit and hasattr(self, "learners"):
+            updates = sum(s["updates"] for s in self.learner_stats())
+            if updates >= limit:
+                return f"learners.exit_after_updates: {updates} updates (limit {limit})"
+        return None
 
     # -- observation --------------------------------------------------------------------------------------
     @property

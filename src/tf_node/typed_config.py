@@ -64,10 +64,16 @@ def _convert(tp: Any, value: Any, key: str) -> Any:
     args = typing.get_args(tp)
     if tp is Any:
         return value
-    if origin is typing.Union:  # Optional[X]
-        if value is None:
+    if origin is typing.Union:  # Optional[X], or one of several types (Union[str, List[str]])
+        if value is None and type(None) in args:
             return None
-        return _convert([a for a in args if a is not type(None)][0], value, key)
+        choices = [a for a in args if a is not type(None)]
+        for choice in choices[:-1]:
+            try:
+                return _convert(choice, value, key)
+            except ConfigError:
+                continue  # the next alternative may take it; the last one's error names the key
+        return _convert(choices[-1], value, key)
     if origin in (list, List):
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{key}: expected a list, got {value!r}")

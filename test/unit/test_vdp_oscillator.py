@@ -51,3 +51,12 @@ def test_distance_to_polyline_against_plain_loop():
     np.testing.assert_allclose(oscillator.distance_to_polyline(points, square),
                                [0.5, 1.0, 0.25, np.sqrt(2.0)])
     assert oscillator.distance_to_polyline(np.array([0.2, 0.0]), square) == pytest.approx(0.0)
+
+
+def test_scalar_field_matches_the_array_field():
+    # the supervisor TF's fast path against the plain one, at random points and three dampings
+    points = np.random.default_rng(3).uniform(-3, 3, size=(200, 2))
+    for mu in (0.5, 1.0, 2.0):
+        expected = oscillator.field(points, mu)
+        got = np.array([oscillator.field_xy(x, y, mu) for x, y in points])
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)

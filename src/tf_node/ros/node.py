@@ -59,6 +59,10 @@ class TfNode:
         self._last_updates: Dict[int, int] = {}
         self._last_stats_time = time.monotonic()
         self._dead_learners_reported = set()
+        self.stats_topics = [publisher.resolved_name for publisher in (
+            self.errors, self.status_pub, self.loss_pub, self.test_loss_pub, self.replay_pub, self.version_pub,
+            self.learner_pub, self.timing_pub)]
+        """tf_node's own topics, recorded beside the TFs' (``record:=true``)."""
 
     # -- errors --------------------------------------------------------------------------------------------
     def publish_error(self, record: FlawedRecord) -> None:
@@ -190,16 +194,37 @@ class TfNode:
             msg.header.stamp = stamp
             self.timing_pub.publish(msg)
 
+    def publish_io_topics(self) -> None:
+        """``~io_topics``: what the TFs read and write and tf_node's stats topics, for ``tf_node_record``
+        (set before the services appear, so a recorder that waited for ``~get_status`` reads this run's)."""
+        read, written = self.system.transfer.topics()
+        rospy.set_param("~io_topics", {"read": read, "written": written, "stats": self.stats_topics})
+
     # -- main thread ----------------------------------------------------------------------------------------
-    def run(self) -> None:
-        """Thesis figure 4: build, offline stage, start actors and learners, serve until shutdown."""
+    def run(self) -> int:
+        """Thesis figure 4: build, offline stage, start actors and learners, serve until shutdown. Returns the
+        exit status: 0, or 2 for a data set that cannot be trained on."""
         self.status_pub.publish(self.status_message())
         if self.config.offline.enabled:
             self.system.phase = "offline"
             self.status_pub.publish(self.status_message())
-            self.system.run_offline(lambda update, train, test: rospy.loginfo(
-                f"offline: update {update}, train loss {train:.5f}, test loss {test:.5f}"))
-        self.system.start()
+            try:
+                self.system.run_offline(lambda update, train, test: rospy.loginfo(
+                    f"offline: update {update}, train loss {train:.5f}, test loss {test:.5f}"))
+            except (FileNotFoundError, ValueError) as error:  # DatasetError is a ValueError
+                rospy.logfatal(f"tf_node: offline stage: {error}")
+                return 2
+            if self.config.offline.exit_when_done:
+                path = self.system.save_offline()
+                rospy.loginfo(f"tf_node: offline.exit_when_done: checkpoint {path} written; exiting")
+                return 0
+        try:
+            self.system.start()
+        except (FileNotFoundError, ValueError) as error:  # evaluation.dataset
+            rospy.logfatal(f"tf_node: {error}")
+            self.system.shutdown()
+            return 2
+        self.publish_io_topics()
         self.advertise_services()
         poll_period = min(0.05, self.config.transfer.watch_period_s)
         stats_period = 1.0 / self.config.stats_rate_hz if self.config.stats_rate_hz > 0 else float("inf")
@@ -217,12 +242,21 @@ class TfNode:
                 if time.monotonic() >= next_stats:
                     next_stats += stats_period
                     self.publish_stats()
+                done = self.system.batch_done()
+                if done:
+                    self.system.set_learning(False)
+                    path = self.system.save()
+                    self.publish_stats()
+                    rospy.loginfo(f"tf_node: {done}: checkpoint {path} written (version "
+                                  f"{self.system.saved_version}); exiting")
+                    break
                 time.sleep(poll_period)  # wall time: the commands must be served even while /clock is paused
         finally:
             if self.config.timing_log:
                 self.system.write_timing_log(self.config.resolve(self.config.timing_log))
                 rospy.loginfo(f"actor timings written to {self.config.resolve(self.config.timing_log)}")
             self.system.shutdown()
+        return 0
 
 
 def main(argv=None) -> None:
@@ -235,4 +269,6 @@ def main(argv=None) -> None:
     except (ConfigError, FileNotFoundError, ValueError) as error:
         rospy.logfatal(f"tf_node: bad configuration: {error}")
         sys.exit(2)
-    node.run()
+    status = node.run()
+    rospy.signal_shutdown("tf_node done")
+    sys.exit(status)

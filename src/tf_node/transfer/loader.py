@@ -373,6 +373,12 @@ class TransferManager:
         with self._lock:
             return sorted(slot.current.label for slot in self._slots.values())
 
+    def topics(self) -> Tuple[List[str], List[str]]:
+        """(topics the loaded TFs read, topics they write), resolved: what a recording of this node needs."""
+        with self._lock:
+            return (sorted({key[0] for key in self._subscriptions}),
+                    sorted({key[0] for key in self._publishers}))
+
     def flawed_records(self) -> List[FlawedRecord]:
         with self._lock:
             return list(self.flawed.values()) + list(self._wiring_problems)

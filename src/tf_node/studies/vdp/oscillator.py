@@ -20,6 +20,12 @@ def field(position: np.ndarray, mu: float = 1.0) -> np.ndarray:
     return np.stack([mu * (x - x ** 3 / 3.0 - y), x / mu], axis=-1)
 
 
+def field_xy(x: float, y: float, mu: float = 1.0) -> Tuple[float, float]:
+    """:func:`field` at one position, in plain floats: the supervisor TF's form, called once per message
+    (2 us against numpy's 25 us for one position; reading a recording runs it for every sample)."""
+    return mu * (x - x ** 3 / 3.0 - y), x / mu
+
+
 def rk4_step(position: np.ndarray, dt: float, mu: float = 1.0) -> np.ndarray:
     """One classical Runge-Kutta step of the field from ``position``."""
     k1 = field(position, mu)

@@ -1,0 +1,560 @@
+"""Bags as data sets: rosbag recordings read through the node's own transfer functions.
+
+``offline.dataset``, ``offline.test_dataset`` and ``evaluation.dataset`` may name a ``.bag``, a folder of bags
+or a list of bags. :func:`load_bags` turns them into the arrays an ``.npz`` data set holds (``input_0``..,
+``target``), by the rules of the online node, so that a recording trains the network the way the robot
+would have online:
+
+* the node's TF files are loaded by a :class:`~tf_node.transfer.loader.TransferManager`, as
+  :meth:`tf_node.system.System.start` loads them, through an adapter that only records the subscriptions:
+  the topics the TFs read, resolved in each actor's namespace by the node's own name resolution
+  (``bags.remap`` maps a recording's other names onto them);
+* the messages of those topics are read in the order they were recorded (record time, across every bag),
+  deserialized into the classes the TFs declare, and handed to the same callbacks a subscriber would call:
+  ``@latest`` bindings keep their latest message, world states go through ``to_input``, supervising signals
+  through ``to_target``, with the same shape and finiteness checks as online;
+* a state pairs with its target in the core's :class:`~tf_node.core.pairing.Pairer` with the record time as
+  its clock: by header stamp, else by arrival within ``actors.pairing_window_s``; a supervisor on the
+  world-state topic reads the same message;
+* a sample a TF rejects (it raises, returns the wrong shape or NaN) is dropped and counted by reason; a
+  recording without one usable sample is an error before training starts.
+
+The result is cached (``bags.cache``) under a key of the bags (path, size, modification time), the TF files'
+contents and everything else the conversion depends on, so a second run starts at once and an edited TF
+file or changed ``transfer.params`` converts again. Two readers: ``rosbags`` (pure Python, from PyPI) and
+Debian's ``rosbag`` Python API; ``bags.reader: auto`` takes rosbags, measured faster
+(``python -m tf_node.data.bench``, ``results/rosbag/read.json``). Either way tf_node deserializes the raw
+bytes itself into the TFs' declared classes: rosbag's own messages are classes generated from the bag's
+definitions, which a TF's ``isinstance`` check (and ``ActorFunctions``' type check) would reject.
+
+Nothing here needs a ROS master.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import heapq
+import json
+import operator
+import os
+import struct
+import tempfile
+import time
+from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from tf_node.core.actor import RejectCounter, SampleRejected, stamp_of
+from tf_node.core.pairing import Pairer
+from tf_node.testing.fakes import resolve_name
+from tf_node.transfer.errors import FlawedRecord
+from tf_node.transfer.loader import TransferManager
+
+CACHE_FORMAT = 1
+"""Bumped when the conversion's rules or the cache's layout change: old entries are then never read."""
+READERS = ("auto", "rosbags", "rosbag")
+PROGRESS_EVERY = 2048
+"""Messages between two progress-bar updates (an update per message would cost more than a TF call)."""
+
+DatasetSpec = Union[str, Sequence[str]]
+
+
+class DatasetError(ValueError):
+    """A data set that cannot be trained on; the message names the file, topic or function at fault."""
+
+
+# -- which files -------------------------------------------------------------------------------------------
+def is_bag_spec(spec: DatasetSpec, resolve: Callable[[str], str] = os.path.abspath) -> bool:
+    """Whether a data-set value names bags (a list, a folder, a ``.bag``) rather than one ``.npz``."""
+    if isinstance(spec, (list, tuple)):
+        return True
+    return spec.endswith(".bag") or os.path.isdir(resolve(spec))
+
+
+def expand(spec: DatasetSpec, resolve: Callable[[str], str] = os.path.abspath, key: str = "dataset") -> List[str]:
+    """The bag files a data-set value names, in order (a folder: its ``*.bag`` files sorted by name)."""
+    items = [spec] if isinstance(spec, str) else list(spec)
+    if not items:
+        raise DatasetError(f"{key}: an empty list of bags")
+    paths: List[str] = []
+    for item in items:
+        path = resolve(item)
+        if os.path.isdir(path):
+            found = sorted(os.path.join(path, name) for name in os.listdir(path) if name.endswith(".bag"))
+            if not found:
+                raise DatasetError(f"{key}: folder {path} holds no .bag file")
+            paths += found
+        elif not path.endswith(".bag"):
+            raise DatasetError(f"{key}: {path} is not a .bag file (a list or folder names bags only)")
+        elif not os.path.isfile(path):
+            raise DatasetError(f"{key}: bag not found: {path}")
+        else:
+            paths.append(path)
+    return paths
+
+
+# -- readers -----------------------------------------------------------------------------------------------
+Connection = Tuple[str, str, str, int]
+"""(topic, message type as ``pkg/Name``, md5 sum, message count) of one connection in a bag."""
+
+
+class RosbagsReader:
+    """A bag through ``rosbags.rosbag1`` (pure Python): raw message bytes in record order."""
+
+    name = "rosbags"
+
+    def __init__(self, path: str):
+        from pathlib import Path
+
+        from rosbags.rosbag1 import Reader
+        self.path = path
+        self._reader = Reader(Path(path))
+        try:
+            self._reader.open()
+        except Exception as error:  # rosbags' ReaderError and whatever a truncated file raises
+            raise DatasetError(f"{path}: not a readable bag: {error}") from error
+
+    def connections(self) -> List[Connection]:
+        # rosbags names ROS 1 types the ROS 2 way (nav_msgs/msg/Odometry)
+        return [(c.topic, c.msgtype.replace("/msg/", "/"), c.digest, c.msgcount) for c in self._reader.connections]
+
+    def messages(self, topics: Sequence[str]) -> Iterator[Tuple[float, str, bytes]]:
+        wanted = [c for c in self._reader.connections if c.topic in set(topics)]
+        for connection, stamp_ns, raw in self._reader.messages(connections=wanted):
+            yield stamp_ns * 1e-9, connection.topic, raw
+
+    def close(self) -> None:
+        self._reader.close()
+
+
+class RosbagReader:
+    """A bag through Debian's ``rosbag`` Python API, raw mode (tf_node deserializes)."""
+
+    name = "rosbag"
+
+    def __init__(self, path: str):
+        import rosbag
+        self.path = path
+        try:
+            self._bag = rosbag.Bag(path)
+        except Exception as error:  # ROSBagException, ROSBagUnindexedException, OSError
+            raise DatasetError(f"{path}: not a readable bag: {error}") from error
+
+    def connections(self) -> List[Connection]:
+        topics = self._bag.get_type_and_topic_info().topics
+        # The public API gives types and counts; the md5 sums are on the bag's connection records.
+        md5 = {c.topic: c.md5sum for c in self._bag._connections.values()}
+        return [(topic, info.msg_type, md5.get(topic, "*"), info.message_count) for topic, info in topics.items()]
+
+    def messages(self, topics: Sequence[str]) -> Iterator[Tuple[float, str, bytes]]:
+        for topic, raw, stamp in self._bag.read_messages(topics=list(topics), raw=True):
+            yield stamp.to_sec(), topic, raw[1]
+
+    def close(self) -> None:
+        self._bag.close()
+
+
+def reader_class(name: str) -> type:
+    """The reader ``bags.reader`` names; ``auto``: rosbags where it is installed, else Debian's rosbag."""
+    if name not in READERS:
+        raise DatasetError(f"bags.reader: one of {', '.join(READERS)}, got {name!r}")
+    if name == "auto":
+        try:
+            import rosbags.rosbag1  # noqa: F401
+            return RosbagsReader
+        except ImportError:
+            return RosbagReader
+    return RosbagsReader if name == "rosbags" else RosbagReader
+
+
+# -- the conversion ------------------------------------------------------------------------------------------
+@dataclasses.dataclass
+class Conversion:
+    """What turns a recording into samples: the node's TFs and the config keys they depend on."""
+
+    transfer_files: List[str]
+    namespaces: List[str]
+    input_shapes: List[List[int]]
+    output_shape: List[int]
+    params: Dict[str, Any] = dataclasses.field(default_factory=dict)
+    pairing_slop_s: float = 0.0
+    pairing_window_s: float = 1.0
+    remap: Dict[str, str] = dataclasses.field(default_factory=dict)
+    """Bag topic -> the topic the node's TFs read."""
+
+    @classmethod
+    def of(cls, config: Any, transfer_files: Sequence[str]) -> "Conversion":
+        """From a :class:`tf_node.config.NodeConfig` and its resolved TF files."""
+        return cls(list(transfer_files), list(config.actors.namespaces), [list(s) for s in config.model.input_shapes],
+                   list(config.model.output_shape), dict(config.transfer.params), config.actors.pairing_slop_s,
+                   config.actors.pairing_window_s, dict(config.bags.remap))
+
+
+@dataclasses.dataclass
+class BagReport:
+    """What a conversion did (logged; kept in the cache entry)."""
+
+    bags: List[str]
+    reader: str
+    messages: int = 0
+    """Messages of the TFs' topics handed to the TFs."""
+    samples: int = 0
+    rejected: Dict[str, int] = dataclasses.field(default_factory=dict)
+    """Dropped samples by reason (``transfer_function_error``, ``wrong_shape``, ``not_finite``, ...)."""
+    skipped: int = 0
+    """Messages a TF returned None for (skipped on purpose, as online)."""
+    unpaired: int = 0
+    """World states whose supervising signal never came (or targets without their state)."""
+    seconds: float = 0.0
+    cached: bool = False
+    key: str = ""
+    errors: List[str] = dataclasses.field(default_factory=list)
+    """The first run-time errors of the TFs, with file and line."""
+
+    def summary(self) -> str:
+        source = f"{len(self.bags)} bag{'s' if len(self.bags) != 1 else ''} ({os.path.basename(self.bags[0])}" + \
+                 (", ...)" if len(self.bags) > 1 else ")")
+        text = f"{self.samples} samples from {self.messages} messages of {source}"
+        if self.cached:
+            text += f", from the cache ({self.seconds:.2f} s)"
+        else:
+            rate = self.messages / self.seconds if self.seconds > 0 else float("inf")
+            text += f" in {self.seconds:.2f} s ({rate:,.0f} messages/s, {self.reader})"
+        if self.rejected:
+            text += "; dropped " + ", ".join(f"{reason}: {count}" for reason, count in sorted(self.rejected.items()))
+        if self.skipped:
+            text += f"; {self.skipped} skipped by a TF"
+        if self.unpaired:
+            text += f"; {self.unpaired} unpaired"
+        return text
+
+
+class _NoPublisher:
+    """Action TFs are wired, but nothing acts on a recording: their messages go nowhere."""
+
+    def publish(self, msg: Any) -> None:
+        pass
+
+
+class _RecordingAdapter:
+    """The TransferManager's adapter while reading bags: records subscriptions, resolves names as the node."""
+
+    def __init__(self, resolve: Callable[[str, str], str]):
+        self._resolve = resolve
+        self.subscriptions: Dict[int, Tuple[str, type, Callable[[Any], None]]] = {}
+
+    def resolve(self, topic: str, namespace: str) -> str:
+        return self._resolve(topic, namespace)
+
+    def subscribe(self, topic: str, msg_type: type, callback: Callable[[Any], None]) -> int:
+        handle = len(self.subscriptions) + 1
+        self.subscriptions[handle] = (topic, msg_type, callback)
+        return handle
+
+    def unsubscribe(self, handle: int) -> None:
+        self.subscriptions.pop(handle, None)
+
+    def advertise(self, topic: str, msg_type: type) -> _NoPublisher:
+        return _NoPublisher()
+
+    def call_service(self, name: str, srv_type: type, args: tuple, fields: dict, timeout: float) -> Any:
+        raise RuntimeError(f"service {name}: no world to call while reading bags")
+
+
+class _Collector:
+    """One actor's saving half of a control step, as :class:`~tf_node.core.actor.Actor` does it (input,
+    target, pairing), without the forward pass and the actions: a recording has its actions already."""
+
+    def __init__(self, index: int, manager: TransferManager, pairer: Pairer, rejects: RejectCounter):
+        self.index = index
+        self.manager = manager
+        self.pairer = pairer
+        self.rejects = rejects
+        self.rows: List[tuple] = []
+        self.states = 0
+        self.targets = 0
+        self.paired = 0
+        self.skipped = 0
+
+    def on_world_state(self, msg: Any) -> None:
+        functions = self.manager.functions(self.index)
+        try:
+            inputs = functions.to_input(msg)
+            if inputs is None:
+                self.skipped += 1
+                return
+            if functions.same_topic_supervisor:
+                target = functions.to_target(msg)
+                if target is None:
+                    self.skipped += 1
+                else:
+                    self.rows.append((*inputs, target))
+                return
+        except SampleRejected as error:
+            self.rejects.add(error.reason)
+            return
+        self.states += 1
+        pair = self.pairer.add_state(stamp_of(msg), tuple(inputs))
+        if pair is not None:
+            self.paired += 1
+            self.rows.append((*pair[0], pair[1]))
+
+    def on_supervisor(self, msg: Any) -> None:
+        try:
+            target = self.manager.functions(self.index).to_target(msg)
+        except SampleRejected as error:
+            self.rejects.add(error.reason)
+            return
+        if target is None:
+            self.skipped += 1
+            return
+        self.targets += 1
+        pair = self.pairer.add_target(stamp_of(msg), target)
+        if pair is not None:
+            self.paired += 1
+            self.rows.append((*pair[0], pair[1]))
+
+
+class _BagClock:
+    """The record time of the message being converted: the Pairer's clock for arrival windows."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _is_hook(callback: Callable, name: str) -> bool:
+    return getattr(callback, "__func__", None) is getattr(_Collector, name)
+
+
+class _Wiring:
+    """The node's TFs loaded for a conversion: the topics they read and the callbacks to feed."""
+
+    def __init__(self, conversion: Conversion, resolve: Callable[[str, str], str]):
+        self.conversion = conversion
+        self.adapter = _RecordingAdapter(resolve)
+        self.runtime_errors: List[FlawedRecord] = []
+        self.manager = TransferManager(conversion.transfer_files, self.adapter, conversion.namespaces,
+                                       conversion.input_shapes, conversion.output_shape, conversion.params,
+                                       self._report)
+        self.clock = _BagClock()
+        self.rejects = RejectCounter()
+        self.collectors = [_Collector(i, self.manager, Pairer(conversion.pairing_slop_s, conversion.pairing_window_s,
+                                                              clock=self.clock), self.rejects)
+                           for i, _ in enumerate(conversion.namespaces)]
+        problems = self.manager.start(self.collectors)
+        self.runtime_errors.clear()  # load problems are raised below, not kept as run-time errors
+        if problems:
+            raise DatasetError("transfer functions: " + "; ".join(str(record) for record in problems))
+        if self.manager.functions(0).supervisor is None:
+            raise DatasetError(f"transfer functions ({', '.join(map(os.path.basename, conversion.transfer_files))}): "
+                               "no @supervisor function, so a recording gives no learning targets")
+        to_bag = {node: bag for bag, node in conversion.remap.items()}
+        self.handlers: Dict[str, List[Tuple[type, Callable[[Any], None]]]] = {}
+        self.world_state_topics: List[str] = []
+        for topic, msg_type, callback in self.adapter.subscriptions.values():
+            bag_topic = to_bag.get(topic, topic)
+            self.handlers.setdefault(bag_topic, []).append((msg_type, callback))
+            if _is_hook(callback, "on_world_state"):
+                self.world_state_topics.append(bag_topic)
+
+    def _report(self, record: FlawedRecord) -> None:
+        if len(self.runtime_errors) < 5:
+            self.runtime_errors.append(record)
+
+    def topics(self) -> List[Tuple[str, str]]:
+        """(bag topic, message type) of every subscription: part of the cache key."""
+        return sorted({(topic, msg_type._type) for topic, entries in self.handlers.items()
+                       for msg_type, _ in entries})
+
+
+def _check_connections(reader: Any, wiring: _Wiring) -> Dict[str, int]:
+    """Message counts of the TFs' topics in one bag; a topic of another type is an error naming both."""
+    counts: Dict[str, int] = {}
+    for topic, datatype, md5, count in reader.connections():
+        for msg_type, _ in wiring.handlers.get(topic, []):
+            if datatype != msg_type._type or (md5 not in ("*", msg_type._md5sum)):
+                raise DatasetError(f"{reader.path}: topic {topic} holds {datatype} (md5 {md5}); the transfer "
+                                   f"functions read it as {msg_type._type} (md5 {msg_type._md5sum})")
+        if topic in wiring.handlers:
+            counts[topic] = counts.get(topic, 0) + count
+    return counts
+
+
+def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto",
+              resolve: Callable[[str, str], str] = resolve_name, progress: bool = False,
+              wiring: Optional[_Wiring] = None) -> Tuple[Dict[str, np.ndarray], BagReport]:
+    """Convert the bags at ``paths`` through the TFs: the arrays of an ``.npz`` data set and a report."""
+    wiring = wiring or _Wiring(conversion, resolve)
+    cls = reader_class(reader)
+    started = time.perf_counter()
+    report = BagReport(list(paths), cls.name)
+    readers = [cls(path) for path in paths]
+    try:
+        counts: Dict[str, int] = {}
+        for bag in readers:
+            for topic, count in _check_connections(bag, wiring).items():
+                counts[topic] = counts.get(topic, 0) + count
+        if not any(counts.get(topic) for topic in wiring.world_state_topics):
+            found = sorted({c[0] for bag in readers for c in bag.connections()})
+            raise DatasetError(f"{', '.join(paths)}: no message on the world-state topic "
+                               f"{' or '.join(sorted(set(wiring.world_state_topics)))} (the bags hold "
+                               f"{', '.join(found) or 'nothing'}; bags.remap maps other names)")
+        topics = sorted(wiring.handlers)
+        streams = [bag.messages(topics) for bag in readers]
+        merged = streams[0] if len(streams) == 1 else heapq.merge(*streams, key=operator.itemgetter(0))
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=sum(counts.values()), desc="reading bags", unit="msg", mininterval=0.5,
+                       dynamic_ncols=True)
+        report.messages = _feed(merged, wiring, bar)
+        if bar is not None:
+            bar.close()
+    finally:
+        for bag in readers:
+            bag.close()
+    arrays = _stack(wiring, conversion)
+    report.samples = len(arrays["target"])
+    report.rejected = wiring.rejects.counts()
+    report.skipped = sum(c.skipped for c in wiring.collectors)
+    report.unpaired = sum(c.states + c.targets - 2 * c.paired for c in wiring.collectors)
+    report.errors = [str(record) for record in wiring.runtime_errors]
+    report.seconds = time.perf_counter() - started
+    if not report.samples:
+        raise DatasetError(f"{', '.join(paths)}: no usable sample: {report.summary()}"
+                           + (f"; first error: {report.errors[0]}" if report.errors else ""))
+    return arrays, report
+
+
+def _feed(messages: Iterator[Tuple[float, str, bytes]], wiring: _Wiring, bar: Any) -> int:
+    """Deserialize each message into its subscribers' classes and call them, in record order."""
+    handlers = wiring.handlers
+    clock = wiring.clock
+    rejects = wiring.rejects
+    count = 0
+    for stamp, topic, raw in messages:
+        clock.now = stamp
+        count += 1
+        if bar is not None and count % PROGRESS_EVERY == 0:
+            bar.update(PROGRESS_EVERY)
+        for msg_type, callback in handlers[topic]:
+            msg = msg_type()
+            try:
+                msg.deserialize(raw)
+            except (struct.error, ValueError, UnicodeDecodeError, IndexError) as error:  # genpy's failures
+                rejects.add("not_deserializable")
+                if len(wiring.runtime_errors) < 5:
+                    wiring.runtime_errors.append(FlawedRecord("", "", "conversion",
+                                                              f"{topic} at {stamp:.3f} s: {error}"))
+                continue
+            callback(msg)
+    if bar is not None:
+        bar.update(count % PROGRESS_EVERY)
+    return count
+
+
+def _stack(wiring: _Wiring, conversion: Conversion) -> Dict[str, np.ndarray]:
+    rows = [row for collector in wiring.collectors for row in collector.rows]
+    arrays: Dict[str, np.ndarray] = {}
+    shapes = [tuple(s) for s in conversion.input_shapes] + [tuple(conversion.output_shape)]
+    names = [f"input_{i}" for i in range(len(conversion.input_shapes))] + ["target"]
+    for column, (name, shape) in enumerate(zip(names, shapes)):
+        array = np.empty((len(rows),) + shape, dtype=np.float32)
+        for i, row in enumerate(rows):
+            array[i] = row[column].numpy()
+        arrays[name] = array
+    return arrays
+
+
+# -- the cache -----------------------------------------------------------------------------------------------
+def default_cache_dir() -> str:
+    """``$ROS_HOME/tf_node/bag_cache`` (ROS_HOME defaults to ~/.ros, where ROS keeps its own files)."""
+    return os.path.join(os.environ.get("ROS_HOME") or os.path.expanduser("~/.ros"), "tf_node", "bag_cache")
+
+
+def _file_digest(path: str) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        for block in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def cache_key(paths: Sequence[str], wiring: _Wiring, reader_name: str) -> str:
+    """A digest of everything the conversion depends on. Bags by path, size and modification time (hashing
+    gigabytes of recording would cost what the cache saves); TF files by content, so an edit converts again."""
+    conversion = wiring.conversion
+    bags = []
+    for path in paths:
+        status = os.stat(path)
+        bags.append([os.path.abspath(path), status.st_size, status.st_mtime_ns])
+    payload = {
+        "format": CACHE_FORMAT,
+        "bags": bags,
+        "transfer": [[os.path.abspath(f), _file_digest(f)] for f in conversion.transfer_files],
+        "params": conversion.params,
+        "namespaces": conversion.namespaces,
+        "shapes": [conversion.input_shapes, conversion.output_shape],
+        "pairing": [conversion.pairing_slop_s, conversion.pairing_window_s],
+        "remap": conversion.remap,
+        "topics": wiring.topics(),
+    }
+    text = json.dumps(payload, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _write_cache(path: str, arrays: Dict[str, np.ndarray], report: BagReport) -> None:
+    """One ``.npz`` per key, written to a temp file in the same folder and renamed (atomic)."""
+    folder = os.path.dirname(path)
+    os.makedirs(folder, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=folder)
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            np.savez(stream, meta=np.array(json.dumps(dataclasses.asdict(report))), **arrays)
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def _read_cache(path: str, paths: Sequence[str]) -> Optional[Tuple[Dict[str, np.ndarray], BagReport]]:
+    try:
+        with np.load(path) as archive:
+            arrays = {key: archive[key] for key in archive.files if key != "meta"}
+            meta = json.loads(str(archive["meta"]))
+    except (OSError, ValueError, KeyError):
+        return None  # a damaged entry: convert again (and overwrite it)
+    report = BagReport(**meta)
+    report.bags = list(paths)
+    report.cached = True
+    return arrays, report
+
+
+def load_bags(spec: DatasetSpec, conversion: Conversion, reader: str = "auto", cache: bool = True,
+              cache_dir: str = "", resolve: Callable[[str, str], str] = resolve_name,
+              resolve_path: Callable[[str], str] = os.path.abspath, progress: bool = False,
+              key: str = "dataset") -> Tuple[Dict[str, np.ndarray], BagReport]:
+    """The arrays of the bags ``spec`` names (a bag, a folder, a list), from the cache where it has them."""
+    paths = expand(spec, resolve_path, key)
+    try:
+        wiring = _Wiring(conversion, resolve)
+        reader_name = reader_class(reader).name
+        if not cache:
+            return read_bags(paths, conversion, reader, resolve, progress, wiring)
+        started = time.perf_counter()
+        entry = os.path.join(cache_dir or default_cache_dir(), cache_key(paths, wiring, reader_name) + ".npz")
+        if os.path.isfile(entry):
+            hit = _read_cache(entry, paths)
+            if hit is not None:
+                hit[1].seconds = time.perf_counter() - started
+                return hit
+        arrays, report = read_bags(paths, conversion, reader, resolve, progress, wiring)
+        report.key = os.path.basename(entry)[:-4]
+        _write_cache(entry, arrays, report)
+        return arrays, report
+    except DatasetError as error:
+        raise DatasetError(f"{key}: {error}") from error
