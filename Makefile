@@ -3,7 +3,7 @@ SHELL := /bin/bash
 RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
-.PHONY: setup demo demo-linear test unit rostest vdp reach bench husky-tracking clean
+.PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach bench bag-bench husky-tracking clean
 
 setup:
 	@bash tools/setup.sh
@@ -44,6 +44,10 @@ bench: setup
 # How the bullet Husky follows cmd_vel over a grid of Twists (~30 s): results/husky/tracking.{json,md,png}
 husky-tracking: setup
 	$(RUN) python -m tf_node.sim.husky_tracking --out results/husky
+
+# Bags through the node's TFs: read speeds of both readers and the cache, results/rosbag/read.json (~2 min).
+bag-bench: setup
+	$(RUN) python -m tf_node.data.bench --out results/rosbag
 
 clean:
 	rm -rf .catkin_ws .pytest_cache

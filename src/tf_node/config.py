@@ -252,7 +252,7 @@ class BagConfig:
     """Keep the converted tensors of a bag data set, keyed by the bags (path, size, modification time), the
     TF files' contents and ``transfer.params``: the next run with the same ones starts at once."""
     cache_dir: str = ""
-    """Folder of the cache entries (one ``.npz`` per key); empty = ``$ROS_HOME/tf_node/bag_cache``."""
+    """Folder of the cache entries (a folder of ``.npy`` files per key); empty = ``$ROS_HOME/tf_node/bag_cache``."""
     progress: bool = True
     """A progress bar (stderr) while a bag data set is read."""
 

@@ -252,8 +252,8 @@ def test_a_damaged_cache_entry_is_converted_again(tmp_path):
     cache = str(tmp_path / "cache")
     bags.load_bags(path, vdp_conversion(), cache_dir=cache)
     entry = os.path.join(cache, os.listdir(cache)[0])
-    with open(entry, "wb") as stream:
-        stream.write(b"not an npz")
+    with open(os.path.join(entry, "target.npy"), "wb") as stream:
+        stream.write(b"not an npy")
     arrays, report = bags.load_bags(path, vdp_conversion(), cache_dir=cache)
     assert not report.cached and len(arrays["target"]) == 10
 

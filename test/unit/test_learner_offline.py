@@ -334,3 +334,17 @@ def test_dataset_tensors_errors_name_the_culprit(arrays, shapes, message):
     with pytest.raises(ValueError, match="set.npz") as info:
         dataset_tensors(arrays, shapes, [2], "set.npz")
     assert message in str(info.value)
+
+
+def test_all_finite_against_the_plain_elementwise_check():
+    from tf_node.core.learner import all_finite
+    rng = np.random.default_rng(0)
+    for trial in range(200):
+        array = rng.normal(size=(int(rng.integers(1, 50)), 3)).astype(np.float32) * 10.0 ** rng.integers(-30, 39)
+        if trial % 3:
+            flat = array.reshape(-1)
+            flat[rng.integers(flat.size)] = rng.choice([np.nan, np.inf, -np.inf])
+            if trial % 5 == 0:  # +inf and -inf together (their sum is NaN)
+                flat[0], flat[-1] = np.inf, -np.inf
+        assert all_finite(array) == bool(np.isfinite(array).all())
+    assert all_finite(np.full((1000, 3), np.finfo(np.float32).max, dtype=np.float32))  # no overflow

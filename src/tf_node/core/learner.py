@@ -64,9 +64,17 @@ def dataset_tensors(arrays: Dict[str, np.ndarray], input_shapes: Sequence[Sequen
         raise ValueError(f"{path}: target has shape {arrays['target'].shape[1:]}, model.output_shape is {output_shape}")
     target = torch.as_tensor(arrays["target"], dtype=torch.float32)
     for name, tensor in [("target", target)] + [(f"input_{i}", x) for i, x in enumerate(inputs)]:
-        if not torch.isfinite(tensor).all():
+        if not all_finite(tensor.numpy()):
             raise ValueError(f"{path}: {name} holds NaN or inf values")
     return inputs, target
+
+
+def all_finite(array: np.ndarray) -> bool:
+    """No NaN and no inf in a float32 array: its float64 sum is finite exactly then (NaN and inf propagate, and
+    float32 values cannot add up past float64's range). One pass without a mask the size of the data:
+    12 ms for a 3,000-image data set against 300 ms for ``torch.isfinite(t).all()``."""
+    with np.errstate(invalid="ignore", over="ignore"):  # inf + -inf is NaN: the answer, not a problem
+        return bool(np.isfinite(np.sum(array, dtype=np.float64)))
 
 
 class Evaluator:

@@ -19,7 +19,7 @@ would have online:
 * a sample a TF rejects (it raises, returns the wrong shape or NaN) is dropped and counted by reason; a
   recording without one usable sample is an error before training starts.
 
-The result is cached (``bags.cache``) under a key of the bags (path, size, modification time), the TF files'
+The result is cached (``bags.cache``, one folder of ``.npy`` files per entry) under a key of the bags (path, size, modification time), the TF files'
 contents and everything else the conversion depends on, so a second run starts at once and an edited TF
 file or changed ``transfer.params`` converts again. Two readers: ``rosbags`` (pure Python, from PyPI) and
 Debian's ``rosbag`` Python API; ``bags.reader: auto`` takes rosbags, measured faster
@@ -32,11 +32,13 @@ Nothing here needs a ROS master.
 from __future__ import annotations
 
 import dataclasses
+import gc
 import hashlib
 import heapq
 import json
 import operator
 import os
+import shutil
 import struct
 import tempfile
 import time
@@ -385,8 +387,9 @@ def _check_connections(reader: Any, wiring: _Wiring) -> Dict[str, int]:
 
 def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto",
               resolve: Callable[[str, str], str] = resolve_name, progress: bool = False,
-              wiring: Optional[_Wiring] = None) -> Tuple[Dict[str, np.ndarray], BagReport]:
-    """Convert the bags at ``paths`` through the TFs: the arrays of an ``.npz`` data set and a report."""
+              wiring: Optional[_Wiring] = None, keep_gc: bool = False) -> Tuple[Dict[str, np.ndarray], BagReport]:
+    """Convert the bags at ``paths`` through the TFs: the arrays of an ``.npz`` data set and a report
+    (``keep_gc``: leave the garbage collector on, for the benchmark's comparison)."""
     wiring = wiring or _Wiring(conversion, resolve)
     cls = reader_class(reader)
     started = time.perf_counter()
@@ -410,7 +413,17 @@ def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto"
             from tqdm import tqdm
             bar = tqdm(total=sum(counts.values()), desc="reading bags", unit="msg", mininterval=0.5,
                        dynamic_ncols=True)
-        report.messages = _feed(merged, wiring, bar)
+        # No cyclic garbage collection while feeding: a conversion allocates a few objects per message and
+        # frees them at once (no cycles), while the rows it keeps grow, and each full collection walks them all
+        # (about a fifth of the time for the VDP odometry, results/rosbag/read.json's gc figures).
+        collecting = gc.isenabled() and not keep_gc
+        if collecting:
+            gc.disable()
+        try:
+            report.messages = _feed(merged, wiring, bar)
+        finally:
+            if collecting:
+                gc.enable()
         if bar is not None:
             bar.close()
     finally:
@@ -507,28 +520,34 @@ def cache_key(paths: Sequence[str], wiring: _Wiring, reader_name: str) -> str:
 
 
 def _write_cache(path: str, arrays: Dict[str, np.ndarray], report: BagReport) -> None:
-    """One ``.npz`` per key, written to a temp file in the same folder and renamed (atomic)."""
-    folder = os.path.dirname(path)
-    os.makedirs(folder, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=folder)
+    """One folder per key: an ``.npy`` per array (read back memory-mapped: a zip's CRC check would halve the
+    speed of a large image entry) and ``meta.json``; written as a temp folder beside it and renamed (atomic)."""
+    parent = os.path.dirname(path)
+    os.makedirs(parent, exist_ok=True)
+    temporary = tempfile.mkdtemp(prefix=".tmp-", dir=parent)
     try:
-        with os.fdopen(handle, "wb") as stream:
-            np.savez(stream, meta=np.array(json.dumps(dataclasses.asdict(report))), **arrays)
+        for name, array in arrays.items():
+            np.save(os.path.join(temporary, f"{name}.npy"), array)
+        meta = dict(dataclasses.asdict(report), arrays=sorted(arrays))
+        with open(os.path.join(temporary, "meta.json"), "w") as stream:
+            json.dump(meta, stream)
+        if os.path.isdir(path):
+            shutil.rmtree(path)  # a damaged entry (a rename cannot replace a folder that holds files)
         os.replace(temporary, path)
     except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
+        shutil.rmtree(temporary, ignore_errors=True)
         raise
 
 
 def _read_cache(path: str, paths: Sequence[str]) -> Optional[Tuple[Dict[str, np.ndarray], BagReport]]:
     try:
-        with np.load(path) as archive:
-            arrays = {key: archive[key] for key in archive.files if key != "meta"}
-            meta = json.loads(str(archive["meta"]))
-    except (OSError, ValueError, KeyError):
+        with open(os.path.join(path, "meta.json")) as stream:
+            meta = json.load(stream)
+        # copy-on-write maps: nothing is read until used, and a writer of the array never touches the file
+        arrays = {name: np.load(os.path.join(path, f"{name}.npy"), mmap_mode="c") for name in meta.pop("arrays")}
+        report = BagReport(**meta)
+    except (OSError, ValueError, KeyError, TypeError):
         return None  # a damaged entry: convert again (and overwrite it)
-    report = BagReport(**meta)
     report.bags = list(paths)
     report.cached = True
     return arrays, report
@@ -546,14 +565,14 @@ def load_bags(spec: DatasetSpec, conversion: Conversion, reader: str = "auto", c
         if not cache:
             return read_bags(paths, conversion, reader, resolve, progress, wiring)
         started = time.perf_counter()
-        entry = os.path.join(cache_dir or default_cache_dir(), cache_key(paths, wiring, reader_name) + ".npz")
-        if os.path.isfile(entry):
+        entry = os.path.join(cache_dir or default_cache_dir(), cache_key(paths, wiring, reader_name))
+        if os.path.isdir(entry):
             hit = _read_cache(entry, paths)
             if hit is not None:
                 hit[1].seconds = time.perf_counter() - started
                 return hit
         arrays, report = read_bags(paths, conversion, reader, resolve, progress, wiring)
-        report.key = os.path.basename(entry)[:-4]
+        report.key = os.path.basename(entry)
         _write_cache(entry, arrays, report)
         return arrays, report
     except DatasetError as error:
