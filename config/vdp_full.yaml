@@ -11,6 +11,8 @@ world_config: config/vdp_world.yaml
 data: {train: 5000, test: 2000}              # thesis: 5,000 training, 2,000 test samples
 offline: {trials: 6, updates: 5000, eval_every: 100}
 online: {trials: 6, updates: 5000, eval_every: 100, respawn_every_steps: 10}   # with exploration
+offline_bag: {trials: 6, updates: 5000, eval_every: 100}   # from a bag of the exact-field drive (issue 15)
+record: {samples: 0, respawn_every_steps: 10}   # 0: as many odometry messages as data.train
 online_no_exploration: {trials: 6, updates: 5000, eval_every: 100, respawn_every_steps: 0}   # the thesis's run
 trajectories:
   starts: [[-2.3, 2.3, 0.0], [2.3, -2.3, 3.14159], [0.2, 0.1, 0.0], [-2.4, -0.8, 0.0]]   # x, y, yaw

@@ -13,6 +13,8 @@
   <arg name="seed" default="0" doc="seed of the world and of the respawn poses"/>
   <arg name="explore" default="true" doc="respawn the Husky at random poses (false: the thesis's run)"/>
   <arg name="every_steps" default="10" doc="commands between two respawns"/>
+  <arg name="record" default="false" doc="record tf_node's TF topics and stats (tf_node_record) into record_bag"/>
+  <arg name="record_bag" default="vdp_recording.bag" doc="the recording: absolute, or relative to ROS_HOME"/>
   <arg name="max_steps" default="0"
        doc="the relay forwards this many commands, then no more: the lockstep world stops there (0 = no end)"/>
 
@@ -41,5 +43,7 @@
   <include file="$(find tf_node)/launch/tf_node.launch">
     <arg name="config" value="$(arg config)"/>
     <arg name="required" value="true"/>
+    <arg name="record" value="$(arg record)"/>
+    <arg name="record_bag" value="$(arg record_bag)"/>
   </include>
 </launch>

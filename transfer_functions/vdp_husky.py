@@ -7,6 +7,8 @@
 # Constants come from the config's ``transfer.params`` (argument ``params``), not from this file:
 #   params["mu"]        the oscillator's damping (default 1.0)
 #   params["steering"]  overrides of tf_node.studies.vdp.steering.SteeringConstants (equations 3.4, 3.5)
+#   params["steer_with"] "network" (default) or "field": steer with the exact field instead of the network's
+#                       output (the reference drive; the study records it into a bag to train from)
 # Topics are relative: ``odom`` and ``cmd_vel`` resolve in each actor's namespace, so one file serves
 # several Husky worlds. Leave the function signatures alone; change the bodies as you like.
 # --------------------------------------------------------------------------------------------------------
@@ -56,7 +58,12 @@ def steering(output, msg, params):
     constants = SteeringConstants.from_mapping(params.get("steering"))
     q = msg.pose.pose.orientation
     yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w)
-    linear, angular = steer((float(output[0]), float(output[1])), yaw, constants)
+    if params.get("steer_with", "network") == "field":
+        p = msg.pose.pose.position
+        velocity = field_xy(p.x, p.y, float(params.get("mu", 1.0)))
+    else:
+        velocity = (float(output[0]), float(output[1]))
+    linear, angular = steer(velocity, yaw, constants)
     command = Twist()
     command.linear.x = linear
     command.angular.z = angular

@@ -2,24 +2,27 @@
 
     python -m tf_node.studies.vdp.offline --config config/vdp_full.yaml [--trials 1]
 
-Each trial writes ``offline/trial_i/{node.yaml, offline.csv, offline.pt}`` under the study's work_dir.
+Each trial writes ``offline/trial_i/{node.yaml, offline.csv, offline.pt}`` under the study's work_dir
+(``offline_bag/...`` when it trains from the record stage's bag).
 """
 from __future__ import annotations
 
 import os
 from typing import Callable, Dict, List, Optional
 
-from tf_node.studies.vdp.launcher import RosSession, call_service, wait_until, write_node_config
+from tf_node.studies.vdp.launcher import RosSession, StageError, wait_until, write_node_config
 from tf_node.studies.vdp.study import StudyConfig
 
 
 def run_trial(session: RosSession, study: StudyConfig, trial: int, datasets: Dict[str, str],
-              progress: Optional[Callable[[int], None]] = None) -> Dict[str, str]:
-    """Train one network offline through tf_node; returns the paths of its CSV log and checkpoint."""
-    from tf_node.srv import Checkpoint, GetStatus
+              progress: Optional[Callable[[int], None]] = None, stage_name: str = "offline") -> Dict[str, str]:
+    """Train one network offline through tf_node; returns the paths of its CSV log and checkpoint.
 
-    stage = study.offline
-    folder = os.path.join(study.path(study.work_dir), "offline", f"trial_{trial}")
+    ``datasets["train"]`` is an ``.npz`` or a bag (``offline_bag``: read through the VDP TFs). The node runs as a
+    batch job (``offline.exit_when_done``): it writes the checkpoint and exits, and roslaunch with it.
+    """
+    stage = getattr(study, stage_name)
+    folder = os.path.join(study.path(study.work_dir), stage_name, f"trial_{trial}")
     paths = {"csv": os.path.join(folder, "offline.csv"), "checkpoint": os.path.join(folder, "offline.pt")}
     for path in paths.values():
         if os.path.exists(path):
@@ -28,17 +31,18 @@ def run_trial(session: RosSession, study: StudyConfig, trial: int, datasets: Dic
         "seed": study.seed + trial,
         "transfer": {"params": {"mu": study.mu}},
         "offline": {"dataset": datasets["train"], "test_dataset": datasets["test"], "max_updates": stage.updates,
-                    "eval_every": stage.eval_every, "log_csv": paths["csv"]},
+                    "eval_every": stage.eval_every, "log_csv": paths["csv"], "exit_when_done": True},
+        "bags": {"cache_dir": os.path.join(study.path(study.work_dir), "bag_cache")},
         "checkpoint_path": paths["checkpoint"]}, os.path.join(folder, "node.yaml"))
-    with session.launch("vdp_offline.launch", {"config": config}, f"offline_{trial}.log") as launch:
+    with session.launch("vdp_offline.launch", {"config": config}, f"{stage_name}_{trial}.log") as launch:
         def done() -> bool:
             if progress is not None and os.path.exists(paths["csv"]):
                 progress(_last_update(paths["csv"]))
-            return call_service("/tf_node/get_status", GetStatus, timeout=0.2) is not None
-        wait_until(done, stage.timeout_s, f"offline trial {trial}", launch, period=0.3)
-        response = call_service("/tf_node/save_checkpoint", Checkpoint, path=paths["checkpoint"])
-        if response is None or not response.success:
-            raise RuntimeError(f"offline trial {trial}: save_checkpoint failed: {response}")
+            return not launch.alive()
+        wait_until(done, stage.timeout_s, f"{stage_name} trial {trial}", period=0.3)
+        if not os.path.isfile(paths["checkpoint"]):
+            raise StageError(f"{stage_name} trial {trial}: tf_node exited without writing {paths['checkpoint']} "
+                             f"({launch.log_path}):\n{launch.tail()}")
     return paths
 
 

@@ -12,9 +12,11 @@ import numpy as np  # noqa: E402
 
 from tf_node.studies.vdp import oscillator  # noqa: E402
 
-COLOURS = {"offline": "tab:orange", "online": "tab:blue", "online_no_exploration": "tab:purple"}
+COLOURS = {"offline": "tab:orange", "online": "tab:blue", "online_no_exploration": "tab:purple",
+           "offline_bag": "tab:green"}
 LABELS = {"offline": "offline", "online": "online (respawn exploration)",
-          "online_no_exploration": "online, no exploration (thesis set-up)"}
+          "online_no_exploration": "online, no exploration (thesis set-up)",
+          "offline_bag": "offline from the recorded bag (exact-field drive)"}
 
 
 def _save(fig, path: str) -> str:

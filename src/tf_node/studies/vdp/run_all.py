@@ -4,12 +4,14 @@
 
 1. data: 5,000 training and 2,000 test samples, uniform in the 5 m x 5 m state space;
 2. offline: tf_node's offline stage, one launch per trial;
+   record + offline_bag: the Husky driven by the exact field recorded into a bag (record:=true), and the
+   offline stage trained from that bag through the TFs instead of the .npz (issue 15);
 3. online: the Husky world + tf_node learning online, with respawn exploration;
 4. online_no_exploration: the same without respawns (the thesis's set-up);
 5. trajectories: the trained network drives the Husky from the start poses;
 6. evaluation: figures and summary.json in results_dir.
 
-Every stage runs on its own too: ``python -m tf_node.studies.vdp.{dataset,offline,online,trajectories}``.
+Every stage runs on its own too: ``python -m tf_node.studies.vdp.{dataset,offline,bag,online,trajectories}``.
 """
 from __future__ import annotations
 
@@ -21,12 +23,14 @@ from typing import Any, Dict, List, Optional
 
 from tqdm import tqdm
 
-from tf_node.studies.vdp import dataset, evaluate, offline, online, plots, trajectories
+from tf_node.studies.vdp import bag, dataset, evaluate, offline, online, plots, trajectories
 from tf_node.studies.vdp.launcher import RosSession
 from tf_node.studies.vdp.steering import SteeringConstants
 from tf_node.studies.vdp.study import StudyConfig, load_study
 
 ONLINE_STAGES = ("online", "online_no_exploration")
+FIELD_STAGES = ("offline",) + ONLINE_STAGES
+"""The stages of the thesis's figures 14 and 15 (offline_bag has its own figure beside offline)."""
 
 
 def prepare_data(study: StudyConfig) -> Dict[str, str]:
@@ -39,13 +43,14 @@ def _bar(total: int, desc: str) -> tqdm:
     return tqdm(total=total, desc=desc, unit="upd", dynamic_ncols=True, mininterval=0.5)
 
 
-def run_offline(session: RosSession, study: StudyConfig, data: Dict[str, str]) -> List[Dict[str, str]]:
-    stage, results = study.offline, []
-    with _bar(stage.trials * stage.updates, "offline") as bar:
+def run_offline(session: RosSession, study: StudyConfig, data: Dict[str, str],
+                name: str = "offline") -> List[Dict[str, str]]:
+    stage, results = getattr(study, name), []
+    with _bar(stage.trials * stage.updates, name) as bar:
         for trial in range(stage.trials):
             base = trial * stage.updates
             results.append(offline.run_trial(session, study, trial, data,
-                                             lambda u: bar.update(max(0, min(base + u, bar.total) - bar.n))))
+                                             lambda u: bar.update(max(0, min(base + u, bar.total) - bar.n)), name))
             bar.update(base + stage.updates - bar.n)
     return results
 
@@ -59,6 +64,36 @@ def run_online(session: RosSession, study: StudyConfig, data: Dict[str, str], na
                                             lambda u: bar.update(max(0, min(base + u, bar.total) - bar.n))))
             bar.update(base + stage.updates - bar.n)
     return results
+
+
+def run_bag(session: RosSession, study: StudyConfig, data: Dict[str, str]) -> List[Dict[str, str]]:
+    """Record the exact-field drive, then the offline trials from that bag (test set: the same test.npz)."""
+    print(f"record: the Husky driven by the exact field, {bag.samples(study)} odometry messages", flush=True)
+    recording = bag.record(session, study)
+    return run_offline(session, study, {"train": recording, "test": data["test"]}, "offline_bag")
+
+
+def bag_summary(study: StudyConfig, trials: List[Dict[str, str]]) -> Dict[str, Any]:
+    """The recording behind offline_bag, read as trial 0's node read it (its config, its cache entry)."""
+    from tf_node.config import load_config_file
+    from tf_node.data import bags
+    from tf_node.system import resolve_transfer_file
+
+    node = load_config_file(os.path.join(os.path.dirname(trials[0]["csv"]), "node.yaml"))
+    files = [resolve_transfer_file(f, node) for f in node.transfer.files]
+    arrays, report = bags.load_bags(node.offline.dataset, bags.Conversion.of(node, files), node.bags.reader,
+                                    True, node.resolve(node.bags.cache_dir))
+    reader = bags.reader_class(node.bags.reader)(report.bags[0])
+    try:
+        topics = {topic: count for topic, _, _, count in reader.connections()}
+    finally:
+        reader.close()
+    work = study.path(study.work_dir)
+    return {"bag": os.path.relpath(report.bags[0], work), "topics": topics, "samples": report.samples,
+            "rejected": report.rejected, "unpaired": report.unpaired,
+            "read_seconds_first": round(report.seconds, 3) if not report.cached else None,
+            "positions_min": arrays["input_0"].min(axis=0).round(3).tolist(),
+            "positions_max": arrays["input_0"].max(axis=0).round(3).tolist()}
 
 
 def drive_checkpoint(study: StudyConfig, runs: Dict[str, List[Dict[str, str]]]) -> str:
@@ -90,8 +125,15 @@ def evaluate_and_plot(study: StudyConfig, data: Dict[str, str], runs: Dict[str, 
     if "online" in curves:
         plots.mse_decay({k: curves[k] for k in ONLINE_STAGES if k in curves},
                         os.path.join(out, "fig13_online_mse.png"), "Online training: test MSE decay")
-    plots.mse_decay(curves, os.path.join(out, "fig14_offline_vs_online_mse.png"), "Offline vs online")
-    plots.error_maps(maps, study.mu, os.path.join(out, "fig15_error_maps.png"))
+    plots.mse_decay({k: v for k, v in curves.items() if k in FIELD_STAGES},
+                    os.path.join(out, "fig14_offline_vs_online_mse.png"), "Offline vs online")
+    plots.error_maps({k: v for k, v in maps.items() if k in FIELD_STAGES}, study.mu,
+                     os.path.join(out, "fig15_error_maps.png"))
+    if "offline_bag" in curves:
+        plots.mse_decay({k: curves[k] for k in ("offline", "offline_bag") if k in curves},
+                        os.path.join(out, "fig17_bag_vs_npz_mse.png"),
+                        "Offline: from the .npz vs from the recorded bag")
+        summary["bag"] = bag_summary(study, runs["offline_bag"])
     stage = study.trajectories
     constants = SteeringConstants.from_mapping(_steering_params(study))
     references = evaluate.reference_trajectories(stage.starts, study.mu, stage.duration_s, constants,
@@ -129,7 +171,7 @@ def _steering_params(study: StudyConfig) -> Dict[str, Any]:
         return (yaml.safe_load(stream).get("transfer", {}).get("params", {}) or {}).get("steering", {})
 
 
-def run(study: StudyConfig, stages=("offline",) + ONLINE_STAGES + ("trajectories",)) -> Dict[str, Any]:
+def run(study: StudyConfig, stages=("offline", "offline_bag") + ONLINE_STAGES + ("trajectories",)) -> Dict[str, Any]:
     started = time.monotonic()
     work = study.path(study.work_dir)
     data = prepare_data(study)
@@ -139,6 +181,8 @@ def run(study: StudyConfig, stages=("offline",) + ONLINE_STAGES + ("trajectories
     try:
         if "offline" in stages and study.offline.trials > 0:
             runs["offline"] = run_offline(session, study, data)
+        if "offline_bag" in stages and study.offline_bag.trials > 0:
+            runs["offline_bag"] = run_bag(session, study, data)
         for name in ONLINE_STAGES:
             if name in stages and getattr(study, name).trials > 0:
                 runs[name] = run_online(session, study, data, name)
@@ -158,6 +202,7 @@ def collected_runs(study: StudyConfig):
     work = study.path(study.work_dir)
     runs: Dict[str, List[Dict[str, str]]] = {}
     for name, csv_name, net in (("offline", "offline.csv", "offline.pt"),
+                                ("offline_bag", "offline.csv", "offline.pt"),
                                 ("online", "online_eval.csv", "online.pt"),
                                 ("online_no_exploration", "online_eval.csv", "online.pt")):
         trials = []
@@ -174,7 +219,7 @@ def collected_runs(study: StudyConfig):
 
 def print_summary(study: StudyConfig, summary: Dict[str, Any]) -> None:
     out = study.path(study.results_dir)
-    for name in ("offline",) + ONLINE_STAGES:
+    for name in ("offline", "offline_bag") + ONLINE_STAGES:
         if name in summary:
             s = summary[name]
             print(f"{name:>22}: {s['trials']} trials x {s['iterations']} updates, final test MSE "
@@ -209,6 +254,11 @@ def stage_main(stage: str, argv: Optional[List[str]] = None) -> None:
             if args.trials is not None:
                 study.offline.trials = args.trials
             for paths in run_offline(session, study, data):
+                print(paths)
+        elif stage == "bag":
+            if args.trials is not None:
+                study.offline_bag.trials = args.trials
+            for paths in run_bag(session, study, data):
                 print(paths)
         elif stage == "online":
             name = "online_no_exploration" if args.no_exploration else "online"

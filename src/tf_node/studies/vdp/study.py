@@ -50,6 +50,17 @@ class OnlineStage:
 
 
 @dataclasses.dataclass
+class RecordStage:
+    samples: int = 0
+    """Odometry messages to record (the lockstep world stops after them); 0 = as many as ``data.train``."""
+    respawn_every_steps: int = 10
+    """Respawn the Husky at a random pose every this many control periods, as the online stage explores."""
+    node_config: str = "config/vdp_record.yaml"
+    """tf_node config of the recording run: the exact field steers (``transfer.params.steer_with``)."""
+    timeout_s: float = 300.0
+
+
+@dataclasses.dataclass
 class TrajectoryStage:
     starts: List[List[float]] = dataclasses.field(default_factory=lambda: [
         [-2.3, 2.3, 0.0], [2.3, -2.3, 3.14159], [0.2, 0.1, 0.0], [-2.4, -0.8, 0.0]])
@@ -86,6 +97,10 @@ class StudyConfig:
     online_no_exploration: OnlineStage = dataclasses.field(
         default_factory=lambda: OnlineStage(respawn_every_steps=0))
     trajectories: TrajectoryStage = dataclasses.field(default_factory=TrajectoryStage)
+    record: RecordStage = dataclasses.field(default_factory=RecordStage)
+    """The Husky driven by the exact field, recorded into a bag (``make vdp-bag``; issue 15)."""
+    offline_bag: OfflineStage = dataclasses.field(default_factory=OfflineStage)
+    """The offline stage trained from that bag instead of ``train.npz``, read through the TFs."""
 
     def path(self, value: str) -> str:
         return value if os.path.isabs(value) else package_path(value)
