@@ -31,6 +31,12 @@ rostest: setup
 vdp: setup
 	$(RUN) python -m tf_node.studies.vdp.run_all --config config/vdp_full.yaml
 
+# The VDP study's bag stages alone (record the exact-field drive, train offline from it), then the evaluation
+# over what work_dir holds (run make vdp once first for the other stages).
+vdp-bag: setup
+	$(RUN) python -m tf_node.studies.vdp.bag --config config/vdp_full.yaml
+	$(RUN) python -m tf_node.studies.vdp.evaluate --config config/vdp_full.yaml
+
 reach: setup
 	$(RUN) python -m tf_node.studies.reach.run_all --config config/reach_full.yaml
 
