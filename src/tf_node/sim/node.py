@@ -77,9 +77,11 @@ class BulletSimNode:
 
         self.tf = tf2_ros.TransformBroadcaster()
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if self.config.publish_clock else None
-        self.joint_pub = rospy.Publisher("joint_states", JointState, queue_size=10)
+        # 100: a recorder (rosbag record) beside a fast lockstep loop lags the controller by tens of messages
+        # under load, and rospy drops what overflows a connection's queue (10 lost 3 of 2,000 odometry messages)
+        self.joint_pub = rospy.Publisher("joint_states", JointState, queue_size=100)
         if isinstance(world, HuskyWorld):
-            self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=10)
+            self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=100)
             rospy.Subscriber("cmd_vel", Twist, self._on_twist, queue_size=10)
         if isinstance(world, Ur10World):
             self.image_pub = rospy.Publisher("camera/image_raw", Image, queue_size=2)

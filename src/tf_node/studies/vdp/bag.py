@@ -58,6 +58,15 @@ def record(session: RosSession, study: StudyConfig) -> str:
         wait_until(lambda: steps() >= count, stage.timeout_s, "record", launch, period=0.2)
         time.sleep(1.0)  # the recorder's queue: its last messages reach the bag before SIGINT closes it
     wait_until(lambda: os.path.isfile(bag), 30, f"record: {bag} closed")
+    from tf_node.data.bags import reader_class
+    reader = reader_class("auto")(bag)
+    try:
+        recorded = {topic: n for topic, _, _, n in reader.connections()}.get("/husky/odom", 0)
+    finally:
+        reader.close()
+    if recorded != count:  # the comparison with the .npz needs the same number of samples
+        raise StageError(f"record: {bag} holds {recorded} odometry messages, tf_node stepped on {count} "
+                         f"(the recorder lost some)")
     return bag
 
 
