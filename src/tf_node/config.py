@@ -244,7 +244,7 @@ class TransferConfig:
 class BagConfig:
     reader: str = "auto"
     """How bags are read: ``rosbags`` (pure Python, PyPI), ``rosbag`` (Debian's Python API) or ``auto``
-    (rosbags where it is installed: 2-3 times faster here, ``results/rosbag/read.json``)."""
+    (rosbags where it is installed: 1.4 times faster through the VDP TFs here, ``results/rosbag/read.json``)."""
     remap: Dict[str, str] = dataclasses.field(default_factory=dict)
     """Bag topic -> the topic the TFs read (resolved, e.g. ``/robot1/odom: /husky/odom``), for a recording
     made under other names; topics not named are read as they are."""

@@ -415,7 +415,7 @@ def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto"
                        dynamic_ncols=True)
         # No cyclic garbage collection while feeding: a conversion allocates a few objects per message and
         # frees them at once (no cycles), while the rows it keeps grow, and each full collection walks them all
-        # (about a fifth of the time for the VDP odometry, results/rosbag/read.json's gc figures).
+        # (15 % of the VDP odometry's time: vdp_odometry_gc_on in results/rosbag/read.json).
         collecting = gc.isenabled() and not keep_gc
         if collecting:
             gc.disable()
