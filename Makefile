@@ -3,7 +3,7 @@ SHELL := /bin/bash
 RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
-.PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach bench bag-bench husky-tracking clean
+.PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bag-bench husky-tracking clean
 
 setup:
 	@bash tools/setup.sh
