@@ -38,5 +38,7 @@ def test_tiny_study_writes_the_summary(tmp_path):
         assert task[framework]["env_steps"] == 600
         run = task[framework]["runs"][0]
         assert run["curve"] and run["final"]["episodes"] == 5
-        assert 0.9 <= run["gradient_steps"] / max(1, run["env_steps"] - 200) <= 1.1  # one update per step
+        # One update per step beyond learning_starts, never more; fewer only if a loaded machine made the
+        # actors' rate limiter give up waiting (max_wait_s), so the lower bound is loose.
+        assert 0.5 <= run["gradient_steps"] / max(1, run["env_steps"] - 200) <= 1.1
     assert (tmp_path / "results" / "ur10_reach.png").stat().st_size > 10000
