@@ -176,19 +176,7 @@ class System:
         # An empty memory of capacity 1: its state holds no rows, and a full-size one could be gigabytes.
         replay = ReplayMemory.with_fields(self.algorithm.replay_fields(), 1, 0)
         updates = self.offline_report.updates if self.offline_report else 0
-        state = {
-            "format": CHECKPOINT_FORMAT,
-            "algorithm": self.algorithm.name,
-            "model_config": dataclasses.asdict(self.config.model),
-            "model": {k: v.detach().cpu().clone() for k, v in self.model.state_dict().items()},
-            # an RL rule trained offline: every network, as save() writes them
-            "networks": ({k: v.detach().cpu().clone() for k, v in self.algorithm.state_dict().items()}
-                         if self.algorithm.reinforcement else {}),
-            "learners": [],
-            "replay": replay.state_dict(),
-            "parameter_version": updates,
-            "actor_steps": 0,
-        }
+        state = self._checkpoint_state([], replay.state_dict(), updates, 0)
         _write_atomically(state, path)
         self.saved_version = updates
         return path
@@ -287,23 +275,29 @@ class System:
         with self._save_lock, self.learners.held():
             for actor in self.actors:
                 actor.flush_backlog()  # every sample an actor has stored goes into the checkpoint
-            state = {
-                "format": CHECKPOINT_FORMAT,
-                "algorithm": self.algorithm.name,
-                "model_config": dataclasses.asdict(self.config.model),
-                "model": {k: v.detach().cpu().clone() for k, v in self.model.state_dict().items()},
-                # An RL rule's every network (policy, critics, targets, SAC's temperature); the policy also
-                # stands alone under "model", so a policy can be loaded for acting without the rest.
-                "networks": ({k: v.detach().cpu().clone() for k, v in self.algorithm.state_dict().items()}
-                             if self.algorithm.reinforcement else {}),
-                "learners": self.learners.get_states(),
-                "replay": self.replay.state_dict(),
-                "parameter_version": self.store.version,
-                "actor_steps": self.actor_steps,
-            }
+            state = self._checkpoint_state(self.learners.get_states(), self.replay.state_dict(),
+                                           self.store.version, self.actor_steps)
             _write_atomically(state, path)
             self.saved_version = state["parameter_version"]
         return path
+
+    def _checkpoint_state(self, learners: List[Dict[str, Any]], replay: Dict[str, torch.Tensor],
+                          parameter_version: int, actor_steps: int) -> Dict[str, Any]:
+        """What a checkpoint holds, in the format :meth:`load` reads (save and save_offline both write it)."""
+        return {
+            "format": CHECKPOINT_FORMAT,
+            "algorithm": self.algorithm.name,
+            "model_config": dataclasses.asdict(self.config.model),
+            "model": {k: v.detach().cpu().clone() for k, v in self.model.state_dict().items()},
+            # An RL rule's every network (policy, critics, targets, SAC's temperature); the policy also
+            # stands alone under "model", so a policy can be loaded for acting without the rest.
+            "networks": ({k: v.detach().cpu().clone() for k, v in self.algorithm.state_dict().items()}
+                         if self.algorithm.reinforcement else {}),
+            "learners": learners,
+            "replay": replay,
+            "parameter_version": parameter_version,
+            "actor_steps": actor_steps,
+        }
 
     def load(self, path: str = "") -> int:
         """Load a checkpoint into the running system; returns the parameter version restored."""

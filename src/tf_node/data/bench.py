@@ -21,7 +21,6 @@ before and after), with the median beside it. Not a test: nothing here fails on 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import shutil
@@ -35,6 +34,7 @@ import numpy as np
 
 from tf_node.data import bags
 from tf_node.system import TRANSFER_DIR
+from tf_node.studies.vdp.evaluate import write_summary
 
 JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
                "wrist_3_joint")
@@ -162,15 +162,6 @@ def cache_speed(path: str, conversion: bags.Conversion, repeats: int) -> Dict[st
             "speedup_median": round(statistics.median(firsts) / statistics.median(seconds), 1)}
 
 
-def write_json(path: str, data: Dict[str, Any]) -> None:
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    temporary = path + ".tmp"
-    with open(temporary, "w") as stream:
-        json.dump(data, stream, indent=2)
-        stream.write("\n")
-    os.replace(temporary, path)
-
-
 def run(out: str, odometry: int, images: int, repeats: int) -> Dict[str, Any]:
     started = time.monotonic()
     load_before = os.getloadavg()
@@ -216,7 +207,7 @@ def run(out: str, odometry: int, images: int, repeats: int) -> Dict[str, Any]:
         }
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    write_json(os.path.join(out, "read.json"), data)
+    write_summary(os.path.join(out, "read.json"), data)
     return data
 
 

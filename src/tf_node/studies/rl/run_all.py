@@ -10,10 +10,8 @@ the same 100 held-out episodes. Writes results_dir/summary.json and one learning
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
-import tempfile
 import time
 from typing import Any, Dict, List, Optional
 
@@ -21,6 +19,7 @@ from tqdm import tqdm
 
 from tf_node.studies.rl import ours, plots, sb3_run
 from tf_node.studies.rl.study import StudyConfig, TaskConfig, load_study
+from tf_node.studies.vdp.evaluate import write_summary
 
 TITLES = {"husky_goal": "Husky to goals up to 3 m (success: within 0.2 m in 15 s)",
           "ur10_reach": "UR10 reaching spheres (success: within 5 cm in 5 s)"}
@@ -64,15 +63,6 @@ def comparison(task: Dict[str, Any]) -> Dict[str, Any]:
             "wall_per_1k_ratio_ours_over_sb3": ours_["wall_s_per_1k_env_steps"] / sb3["wall_s_per_1k_env_steps"]}
 
 
-def write_json(path: str, value: Any) -> None:
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=folder)
-    with os.fdopen(handle, "w") as stream:
-        json.dump(value, stream, indent=2)
-    os.replace(temporary, path)
-
-
 def run(study: StudyConfig) -> Dict[str, Any]:
     results_dir, work_dir = study.path(study.results_dir), study.path(study.work_dir)
     summary: Dict[str, Any] = {"tasks": {}, "seeds": study.seeds, "command": "", "started": time.strftime("%F %T")}
@@ -99,9 +89,9 @@ def run(study: StudyConfig) -> Dict[str, Any]:
         task["figure"] = os.path.relpath(plots.learning_curves(name, runs, os.path.join(results_dir, f"{name}.png"),
                                                                 TITLES[name]), results_dir)
         summary["tasks"][name] = task
-        write_json(os.path.join(results_dir, "summary.json"), summary)  # after each task: nothing is lost
+        write_summary(os.path.join(results_dir, "summary.json"), summary)  # after each task: nothing is lost
     summary["wall_s"] = round(time.monotonic() - started, 1)
-    write_json(os.path.join(results_dir, "summary.json"), summary)
+    write_summary(os.path.join(results_dir, "summary.json"), summary)
     return summary
 
 
