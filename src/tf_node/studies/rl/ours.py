@@ -112,7 +112,9 @@ def run_seed(task: str, config: TaskConfig, seed: int, work_dir: str,
               "mean_return": r["mean_return"], "std_return": r["std_return"], "mean_steps": r["mean_steps"]}
              for r in _rows(os.path.join(run_dir, "eval.csv"))]
     state = torch.load(checkpoint, map_location="cpu", weights_only=True)
-    env_steps = int(max((r["env_steps"] for r in episodes), default=0))
+    # tf_node wrote final.pt only on reaching episodes.max_env_steps (System.finished); the episode log's
+    # last row stops at the last finished episode and would undercount the steps the updates were made on.
+    env_steps = config.env_steps
     span_s = episodes[-1]["wall_s"] - episodes[0]["wall_s"] if len(episodes) > 1 else float("nan")
     span_steps = episodes[-1]["env_steps"] - episodes[0]["env_steps"] if len(episodes) > 1 else float("nan")
     updates = sum(int(s["updates"]) for s in state["learners"])
