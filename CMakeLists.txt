@@ -9,6 +9,7 @@ catkin_python_setup()
 add_message_files(FILES
   ActorTiming.msg
   Episode.msg
+  EpisodeStart.msg
   Evaluation.msg
   LearnerStats.msg
   NodeStatus.msg
@@ -55,4 +56,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/reach_closed_loop.test)
   add_rostest(test/rostest/reach_recorder_ros.test)
   add_rostest(test/rostest/bag_replay.test)
+  add_rostest(test/rostest/rl_bag.test)
 endif()

@@ -8,6 +8,7 @@
 #   @reward        the reward of the step that led to this odometry message
 #   @episode_end   terminal(success=True) when the goal is reached (the time limit is episodes.max_steps)
 #   @episode_reset the next episode: the Husky back at the origin with a new heading, and a new goal
+#   @recorded_action  a recorded Twist -> the action: training from bags (offline.dataset), not used online
 # The task itself (observation, reward, goals) is ROS-free code in tf_node.tasks.husky_goal, shared with the
 # gymnasium environment tf_node.envs.HuskyGoalEnv, so Stable-Baselines3 learns the very same problem.
 # Constants come from the config's ``transfer.params`` (argument ``params``): params["husky_goal"] holds the
@@ -20,7 +21,7 @@ from nav_msgs.msg import Odometry
 
 from tf_node.srv import SetModelState
 from tf_node.tasks.husky_goal import HuskyGoalParams, HuskyGoalTask, yaw_of
-from tf_node.transfer import action, episode_end, episode_reset, reward, world_state
+from tf_node.transfer import action, episode_end, episode_reset, recorded_action, reward, world_state
 
 
 def _pose(msg):
@@ -77,3 +78,9 @@ def drive(action, msg):
     command = Twist()
     command.linear.x, command.angular.z = float(action[0]), float(action[1])
     return command
+
+
+@recorded_action("cmd_vel", Twist)
+def recorded_drive(msg):
+    """The inverse of ``drive``: a recorded command (tf_node's own, a joystick's) as the action it stands for."""
+    return [msg.linear.x, msg.angular.z]

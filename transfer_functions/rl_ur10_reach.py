@@ -7,6 +7,7 @@
 #   @reward        progress toward the sphere, a cost per step, a bonus on arrival
 #   @episode_end   terminal(success=True) within 5 cm (the time limit is episodes.max_steps)
 #   @episode_reset the arm near home and a new sphere, through set_model_configuration and set_model_state
+#   @recorded_action  a recorded trajectory -> the joint steps it commanded: training from bags, not used online
 # The task (tf_node.tasks.ur10_reach) is ROS-free and shared with tf_node.envs.Ur10ReachEnv, so
 # Stable-Baselines3 learns the very same problem. params["ur10_reach"]: fields of Ur10ReachParams.
 # --------------------------------------------------------------------------------------------------------
@@ -18,8 +19,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from tf_node.sim.ur10 import JOINT_NAMES
 from tf_node.srv import SetModelConfiguration, SetModelState
-from tf_node.tasks.ur10_reach import Ur10ReachParams, Ur10ReachTask
-from tf_node.transfer import action, episode_end, episode_reset, reward, world_state
+from tf_node.tasks.ur10_reach import ACTED_JOINTS, Ur10ReachParams, Ur10ReachTask
+from tf_node.transfer import action, episode_end, episode_reset, latest, recorded_action, reward, world_state
 
 
 def _positions(msg):
@@ -74,3 +75,15 @@ def move(action, msg, episode):
     point.time_from_start = rospy.Duration.from_sec(task.params.control_period)
     command.points.append(point)
     return command
+
+
+@recorded_action("arm_controller/command", JointTrajectory)
+@latest("joints", "joint_states", JointState)
+def recorded_move(msg, joints):
+    """The inverse of ``move``: the step of each acted joint from the state the command answered (the latest
+    joint states before it); None before the first state, or for an empty trajectory."""
+    if joints is None or not msg.points:
+        return None
+    q = _positions(joints)
+    target = dict(zip(msg.joint_names, msg.points[0].positions))
+    return [target[name] - q[i] for i, name in enumerate(JOINT_NAMES[:ACTED_JOINTS])]

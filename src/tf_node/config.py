@@ -161,8 +161,9 @@ class OfflineConfig:
     """``.npz`` file with arrays ``input_0`` (``input_1``...) and ``target``, or recordings: a ``.bag``, a folder
     of bags or a list of bags, read through this node's transfer functions (section ``bags``); relative to
     the config file. With an RL rule: an ``.npz`` of transitions, arrays ``obs_0``.., ``action`` (in [-1, 1]),
-    ``reward``, ``next_obs_0``.., ``terminal`` (a checkpoint's replay as it stores them; bags do not give
-    transitions yet); test sets and test-loss stop conditions do not apply then."""
+    ``reward``, ``next_obs_0``.., ``terminal`` (a checkpoint's replay as it stores them), or bags, read into
+    transitions through the world-state, reward, episode and ``@recorded_action`` TFs; test sets and test-loss
+    stop conditions do not apply then."""
     test_dataset: Union[str, List[str]] = ""
     """Optional separate test set (``.npz`` or bags, as ``dataset``); otherwise ``test_fraction`` is split off."""
     test_fraction: float = 0.3
@@ -255,6 +256,14 @@ class BagConfig:
     """Folder of the cache entries (a folder of ``.npy`` files per key); empty = ``$ROS_HOME/tf_node/bag_cache``."""
     progress: bool = True
     """A progress bar (stderr) while a bag data set is read."""
+    episode_starts: str = ""
+    """RL rules: the bag topic of tf_node/EpisodeStart messages (a recording's ``~episode_starts``) that start
+    the recorded episodes; empty = the one topic of that type the bags hold, if any (else an episode starts
+    at the first state and again after each end, as the TFs say)."""
+    reorder_s: float = 0.01
+    """RL: rosbag records each topic from its own connection, so an unstamped command answering a state can be
+    recorded up to a few ms before it; commands this close before a state are taken as its own answer, not
+    the previous state's action. Keep it well under the control period."""
 
 
 @dataclasses.dataclass

@@ -21,11 +21,11 @@ import torch
 from tf_node.algorithms import build_algorithm, policy_model_config
 from tf_node.config import NodeConfig, action_bounds
 from tf_node.core.actor import Actor, RejectCounter, SampleRejected
-from tf_node.core.episodes import EpisodeRecord, EpisodeStats, EvaluationResult
+from tf_node.core.episodes import EpisodeRecord, EpisodeStartRecord, EpisodeStats, EvaluationResult
 from tf_node.core.affinity import pin_to_cpus
 from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, SKIPPED, TEST_LOSS, UPDATES, VERSION,
                                   dataset_tensors, load_dataset)
-from tf_node.core.offline import OfflineReport, OfflineTrainer, load_transitions, offline_rl
+from tf_node.core.offline import OfflineReport, OfflineTrainer, load_transitions, offline_rl, transition_columns
 from tf_node.core.pairing import Pairer
 from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
 from tf_node.core.replay import ReplayMemory
@@ -93,7 +93,9 @@ class System:
         self.episode_stats = EpisodeStats()
         self.episode_sinks: List[Callable[[EpisodeRecord], None]] = []
         self.evaluation_sinks: List[Callable[[EvaluationResult], None]] = []
-        """The ROS node's publishers of finished episodes and evaluations (tf_node/Episode, tf_node/Evaluation)."""
+        self.episode_start_sinks: List[Callable[[EpisodeStartRecord], None]] = []
+        """The ROS node's publishers of finished episodes, evaluations and episode starts (tf_node/Episode,
+        tf_node/Evaluation, tf_node/EpisodeStart)."""
         self.rejects = RejectCounter()
         self._reject_seen: Dict[str, int] = {}
         self.offline_report: Optional[OfflineReport] = None
@@ -135,11 +137,12 @@ class System:
     def _run_offline_rl(self, progress) -> OfflineReport:
         offline = self.config.offline
         from tf_node.data import bags
+        fields = self.algorithm.replay_fields()
         if bags.is_bag_spec(offline.dataset, self.config.resolve):
-            raise bags.DatasetError(f"offline.dataset: bags give (input, target) samples only so far; "
-                                    f"{self.algorithm.name} trains offline on an .npz of transitions")
-        path = self.config.resolve(offline.dataset)
-        columns = load_transitions(path, self.algorithm.replay_fields())
+            arrays, where = self._read_bags("offline.dataset", offline.dataset)
+            columns = transition_columns(arrays, fields, where)
+        else:
+            columns = load_transitions(self.config.resolve(offline.dataset), fields)
         config = dataclasses.replace(offline, log_csv=self.config.resolve(offline.log_csv))
         self.offline_report = offline_rl(self.algorithm, columns, config, self.config.learners, self.config.seed,
                                          progress)
@@ -154,20 +157,28 @@ class System:
         shapes, out = self.config.model.input_shapes, self.config.model.output_shape
         from tf_node.data import bags
         if bags.is_bag_spec(value, self.config.resolve):
-            settings = self.config.bags
-            arrays, report = bags.load_bags(
-                value, bags.Conversion.of(self.config, self.transfer_files), settings.reader, settings.cache,
-                self.config.resolve(settings.cache_dir), self.adapter.resolve, self.config.resolve,
-                settings.progress, key)
-            self.bag_reports[key] = report
-            self.log(f"{key}: {report.summary()}")
-            for error in report.errors[:3]:
-                self.warn(f"{key}: {error}")
-            where = f"{key} ({', '.join(report.bags)})"
+            if self.algorithm.reinforcement:
+                raise bags.DatasetError(f"{key}: a test set of (input, target) samples; {self.algorithm.name} "
+                                        "reads bags into transitions for offline.dataset only")
+            arrays, where = self._read_bags(key, value)
         else:
             where = self.config.resolve(value)
             arrays = load_dataset(where)
         return dataset_tensors(arrays, shapes, out, where)
+
+    def _read_bags(self, key: str, value) -> tuple:
+        """The arrays of a bag data set through this node's TFs (:mod:`tf_node.data.bags`) and where they came from."""
+        from tf_node.data import bags
+        settings = self.config.bags
+        arrays, report = bags.load_bags(
+            value, bags.Conversion.of(self.config, self.transfer_files), settings.reader, settings.cache,
+            self.config.resolve(settings.cache_dir), self.adapter.resolve, self.config.resolve,
+            settings.progress, key)
+        self.bag_reports[key] = report
+        self.log(f"{key}: {report.summary()}")
+        for error in report.errors[:3]:
+            self.warn(f"{key}: {error}")
+        return arrays, f"{key} ({', '.join(report.bags)})"
 
     def save_offline(self, path: str = "") -> str:
         """The checkpoint of a node that trained offline and will not start (``offline.exit_when_done``): the
@@ -221,7 +232,7 @@ class System:
                     i, functions, client, self.replay, self.rejects, self.algorithm.selector(), low, high,
                     scales[i], config.seed, self.schedule, self.episode_stats, config.episodes.max_steps,
                     random_steps, self._on_episode, self._on_evaluation,
-                    self.rate_limiter if not serial else None, **options))
+                    self.rate_limiter if not serial else None, self._on_episode_start, **options))
             else:
                 self.actors.append(Actor(i, functions, client, self.replay, self.rejects,
                                          Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),
@@ -429,6 +440,10 @@ class System:
     def _on_episode(self, record: EpisodeRecord) -> None:
         self.episode_log.episode(self.schedule.env_steps, record)
         for sink in self.episode_sinks:
+            sink(record)
+
+    def _on_episode_start(self, record: EpisodeStartRecord) -> None:
+        for sink in self.episode_start_sinks:
             sink(record)
 
     def _on_evaluation(self, result: EvaluationResult) -> None:

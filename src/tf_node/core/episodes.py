@@ -74,6 +74,26 @@ class Episode:
     """The transfer functions' own state for this episode (the goal, say); emptied at each reset."""
 
 
+def episode_rng(seed: int, actor: int) -> np.random.Generator:
+    """Actor ``actor``'s ``episode.rng``: one stream per actor from the experiment's seed, so a reset TF run
+    again over a recording (:mod:`tf_node.data.bags`) draws the goals the node drew online."""
+    return np.random.default_rng(seed + 7 * (actor + 1))
+
+
+@dataclasses.dataclass(frozen=True)
+class EpisodeStartRecord:
+    """An episode of one actor set up by its reset TF (published on ``~episode_starts``)."""
+
+    actor: int
+    number: int
+    evaluation: bool
+    eval_index: int
+    stamp: Optional[float]
+    """Header stamp of the world state at which the reset ran (None for messages without a header)."""
+    attempts: int
+    """Reset TF calls it took, the successful one included."""
+
+
 @dataclasses.dataclass(frozen=True)
 class EpisodeRecord:
     actor: int

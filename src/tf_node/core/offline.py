@@ -172,24 +172,30 @@ def load_transitions(path: str, fields) -> List[torch.Tensor]:
         raise FileNotFoundError(f"transition data set not found: {path}")
     with np.load(path) as archive:
         arrays = {key: archive[key] for key in archive.files}
+    return transition_columns(arrays, fields, path)
+
+
+def transition_columns(arrays, fields, where: str) -> List[torch.Tensor]:
+    """The columns of the rule's replay ``fields`` from named arrays (an ``.npz``, a bag conversion), checked:
+    every field present with its shape, finite, of one non-empty length, actions in [-1, 1]."""
     missing = [name for name, _ in fields if name not in arrays]
     if missing:
-        raise ValueError(f"{path}: needs arrays {', '.join(n for n, _ in fields)}; missing {', '.join(missing)}")
+        raise ValueError(f"{where}: needs arrays {', '.join(n for n, _ in fields)}; missing {', '.join(missing)}")
     columns = []
     for name, shape in fields:
         array = arrays[name]
         if tuple(array.shape[1:]) != tuple(shape):
-            raise ValueError(f"{path}: {name} has shape {array.shape[1:]}, the rule needs {tuple(shape)}")
+            raise ValueError(f"{where}: {name} has shape {array.shape[1:]}, the rule needs {tuple(shape)}")
         tensor = torch.as_tensor(array, dtype=torch.float32)
         if not torch.isfinite(tensor).all():
-            raise ValueError(f"{path}: {name} holds NaN or inf values")
+            raise ValueError(f"{where}: {name} holds NaN or inf values")
         columns.append(tensor)
     lengths = {len(c) for c in columns}
     if len(lengths) != 1 or not lengths.pop():
-        raise ValueError(f"{path}: the arrays must be non-empty and of one length, got "
+        raise ValueError(f"{where}: the arrays must be non-empty and of one length, got "
                          f"{ {n: len(c) for (n, _), c in zip(fields, columns)} }")
     if "action" in arrays and (columns[[n for n, _ in fields].index("action")].abs() > 1.0 + 1e-6).any():
-        raise ValueError(f"{path}: action values outside [-1, 1] (store the action scaled, as the replay does)")
+        raise ValueError(f"{where}: action values outside [-1, 1] (store the action scaled, as the replay does)")
     return columns
 
 

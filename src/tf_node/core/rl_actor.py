@@ -28,8 +28,8 @@ import numpy as np
 import torch
 
 from tf_node.core.actor import Actor, SampleRejected, StepFunctions, forward_sample, stamp_of
-from tf_node.core.episodes import (Episode, EpisodeEnd, EpisodeRecord, EpisodeStats, EvaluationResult,
-                                   evaluation_result, time_limit)
+from tf_node.core.episodes import (Episode, EpisodeEnd, EpisodeRecord, EpisodeStartRecord, EpisodeStats,
+                                   EvaluationResult, episode_rng, evaluation_result, time_limit)
 
 
 class RlStepFunctions(StepFunctions, Protocol):
@@ -159,20 +159,23 @@ class RlActor(Actor):
                  schedule: Schedule, episode_stats: EpisodeStats, max_steps: int = 0, random_steps: int = 0,
                  on_episode: Optional[Callable[[EpisodeRecord], None]] = None,
                  on_evaluation: Optional[Callable[[EvaluationResult], None]] = None,
-                 rate_limiter: Optional[RateLimiter] = None, **actor_options):
+                 rate_limiter: Optional[RateLimiter] = None,
+                 on_episode_start: Optional[Callable[[EpisodeStartRecord], None]] = None, **actor_options):
         super().__init__(index, functions, parameters, replay, rejects, **actor_options)
         self.selector = selector
         self.low = torch.tensor(low, dtype=torch.float32)
         self.high = torch.tensor(high, dtype=torch.float32)
         self.exploration = float(exploration)
         self.generator = torch.Generator().manual_seed(seed + 1000003 * (index + 1))
-        self.episode = Episode(index, np.random.default_rng(seed + 7 * (index + 1)))
+        self.episode = Episode(index, episode_rng(seed, index))
         self.schedule = schedule
         self.episode_stats = episode_stats
         self.max_steps = int(max_steps)
         self.random_steps = int(random_steps)
         self.on_episode = on_episode
         self.on_evaluation = on_evaluation
+        self.on_episode_start = on_episode_start
+        self._reset_attempts = 0
         self.rate_limiter = rate_limiter
         self._previous: Optional[Tuple[Tuple[torch.Tensor, ...], torch.Tensor, torch.Tensor]] = None
         self._needs_reset = True  # the first episode starts with a reset too: it sets up the goal
@@ -322,6 +325,7 @@ class RlActor(Actor):
         episode.step, episode.episode_return = 0, 0.0
         episode.data.clear()
         self._previous = None
+        self._reset_attempts += 1
         try:
             functions.reset()
         except SampleRejected as error:
@@ -334,6 +338,10 @@ class RlActor(Actor):
             episode.number += 1
             if evaluating:
                 self._evaluation_left -= 1
+            if self.on_episode_start is not None:
+                self.on_episode_start(EpisodeStartRecord(self.index, episode.number, evaluating, episode.eval_index,
+                                                         stamp, self._reset_attempts))
+            self._reset_attempts = 0
         # States stamped up to now were taken before the reset took effect.
         self._last_stamp = stamp
         self._publish_neutral(functions)

@@ -19,6 +19,25 @@ would have online:
 * a sample a TF rejects (it raises, returns the wrong shape or NaN) is dropped and counted by reason; a
   recording without one usable sample is an error before training starts.
 
+With an RL rule (``algorithm.name`` td3, ddpg, sac) the same reading gives transitions (``obs_i``, ``action``,
+``reward``, ``next_obs_i``, ``terminal``), by the rules of :class:`~tf_node.core.rl_actor.RlActor`:
+
+* the ``@recorded_action`` TF turns the recorded command (the node's own ``cmd_vel``, a teleoperator's) into
+  the action in the declared bounds, scaled to [-1, 1] as the replay stores it. A stamped command answers
+  the state of its stamp (tf_node's action TFs copy the state's header); an unstamped one (a Twist) is the
+  action of a step if it is the latest recorded before the next state, no older than
+  ``actors.pairing_window_s`` (a world holds its last command). rosbag writes each topic from its own
+  connection, so a state and the command answering it can be recorded in either order a moment apart:
+  commands up to ``bags.reorder_s`` before a state count as its own. At fast-lockstep rates (a few ms per
+  step) that cannot tell them apart: record such runs in real time, or stamp the commands;
+* the ``@reward`` and ``@episode_end`` TFs (and ``episodes.max_steps``) read each state as online;
+* episodes start where a recording of the node's ``~episode_starts`` says (the ``@episode_reset`` TF runs
+  again there, with the actor's own ``episode.rng`` stream, the recorded evaluation flag and held-out index
+  and as many calls as it took online: the goals online are drawn again), or, in a recording without them,
+  at the first state and after each end. The reset TF's ``world.call`` reaches no world here: it answers
+  with the service's default response, ``success`` set. States stamped up to a reset are from before it;
+  evaluation episodes give no transitions, as online.
+
 The result is cached (``bags.cache``, one folder of ``.npy`` files per entry) under a key of the bags (path, size, modification time), the TF files'
 contents and everything else the conversion depends on, so a second run starts at once and an edited TF
 file or changed ``transfer.params`` converts again. Two readers: ``rosbags`` (pure Python, from PyPI) and
@@ -31,6 +50,7 @@ Nothing here needs a ROS master.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import gc
 import hashlib
@@ -42,9 +62,10 @@ import shutil
 import struct
 import tempfile
 import time
-from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Deque, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
+import torch
 
 from tf_node.core.actor import RejectCounter, SampleRejected, stamp_of
 from tf_node.core.pairing import Pairer
@@ -52,9 +73,12 @@ from tf_node.testing.fakes import resolve_name
 from tf_node.transfer.errors import FlawedRecord
 from tf_node.transfer.loader import TransferManager
 
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2
 """Bumped when the conversion's rules or the cache's layout change: old entries are then never read."""
 READERS = ("auto", "rosbags", "rosbag")
+STAMP_SLACK_S = 1e-6
+"""A recorded episode start's stamp may have gone through ``rospy.Time.from_sec``, which truncates to the
+nanosecond below (6.3 s -> 6.299999998 s): the state it names is still the one at the reset."""
 PROGRESS_EVERY = 2048
 """Messages between two progress-bar updates (an update per message would cost more than a TF call)."""
 
@@ -183,13 +207,38 @@ class Conversion:
     pairing_window_s: float = 1.0
     remap: Dict[str, str] = dataclasses.field(default_factory=dict)
     """Bag topic -> the topic the node's TFs read."""
+    reinforcement: bool = False
+    """An RL rule: transitions through the reward, episode and recorded-action TFs."""
+    action_low: List[float] = dataclasses.field(default_factory=list)
+    action_high: List[float] = dataclasses.field(default_factory=list)
+    max_steps: int = 0
+    """``episodes.max_steps``: the time limit, as online."""
+    seed: int = 0
+    """The experiment's seed: each actor's ``episode.rng`` stream (:func:`tf_node.core.episodes.episode_rng`)."""
+    episode_starts: str = ""
+    """``bags.episode_starts``."""
+    reorder_s: float = 0.01
+    """``bags.reorder_s``."""
 
     @classmethod
     def of(cls, config: Any, transfer_files: Sequence[str]) -> "Conversion":
         """From a :class:`tf_node.config.NodeConfig` and its resolved TF files."""
+        from tf_node.config import action_bounds
+        rl = config.algorithm.name != "supervised"
+        low, high = action_bounds(config) if rl else ([], [])
         return cls(list(transfer_files), list(config.actors.namespaces), [list(s) for s in config.model.input_shapes],
                    list(config.model.output_shape), dict(config.transfer.params), config.actors.pairing_slop_s,
-                   config.actors.pairing_window_s, dict(config.bags.remap))
+                   config.actors.pairing_window_s, dict(config.bags.remap), rl, [float(v) for v in low],
+                   [float(v) for v in high], int(config.episodes.max_steps), int(config.seed),
+                   config.bags.episode_starts, float(config.bags.reorder_s))
+
+    def fields(self) -> List[Tuple[str, Tuple[int, ...]]]:
+        """The arrays a conversion gives, in order: ``input_i``, ``target``, or an RL rule's transitions."""
+        if self.reinforcement:
+            from tf_node.algorithms.td3 import transition_fields
+            return transition_fields(self.input_shapes, len(self.action_low))
+        return ([(f"input_{i}", tuple(s)) for i, s in enumerate(self.input_shapes)]
+                + [("target", tuple(self.output_shape))])
 
 
 @dataclasses.dataclass
@@ -212,6 +261,10 @@ class BagReport:
     key: str = ""
     errors: List[str] = dataclasses.field(default_factory=list)
     """The first run-time errors of the TFs, with file and line."""
+    episodes: int = 0
+    """RL: episodes started (training and evaluation)."""
+    actions_clipped: int = 0
+    """RL: recorded commands outside the declared action bounds, clipped into them."""
 
     def summary(self) -> str:
         source = f"{len(self.bags)} bag{'s' if len(self.bags) != 1 else ''} ({os.path.basename(self.bags[0])}" + \
@@ -228,6 +281,10 @@ class BagReport:
             text += f"; {self.skipped} skipped by a TF"
         if self.unpaired:
             text += f"; {self.unpaired} unpaired"
+        if self.episodes:
+            text += f"; {self.episodes} episodes"
+        if self.actions_clipped:
+            text += f"; {self.actions_clipped} recorded actions clipped into the bounds"
         return text
 
 
@@ -244,6 +301,7 @@ class _RecordingAdapter:
     def __init__(self, resolve: Callable[[str, str], str]):
         self._resolve = resolve
         self.subscriptions: Dict[int, Tuple[str, type, Callable[[Any], None]]] = {}
+        self.calls: Dict[str, int] = {}
 
     def resolve(self, topic: str, namespace: str) -> str:
         return self._resolve(topic, namespace)
@@ -260,7 +318,13 @@ class _RecordingAdapter:
         return _NoPublisher()
 
     def call_service(self, name: str, srv_type: type, args: tuple, fields: dict, timeout: float) -> Any:
-        raise RuntimeError(f"service {name}: no world to call while reading bags")
+        """No world behind a recording: a reset TF run again over it gets the service's default response, with
+        ``success`` set where the response has one (what the reset did is in the recorded states)."""
+        self.calls[name] = self.calls.get(name, 0) + 1
+        response = srv_type._response_class()
+        if hasattr(response, "success"):
+            response.success = True
+        return response
 
 
 class _Collector:
@@ -317,6 +381,219 @@ class _Collector:
             self.rows.append((*pair[0], pair[1]))
 
 
+class _RlCollector:
+    """One actor's RL step over a recording, as :class:`~tf_node.core.rl_actor.RlActor` takes it, with the
+    recorded command instead of the policy's action: a transition per pair of consecutive states."""
+
+    PENDING = 64
+    """States kept while waiting for a recorded episode start (more are counted as skipped)."""
+
+    def __init__(self, index: int, manager: TransferManager, rejects: RejectCounter, conversion: Conversion,
+                 clock: "_BagClock"):
+        from tf_node.core.episodes import Episode, episode_rng
+        self.index = index
+        self.manager = manager
+        self.rejects = rejects
+        self.clock = clock
+        self.window = conversion.pairing_window_s
+        self.reorder = conversion.reorder_s
+        self.max_steps = conversion.max_steps
+        self.low = torch.tensor(conversion.action_low, dtype=torch.float32)
+        self.high = torch.tensor(conversion.action_high, dtype=torch.float32)
+        self.episode = Episode(index, episode_rng(conversion.seed, index))
+        manager.episodes[index] = self.episode
+        self.starts_recorded = False
+        """Episodes start at the recording's tf_node/EpisodeStart messages (else: first state, after each end)."""
+        self.rows: List[tuple] = []
+        self.skipped = 0
+        self.unpaired = 0
+        self.actions_clipped = 0
+        self.episodes = 0
+        self._running = False
+        self._last_stamp: Optional[float] = None
+        self._previous: Optional[Tuple[Tuple[torch.Tensor, ...], float]] = None
+        self._unstamped: Deque[Tuple[torch.Tensor, torch.Tensor, float]] = collections.deque(maxlen=self.PENDING)
+        """The latest recorded unstamped commands: (in [-1, 1], in the bounds, record time)."""
+        self._pending: List[Any] = []
+        """States recorded while no episode runs, kept for a start message recorded after them."""
+        self._stamped: Dict[float, Tuple[torch.Tensor, torch.Tensor, float]] = {}
+        """Recorded stamped commands by the stamp of the state they answer."""
+        self._commands_stamped = False
+        """Commands of a type with a header: a state waits for the command of the state before it (set once
+        the TFs are loaded, :meth:`wired`)."""
+        self._held: List[Tuple[Any, float]] = []
+        """States of a running episode waiting for the stamped command of the state before them (recorded
+        after them), with their record times: the TFs see them in order once it comes, or the window passes."""
+
+    def wired(self) -> None:
+        recorded = self.manager.functions(self.index).recorded_action
+        self._commands_stamped = recorded is not None and "header" in getattr(recorded.current.msg_type,
+                                                                              "__slots__", ())
+
+    def on_recorded_action(self, msg: Any) -> None:
+        try:
+            action = self.manager.functions(self.index).to_recorded_action(msg)
+        except SampleRejected as error:
+            self.rejects.add(error.reason)
+            return
+        if action is None:
+            self.skipped += 1
+            return
+        unit = (action - self.low) / (self.high - self.low) * 2.0 - 1.0
+        clipped = unit.clamp(-1.0, 1.0)
+        if not torch.allclose(clipped, unit, atol=1e-6, rtol=0.0):
+            self.actions_clipped += 1
+        entry = (clipped, self.low + (clipped + 1.0) * 0.5 * (self.high - self.low), self.clock.now)
+        stamp = stamp_of(msg)
+        if stamp:
+            # A stamped command carries the stamp of the state it answers (tf_node's action TFs copy the
+            # state's header): paired by it, whatever order the recorder wrote the two topics in.
+            self._stamped[stamp] = entry
+            if len(self._stamped) > self.PENDING:
+                self._stamped.pop(next(iter(self._stamped)))
+        else:
+            self._unstamped.append(entry)
+        self._flush()
+
+    def on_episode_start(self, msg: Any) -> None:
+        """A recorded ``~episode_starts`` message of this actor."""
+        self._flush(force=True)  # the last episode's states first
+        stamp = msg.header.stamp.to_sec() if not msg.header.stamp.is_zero() else None
+        # A recording that began after the node's first episodes: their resets drew from episode.rng too
+        # (run again here as training episodes, which is what they were unless an evaluation came first).
+        missed = int(msg.number) - 1 - self.episode.number
+        self._start(bool(msg.evaluation), int(msg.eval_index), max(1, int(msg.attempts)) + max(0, missed), stamp,
+                    missed=max(0, missed))
+        # rosbag records each topic on its own connection: a state of the new episode can be recorded before
+        # the start message that precedes it. Those waited here; the ones stamped after the reset are its.
+        pending, self._pending = self._pending, []
+        for state in pending:
+            if stamp is None or (stamp_of(state) or 0.0) > stamp + STAMP_SLACK_S:
+                self.on_world_state(state)
+            else:
+                self.skipped += 1
+
+    def on_world_state(self, msg: Any) -> None:
+        if self._commands_stamped and (self._running or self._held):
+            self._held.append((msg, self.clock.now))
+            self._flush()
+        else:
+            self._process(msg, self.clock.now)
+
+    def _flush(self, force: bool = False) -> None:
+        while self._held:
+            msg, recorded = self._held[0]
+            previous = self._previous
+            if not (force or previous is None or not self._running or previous[1] in self._stamped
+                    or self.clock.now - recorded > self.window):
+                return
+            self._held.pop(0)
+            self._process(msg, recorded)
+
+    def finish(self) -> None:
+        """The end of the recording: the states still waiting for a command are taken without one."""
+        self._flush(force=True)
+
+    def _process(self, msg: Any, recorded: float) -> None:
+        """One state, recorded at ``recorded``: as :meth:`RlActor.on_world_state` takes it."""
+        stamp = stamp_of(msg)
+        if stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp + STAMP_SLACK_S:
+            self.skipped += 1  # taken before the reset took effect
+            return
+        if not self._running:
+            if self.starts_recorded:
+                self._pending.append(msg)  # between an end and the next recorded start (or recorded late)
+                if len(self._pending) > self.PENDING:
+                    self._pending.pop(0)
+                    self.skipped += 1
+            else:
+                self._start(False, -1, 1, stamp)  # as online: the state at a reset is from before it
+            return
+        functions = self.manager.functions(self.index)
+        try:
+            observation = functions.to_input(msg)
+        except SampleRejected as error:
+            self.rejects.add(error.reason)
+            self._previous = None  # no transition spans the dropped state
+            return
+        if observation is None:
+            self.skipped += 1
+            return
+        if self._previous is not None and self._complete(functions, msg, observation, stamp, recorded):
+            return
+        self._previous = (observation, stamp)
+        self.episode.step += 1
+
+    def _complete(self, functions: Any, msg: Any, observation: Tuple[torch.Tensor, ...],
+                  stamp: Optional[float], recorded: float) -> bool:
+        """The transition of the previous state; True if this state ends the episode."""
+        from tf_node.core.episodes import time_limit
+        previous, previous_stamp = self._previous
+        end = None
+        try:
+            end = functions.episode_end(msg)
+        except SampleRejected as error:
+            self.rejects.add(error.reason)
+        if end is None and self.max_steps and self.episode.step >= self.max_steps:
+            end = time_limit()
+        action = self._stamped.pop(previous_stamp, None) if previous_stamp else None
+        if action is None:
+            # The command in effect: the latest recorded before this state, if recent. rosbag records each
+            # topic from its own connection, so the answer to this very state can be recorded a moment before
+            # it: commands within ``bags.reorder_s`` before it are its own, not the previous state's.
+            before = recorded - self.reorder
+            action = next((entry for entry in reversed(self._unstamped)
+                           if entry[2] <= before and recorded - entry[2] <= self.window), None)
+        # The reward TF runs on every state, as online, known action or not: a TF may keep state between
+        # calls (the Husky's progress reward keeps the last distance).
+        try:
+            reward = functions.to_reward(msg, action[1] if action is not None else 0.5 * (self.low + self.high))
+        except SampleRejected as error:
+            self.rejects.add(error.reason)
+            reward = None
+        if reward is not None:
+            self.episode.episode_return += reward
+        if action is None:
+            self.unpaired += 1  # no command in effect: this step's action is unknown
+        elif reward is not None:
+            if not self.episode.evaluation:
+                terminal = 1.0 if end is not None and end.terminal else 0.0
+                self.rows.append((*previous, action[0], torch.tensor([reward]), *observation,
+                                  torch.tensor([terminal])))
+        if end is None:
+            return False
+        self._running = False
+        self._previous = None
+        if not self.starts_recorded:
+            self._start(False, -1, 1, stamp)
+        return True
+
+    def _start(self, evaluation: bool, eval_index: int, attempts: int, stamp: Optional[float],
+               missed: int = 0) -> None:
+        episode = self.episode
+        episode.evaluation, episode.eval_index = evaluation, eval_index if evaluation else -1
+        episode.step, episode.episode_return = 0, 0.0
+        functions = self.manager.functions(self.index)
+        self._previous = None
+        self._last_stamp = stamp
+        episode.number += missed
+        for attempt in range(attempts):
+            if attempt == missed:  # the missed episodes' resets were training ones
+                episode.evaluation, episode.eval_index = evaluation, eval_index if evaluation else -1
+            elif attempt < missed:
+                episode.evaluation, episode.eval_index = False, -1
+            episode.data.clear()
+            try:
+                functions.reset()
+            except SampleRejected as error:
+                self.rejects.add(error.reason)
+                self._running = False
+                return
+        episode.number += 1
+        self.episodes += 1
+        self._running = True
+
+
 class _BagClock:
     """The record time of the message being converted: the Pairer's clock for arrival windows."""
 
@@ -328,7 +605,9 @@ class _BagClock:
 
 
 def _is_hook(callback: Callable, name: str) -> bool:
-    return getattr(callback, "__func__", None) is getattr(_Collector, name)
+    """Whether ``callback`` is a collector's bound method ``name`` (not a ``@latest`` cache setter)."""
+    return isinstance(getattr(callback, "__self__", None), (_Collector, _RlCollector)) and \
+        getattr(callback, "__name__", "") == name
 
 
 class _Wiring:
@@ -343,14 +622,28 @@ class _Wiring:
                                        self._report)
         self.clock = _BagClock()
         self.rejects = RejectCounter()
-        self.collectors = [_Collector(i, self.manager, Pairer(conversion.pairing_slop_s, conversion.pairing_window_s,
-                                                              clock=self.clock), self.rejects)
-                           for i, _ in enumerate(conversion.namespaces)]
+        if conversion.reinforcement:
+            self.manager.reinforcement = self.manager.recorded_actions = True
+            self.collectors: List[Any] = [_RlCollector(i, self.manager, self.rejects, conversion, self.clock)
+                                          for i, _ in enumerate(conversion.namespaces)]
+        else:
+            self.collectors = [_Collector(i, self.manager, Pairer(conversion.pairing_slop_s,
+                                                                  conversion.pairing_window_s, clock=self.clock),
+                                          self.rejects)
+                               for i, _ in enumerate(conversion.namespaces)]
         problems = self.manager.start(self.collectors)
         self.runtime_errors.clear()  # load problems are raised below, not kept as run-time errors
         if problems:
             raise DatasetError("transfer functions: " + "; ".join(str(record) for record in problems))
-        if self.manager.functions(0).supervisor is None:
+        files = ", ".join(map(os.path.basename, conversion.transfer_files))
+        if conversion.reinforcement and self.manager.functions(0).recorded_action is None:
+            raise DatasetError(f"transfer functions ({files}): an RL rule learns from a recording through a "
+                               "@recorded_action function (the recorded command -> the action in the declared "
+                               "bounds); there is none")
+        for collector in self.collectors:
+            if hasattr(collector, "wired"):
+                collector.wired()
+        if not conversion.reinforcement and self.manager.functions(0).supervisor is None:
             raise DatasetError(f"transfer functions ({', '.join(map(os.path.basename, conversion.transfer_files))}): "
                                "no @supervisor function, so a recording gives no learning targets")
         to_bag = {node: bag for bag, node in conversion.remap.items()}
@@ -365,6 +658,19 @@ class _Wiring:
     def _report(self, record: FlawedRecord) -> None:
         if len(self.runtime_errors) < 5:
             self.runtime_errors.append(record)
+
+    def add_episode_starts(self, topic: str) -> None:
+        """Start the RL episodes at the recording's tf_node/EpisodeStart messages on ``topic``."""
+        from tf_node.msg import EpisodeStart
+
+        def dispatch(msg: Any) -> None:
+            if msg.actor < len(self.collectors):
+                self.collectors[msg.actor].on_episode_start(msg)
+            else:
+                self.rejects.add("unknown_actor")
+        self.handlers[topic] = [(EpisodeStart, dispatch)]
+        for collector in self.collectors:
+            collector.starts_recorded = True
 
     def topics(self) -> List[Tuple[str, str]]:
         """(bag topic, message type) of every subscription: part of the cache key."""
@@ -396,6 +702,8 @@ def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto"
     report = BagReport(list(paths), cls.name)
     readers = [cls(path) for path in paths]
     try:
+        if conversion.reinforcement:
+            _find_episode_starts(readers, wiring, conversion.episode_starts)
         counts: Dict[str, int] = {}
         for bag in readers:
             for topic, count in _check_connections(bag, wiring).items():
@@ -421,6 +729,9 @@ def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto"
             gc.disable()
         try:
             report.messages = _feed(merged, wiring, bar)
+            for collector in wiring.collectors:
+                if hasattr(collector, "finish"):
+                    collector.finish()
         finally:
             if collecting:
                 gc.enable()
@@ -430,10 +741,15 @@ def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto"
         for bag in readers:
             bag.close()
     arrays = _stack(wiring, conversion)
-    report.samples = len(arrays["target"])
+    report.samples = len(next(iter(arrays.values())))
     report.rejected = wiring.rejects.counts()
     report.skipped = sum(c.skipped for c in wiring.collectors)
-    report.unpaired = sum(c.states + c.targets - 2 * c.paired for c in wiring.collectors)
+    if conversion.reinforcement:
+        report.unpaired = sum(c.unpaired for c in wiring.collectors)
+        report.episodes = sum(c.episodes for c in wiring.collectors)
+        report.actions_clipped = sum(c.actions_clipped for c in wiring.collectors)
+    else:
+        report.unpaired = sum(c.states + c.targets - 2 * c.paired for c in wiring.collectors)
     report.errors = [str(record) for record in wiring.runtime_errors]
     report.seconds = time.perf_counter() - started
     if not report.samples:
@@ -469,12 +785,26 @@ def _feed(messages: Iterator[Tuple[float, str, bytes]], wiring: _Wiring, bar: An
     return count
 
 
+def _find_episode_starts(readers: Sequence[Any], wiring: _Wiring, topic: str) -> None:
+    """Wire the recording's tf_node/EpisodeStart topic (``bags.episode_starts``, else the one such topic)."""
+    typed = sorted({c[0] for bag in readers for c in bag.connections() if c[1] == "tf_node/EpisodeStart"})
+    if topic:
+        if topic not in typed:
+            raise DatasetError(f"bags.episode_starts: {topic} holds no tf_node/EpisodeStart message in "
+                               f"{', '.join(bag.path for bag in readers)} (found: {', '.join(typed) or 'none'})")
+        typed = [topic]
+    if len(typed) > 1:
+        raise DatasetError(f"the bags hold tf_node/EpisodeStart on {', '.join(typed)}: name the node's in "
+                           "bags.episode_starts")
+    if typed:
+        wiring.add_episode_starts(typed[0])
+
+
 def _stack(wiring: _Wiring, conversion: Conversion) -> Dict[str, np.ndarray]:
     rows = [row for collector in wiring.collectors for row in collector.rows]
     arrays: Dict[str, np.ndarray] = {}
-    shapes = [tuple(s) for s in conversion.input_shapes] + [tuple(conversion.output_shape)]
-    names = [f"input_{i}" for i in range(len(conversion.input_shapes))] + ["target"]
-    for column, (name, shape) in enumerate(zip(names, shapes)):
+    fields = conversion.fields()
+    for column, (name, shape) in enumerate(fields):
         array = np.empty((len(rows),) + shape, dtype=np.float32)
         for i, row in enumerate(rows):
             array[i] = row[column].numpy()
@@ -514,6 +844,8 @@ def cache_key(paths: Sequence[str], wiring: _Wiring, reader_name: str) -> str:
         "pairing": [conversion.pairing_slop_s, conversion.pairing_window_s],
         "remap": conversion.remap,
         "topics": wiring.topics(),
+        "rl": [conversion.reinforcement, conversion.action_low, conversion.action_high, conversion.max_steps,
+               conversion.seed, conversion.episode_starts, conversion.reorder_s],
     }
     text = json.dumps(payload, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()[:32]

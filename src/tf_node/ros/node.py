@@ -6,8 +6,9 @@ Services (in the node's private namespace): ``start_learning``, ``stop_learning`
 Topics: ``loss`` and ``test_loss`` (std_msgs/Float32), ``replay_size`` (std_msgs/UInt32),
 ``parameter_version`` (std_msgs/UInt64), ``status`` (tf_node/NodeStatus), ``learner_stats``
 (tf_node/LearnerStats), ``actor_timing`` (tf_node/ActorTiming), ``tf_errors`` (tf_node/TFError); with an
-RL rule also ``episodes`` (tf_node/Episode, one per finished episode) and ``evaluation`` (tf_node/Evaluation,
-latched), ``episode_return`` and ``success_rate`` (std_msgs/Float32: the last evaluation's, for rqt_plot).
+RL rule also ``episodes`` (tf_node/Episode, one per finished episode), ``episode_starts`` (tf_node/EpisodeStart,
+one per reset: a recording trains again through the same TFs), ``evaluation`` (tf_node/Evaluation, latched),
+``episode_return`` and ``success_rate`` (std_msgs/Float32: the last evaluation's, for rqt_plot).
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 
 from tf_node.config import ConfigError, NodeConfig, load_config
 from tf_node.core.timing import window_figures
-from tf_node.msg import ActorTiming, Episode, Evaluation, LearnerStats, NodeStatus, TFError
+from tf_node.msg import ActorTiming, Episode, EpisodeStart, Evaluation, LearnerStats, NodeStatus, TFError
 from tf_node.ros.adapter import RosAdapter
 from tf_node.srv import Checkpoint, CheckpointResponse, GetStatus, GetStatusResponse
 from tf_node.system import System
@@ -55,6 +56,9 @@ class TfNode:
             self.eval_success_pub = rospy.Publisher("~success_rate", Float32, queue_size=10, latch=True)
             self.system.episode_sinks.append(self.publish_episode)
             self.system.evaluation_sinks.append(self.publish_evaluation)
+            # Where each episode began, for a recording to be trained on again (tf_node.data.bags).
+            self.episode_start_pub = rospy.Publisher("~episode_starts", EpisodeStart, queue_size=100)
+            self.system.episode_start_sinks.append(self.publish_episode_start)
         self._last_evals = 0
         self._last_updates: Dict[int, int] = {}
         self._last_stats_time = time.monotonic()
@@ -62,6 +66,9 @@ class TfNode:
         self.stats_topics = [publisher.resolved_name for publisher in (
             self.errors, self.status_pub, self.loss_pub, self.test_loss_pub, self.replay_pub, self.version_pub,
             self.learner_pub, self.timing_pub)]
+        if self.system.algorithm.reinforcement:
+            self.stats_topics += [publisher.resolved_name for publisher in (
+                self.episode_pub, self.episode_start_pub, self.evaluation_pub)]
         """tf_node's own topics, recorded beside the TFs' (``record:=true``)."""
 
     # -- errors --------------------------------------------------------------------------------------------
@@ -79,6 +86,14 @@ class TfNode:
                       env_steps=self.system.schedule.env_steps)
         msg.header.stamp = rospy.Time.now()
         self.episode_pub.publish(msg)
+
+    def publish_episode_start(self, record) -> None:
+        msg = EpisodeStart(actor=record.actor, number=record.number, evaluation=record.evaluation,
+                           eval_index=record.eval_index, attempts=record.attempts)
+        if record.stamp is not None:  # to the nearest ns (from_sec truncates: 6.3 s would be 6.299999998 s)
+            secs = int(record.stamp)
+            msg.header.stamp = rospy.Time(secs, int(round((record.stamp - secs) * 1e9)))
+        self.episode_start_pub.publish(msg)
 
     def publish_evaluation(self, result) -> None:
         msg = Evaluation(env_steps=result.env_steps,

@@ -4,10 +4,11 @@ User files import only the decorators (and, for RL, the two ways an episode ends
 
     from tf_node.transfer import world_state, supervisor, action, latest
     from tf_node.transfer import reward, episode_end, episode_reset, terminal, time_limit
+    from tf_node.transfer import recorded_action   # training from bags: the recorded command as the action
 """
 from tf_node.core.episodes import terminal, time_limit
-from tf_node.transfer.decorators import (action, episode_end, episode_reset, latest, reward, supervisor,
-                                         world_state)
+from tf_node.transfer.decorators import (action, episode_end, episode_reset, latest, recorded_action, reward,
+                                         supervisor, world_state)
 
 __all__ = ["world_state", "supervisor", "action", "latest", "reward", "episode_end", "episode_reset",
-           "terminal", "time_limit"]
+           "recorded_action", "terminal", "time_limit"]

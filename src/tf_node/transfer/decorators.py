@@ -32,6 +32,13 @@ For the RL rules (``algorithm.name: td3 | ddpg | sac``) three more kinds, withou
     (``world.call("set_model_state", SetModelState, request)``, names resolved in the actor's namespace) and
     store what the other TFs need (the goal) in ``episode.data``.
 
+For training from recordings (``offline.dataset`` naming bags, :mod:`tf_node.data.bags`) an RL rule needs one more:
+
+``@recorded_action(topic, msg_type)``
+    ``f(msg, ...) -> Tensor | list``: the inverse of ``@action``: the recorded command (the node's own, or a
+    teleoperator's) as the action in the declared bounds (``algorithm.action_low/high``). It is only read
+    from bags; online the node does not subscribe to it.
+
 A function that also takes a parameter named ``params`` receives the ``transfer.params`` mapping of the
 node's config, so constants live in the YAML file rather than in the code; one named ``episode`` receives
 the actor's current :class:`tf_node.core.episodes.Episode` (its number, step, evaluation flag and data).
@@ -50,7 +57,8 @@ ACTION = "action"
 REWARD = "reward"
 EPISODE_END = "episode_end"
 EPISODE_RESET = "episode_reset"
-KINDS = (WORLD_STATE, SUPERVISOR, ACTION, REWARD, EPISODE_END, EPISODE_RESET)
+RECORDED_ACTION = "recorded_action"
+KINDS = (WORLD_STATE, SUPERVISOR, ACTION, REWARD, EPISODE_END, EPISODE_RESET, RECORDED_ACTION)
 TOPICLESS = (REWARD, EPISODE_END, EPISODE_RESET)
 """Kinds that read the world-state message (or the world's services) rather than a topic of their own."""
 
@@ -132,6 +140,7 @@ def _kind_decorator(kind: str) -> Callable[[str, type], Callable[[Callable], Cal
 world_state = _kind_decorator(WORLD_STATE)
 supervisor = _kind_decorator(SUPERVISOR)
 action = _kind_decorator(ACTION)
+recorded_action = _kind_decorator(RECORDED_ACTION)
 
 
 def _topicless_decorator(kind: str) -> Callable:

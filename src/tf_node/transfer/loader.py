@@ -26,8 +26,8 @@ from tf_node.core.actor import SampleRejected
 from tf_node.core.episodes import EpisodeEnd, as_episode_end
 from tf_node.core.replay import few_numbers
 from tf_node.transfer import errors
-from tf_node.transfer.decorators import (ACTION, EPISODE_END, EPISODE_RESET, KINDS, REWARD, SUPERVISOR,
-                                         TOPICLESS, WORLD_STATE, Binding, declaration_of)
+from tf_node.transfer.decorators import (ACTION, EPISODE_END, EPISODE_RESET, KINDS, RECORDED_ACTION, REWARD,
+                                         SUPERVISOR, TOPICLESS, WORLD_STATE, Binding, declaration_of)
 from tf_node.transfer.errors import FlawedRecord
 from tf_node.transfer.services import WorldServices
 
@@ -101,7 +101,7 @@ def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
         if declaration.kind is None:
             flawed.append(FlawedRecord(path, name, errors.NO_DEFINITION,
                                        "@latest without a kind (@world_state, @supervisor, @action, "
-                                       "@reward, @episode_end or @episode_reset)", line))
+                                       "@reward, @episode_end, @episode_reset or @recorded_action)", line))
             continue
         if declaration.kind_conflict:
             flawed.append(FlawedRecord(path, name, errors.DUPLICATE,
@@ -117,7 +117,7 @@ def load_file(path: str) -> Tuple[List[TransferFunction], List[FlawedRecord]]:
     if not functions and not flawed:
         flawed.append(FlawedRecord(path, "", errors.NO_DEFINITION,
                                    "no transfer function declared (use @world_state, @supervisor, @action, @reward, "
-                                   "@episode_end or @episode_reset)"))
+                                   "@episode_end, @episode_reset or @recorded_action)"))
     return functions, flawed
 
 
@@ -180,7 +180,7 @@ class ActorFunctions:
     def __init__(self, manager: "TransferManager", namespace: str, world_state: _Slot,
                  supervisor: Optional[_Slot], actions: Sequence[Tuple[_Slot, Any]], index: int = 0,
                  reward: Optional[_Slot] = None, episode_end: Optional[_Slot] = None,
-                 episode_reset: Optional[_Slot] = None):
+                 episode_reset: Optional[_Slot] = None, recorded_action: Optional[_Slot] = None):
         self.manager = manager
         self.namespace = namespace
         self.index = index
@@ -190,6 +190,7 @@ class ActorFunctions:
         self.reward = reward
         self.episode_end_function = episode_end
         self.episode_reset = episode_reset
+        self.recorded_action = recorded_action
         self.world = WorldServices(manager.adapter, namespace)
         self.same_topic_supervisor = (supervisor is not None and
                                       manager.resolve(supervisor.current.topic, namespace) ==
@@ -293,6 +294,17 @@ class ActorFunctions:
         if self.episode_reset is not None:
             self._call(self.episode_reset)
 
+    def to_recorded_action(self, msg: Any) -> Optional[torch.Tensor]:
+        """The ``@recorded_action`` TF's action for a recorded command, in the declared bounds (bags only)."""
+        if self.recorded_action is None:
+            return None
+        self._check_message(self.recorded_action, msg)
+        result = self._call(self.recorded_action, msg)
+        if result is None:
+            return None
+        label = self.recorded_action.current.label
+        return _check(_as_tensor(result, label), self.manager.output_shape, label, "recorded action")
+
 
 def _is_number_list(value: Any) -> bool:
     return isinstance(value, list) and all(isinstance(v, (int, float)) for v in value)
@@ -308,9 +320,12 @@ class TransferManager:
     def __init__(self, files: Sequence[str], adapter: Adapter, namespaces: Sequence[str],
                  input_shapes: Sequence[Sequence[int]], output_shape: Sequence[int],
                  params: Optional[Dict[str, Any]] = None, report: Callable[[FlawedRecord], None] = lambda r: None,
-                 reinforcement: bool = False):
+                 reinforcement: bool = False, recorded_actions: bool = False):
         self.files = [os.path.abspath(f) for f in files]
         self.reinforcement = reinforcement
+        self.recorded_actions = recorded_actions
+        """Subscribe the ``@recorded_action`` TF (actor hook ``on_recorded_action``): reading bags only; online
+        the node would hear its own commands back."""
         self.episodes: List[Any] = [None] * len(namespaces)
         """Actor i's current Episode (set by the RL actors), handed to TFs with an ``episode`` parameter."""
         self.adapter = adapter
@@ -455,7 +470,7 @@ class TransferManager:
             for slot in self._slots.values():
                 by_kind[slot.current.kind].append(slot)
             problems = []
-            single = (WORLD_STATE, SUPERVISOR, REWARD, EPISODE_END, EPISODE_RESET)
+            single = (WORLD_STATE, SUPERVISOR, REWARD, EPISODE_END, EPISODE_RESET, RECORDED_ACTION)
             for kind, most in ((kind, 1) for kind in single):
                 if len(by_kind[kind]) > most:
                     labels = ", ".join(sorted(s.current.label for s in by_kind[kind]))
@@ -484,6 +499,10 @@ class TransferManager:
                     sv_topic = self.resolve(supervisor.current.topic, namespace)
                     if sv_topic != ws_topic:
                         wanted[(sv_topic, supervisor.current.msg_type, f"supervisor/{i}")] = hooks.on_supervisor
+                if self.recorded_actions and by_kind[RECORDED_ACTION]:
+                    recorded = by_kind[RECORDED_ACTION][0].current
+                    wanted[(self.resolve(recorded.topic, namespace), recorded.msg_type, f"recorded_action/{i}")] = \
+                        hooks.on_recorded_action
                 for slot in self._slots.values():
                     for binding in slot.current.bindings:
                         topic = self.resolve(binding.topic, namespace)
@@ -503,9 +522,11 @@ class TransferManager:
                     if pub_key not in self._publishers:
                         self._publishers[pub_key] = self.adapter.advertise(topic, slot.current.msg_type)
                     actions.append((slot, self._publishers[pub_key]))
-                first = {kind: (by_kind[kind][0] if by_kind[kind] else None) for kind in TOPICLESS}
+                first = {kind: (by_kind[kind][0] if by_kind[kind] else None)
+                         for kind in TOPICLESS + (RECORDED_ACTION,)}
                 self._active[i] = ActorFunctions(self, namespace, world_state, supervisor, actions, i,
-                                                 first[REWARD], first[EPISODE_END], first[EPISODE_RESET])
+                                                 first[REWARD], first[EPISODE_END], first[EPISODE_RESET],
+                                                 first[RECORDED_ACTION])
             return problems
 
 

@@ -10,7 +10,7 @@ import torch
 from geometry_msgs.msg import Vector3, Vector3Stamped
 from std_srvs.srv import Empty
 
-from tf_node.transfer import action, episode_end, episode_reset, reward, terminal, world_state
+from tf_node.transfer import action, episode_end, episode_reset, recorded_action, reward, terminal, world_state
 
 
 _reset_attempts = [0]
@@ -53,3 +53,8 @@ def move(action, msg):
     if msg is not None:  # None: the neutral action after a reset answers no state
         reply.header = msg.header
     return reply
+
+
+@recorded_action("point/cmd", Vector3Stamped)
+def recorded_move(msg):
+    return [msg.vector.x]
