@@ -247,6 +247,30 @@ def test_cache_hit_on_a_second_run_and_a_rebuild_after_an_edit(tmp_path):
     assert not load()[1].cached                             # a re-recorded bag: converts again
 
 
+def test_an_edited_helper_module_of_a_tf_converts_again(tmp_path, monkeypatch):
+    # The key follows what the TF file imports of its own (a task or a study's maths, here a module beside it),
+    # through that module's own imports, but not installed libraries.
+    helpers = tmp_path / "helpers"
+    helpers.mkdir()
+    (helpers / "vdp_gain.py").write_text("from vdp_scale import SCALE\nGAIN = SCALE\n")
+    (helpers / "vdp_scale.py").write_text("SCALE = 1.0\n")
+    monkeypatch.syspath_prepend(str(helpers))
+    tf = tmp_path / "vdp_helper.py"
+    tf.write_text(open(VDP_TF).read() + "\nfrom vdp_gain import GAIN  # noqa\n")
+    path = write_odometry_bag(tmp_path / "vdp.bag", positions(50, seed=2))
+    cache = str(tmp_path / "cache")
+
+    def load():
+        return bags.load_bags(path, vdp_conversion([str(tf)]), cache_dir=cache)[1]
+
+    assert not load().cached and load().cached
+    (helpers / "vdp_scale.py").write_text("SCALE = 2.0\n")  # two imports away from the TF file
+    assert not load().cached
+    followed = bags.helper_files([str(tf)])
+    assert {os.path.basename(f) for f in followed} >= {"vdp_gain.py", "vdp_scale.py", "oscillator.py"}
+    assert not any("site-packages" in f or f.startswith("/usr/lib/python3") for f in followed)  # numpy, torch
+
+
 def test_a_damaged_cache_entry_is_converted_again(tmp_path):
     path = write_odometry_bag(tmp_path / "vdp.bag", positions(10))
     cache = str(tmp_path / "cache")

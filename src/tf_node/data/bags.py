@@ -38,8 +38,9 @@ With an RL rule (``algorithm.name`` td3, ddpg, sac) the same reading gives trans
   with the service's default response, ``success`` set. States stamped up to a reset are from before it;
   evaluation episodes give no transitions, as online.
 
-The result is cached (``bags.cache``, one folder of ``.npy`` files per entry) under a key of the bags (path, size, modification time), the TF files'
-contents and everything else the conversion depends on, so a second run starts at once and an edited TF
+The result is cached (``bags.cache``, one folder of ``.npy`` files per entry) under a key of the bags (path,
+size, modification time), the contents of the TF files and of the modules they import of their own, and
+everything else the conversion depends on, so a second run starts at once and an edited TF
 file or changed ``transfer.params`` converts again. Two readers: ``rosbags`` (pure Python, from PyPI) and
 Debian's ``rosbag`` Python API; ``bags.reader: auto`` takes rosbags, measured faster
 (``python -m tf_node.data.bench``, ``results/rosbag/read.json``). Either way tf_node deserializes the raw
@@ -58,6 +59,7 @@ import heapq
 import json
 import operator
 import os
+import re
 import shutil
 import struct
 import tempfile
@@ -826,6 +828,64 @@ def _file_digest(path: str) -> str:
     return digest.hexdigest()
 
 
+def _is_library(path: str) -> bool:
+    """Installed code (the standard library, site- and dist-packages, ROS's): not the user's helpers."""
+    return ("/site-packages/" in path or "/dist-packages/" in path or path.startswith(_STDLIB)
+            or path.startswith("/opt/ros/"))
+
+
+_STDLIB = os.path.dirname(os.path.realpath(os.__file__)) + os.sep
+
+
+_IMPORT = re.compile(r"^[ \t]*(?:from[ \t]+(\.*[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^#\n]+)|import[ \t]+([^#\n]+))",
+                     re.MULTILINE)
+"""An import statement (a regular expression: ``ast.parse`` costs ~50 ms a file here, more than a cache hit)."""
+
+
+def helper_files(sources: Sequence[str]) -> List[str]:
+    """The source files of the modules the files ``sources`` import of their own (``from
+    tf_node.studies.vdp.oscillator import field``), followed through those modules' imports; installed
+    libraries are left out. Read from the import statements (the TFs have run: what they import is loaded)."""
+    import sys
+
+    files: set = set()
+    todo = [(os.path.realpath(path), "") for path in sources]
+    seen = {path for path, _ in todo}
+    while todo:
+        path, package = todo.pop()
+        try:
+            with open(path) as stream:
+                source = stream.read()
+        except OSError:
+            continue  # a TF file that cannot be read is reported by the loader
+        names = []
+        for base, imported, plain in _IMPORT.findall(source):
+            if plain:
+                names += [part.split()[0] for part in plain.split(",") if part.strip()]
+                continue
+            level = len(base) - len(base.lstrip("."))
+            if level:  # relative: from the importing module's package
+                parts = package.split(".") if package else []
+                parts = parts[:len(parts) - level + 1]
+                base = ".".join(p for p in parts + [base.lstrip(".")] if p)
+            names.append(base)
+            names += [f"{base}.{alias.split()[0]}" for alias in imported.strip("()").replace("\n", " ").split(",")
+                      if alias.strip()]
+        for name in names:
+            module = sys.modules.get(name)
+            file = getattr(module, "__file__", None)
+            if not file or not file.endswith(".py"):
+                continue
+            file = os.path.realpath(file)
+            if file in seen or _is_library(file):
+                continue
+            seen.add(file)
+            files.add(file)
+            is_package = os.path.basename(file) == "__init__.py"
+            todo.append((file, name if is_package else name.rpartition(".")[0]))
+    return sorted(files)
+
+
 def cache_key(paths: Sequence[str], wiring: _Wiring, reader_name: str) -> str:
     """A digest of everything the conversion depends on. Bags by path, size and modification time (hashing
     gigabytes of recording would cost what the cache saves); TF files by content, so an edit converts again."""
@@ -838,6 +898,8 @@ def cache_key(paths: Sequence[str], wiring: _Wiring, reader_name: str) -> str:
         "format": CACHE_FORMAT,
         "bags": bags,
         "transfer": [[os.path.abspath(f), _file_digest(f)] for f in conversion.transfer_files],
+        # what the TFs import of their own (a task module, a study's maths): an edit there converts again too
+        "helpers": [[f, _file_digest(f)] for f in helper_files(conversion.transfer_files)],
         "params": conversion.params,
         "namespaces": conversion.namespaces,
         "shapes": [conversion.input_shapes, conversion.output_shape],
