@@ -44,6 +44,10 @@ def rows(columns):
 
 class RlBag(unittest.TestCase):
     def test_a_recording_gives_back_the_stored_transitions(self):
+        started = time.time()  # an earlier run's checkpoint and bag may still be there: only newer ones count
+        for stale in (CHECKPOINT, BAG):
+            if os.path.isfile(stale) and os.path.getmtime(stale) < started:
+                os.remove(stale)
         master = rosgraph.Master("/rl_bag_checks")
 
         def recorder_on(topic):
@@ -52,7 +56,8 @@ class RlBag(unittest.TestCase):
 
         for topic in ("/world0/odom", "/world0/cmd_vel", "/tf_node/episode_starts"):
             wait_for(lambda: recorder_on(topic), 90, f"the recorder on {topic}")
-        wait_for(lambda: os.path.isfile(CHECKPOINT), 100, f"{CHECKPOINT} (max_env_steps)")
+        wait_for(lambda: os.path.isfile(CHECKPOINT) and os.path.getmtime(CHECKPOINT) >= started, 100,
+                 f"{CHECKPOINT} (max_env_steps)")
         # rosbag record closes the bag on SIGINT (BAG.active -> BAG), as roslaunch's shutdown would.
         found = subprocess.run(["pgrep", "-f", f"record .*{BAG}"], capture_output=True, text=True)
         pids = [pid for pid in found.stdout.split() if int(pid) != os.getpid()]
