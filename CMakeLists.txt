@@ -38,6 +38,7 @@ catkin_install_python(PROGRAMS
   scripts/bullet_sim
   scripts/reach_eval_ros
   scripts/vdp_explorer
+  scripts/tf_node_web
   test/rostest/vdp_small_check
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

@@ -28,7 +28,12 @@ APT_PACKAGES=(
   python3-std-msgs python3-std-srvs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
   python3-trajectory-msgs python3-rosgraph-msgs python3-cv-bridge librostest-dev
   python3-venv python3-dev
+  # the web page's browser test (Selenium drives Debian's chromium through chromium-driver) and the rviz
+  # views with their screenshot under Xvfb (software GL from Mesa)
+  chromium chromium-driver rviz xvfb libgl1-mesa-dri python3-visualization-msgs ros-visualization-msgs
 )
+# The page's editor and plots are bundled from npm (step 4); Debian's npm only where no npm is installed.
+command -v npm >/dev/null 2>&1 || APT_PACKAGES+=(npm)
 
 # 1. Debian packages: install only what dpkg does not report as installed.
 missing=()
@@ -70,5 +75,21 @@ if [ ! -f "$STAMP" ] || [ -n "$(find package.xml CMakeLists.txt setup.py msg srv
   ( export PATH="$VENV/bin:$PATH"; cd "$WS" && catkin_make -DPYTHON_EXECUTABLE="$VENV/bin/python" >"$WS/build.log" 2>&1 ) \
     || { tail -40 "$WS/build.log" >&2; echo "[setup] catkin_make failed (log: $WS/build.log)" >&2; exit 1; }
   touch "$STAMP"
+fi
+# 4. The web page's JS: CodeMirror 6 and uPlot at the versions of package-lock.json (npm ci), CodeMirror
+#    bundled by esbuild into one ES module, all into src/tf_node/web/static/vendor/ (ignored): the page
+#    loads nothing from a CDN. Redone only when the lock file or the entry module changes.
+FRONT=$ROOT/src/tf_node/web/frontend
+VENDOR=$ROOT/src/tf_node/web/static/vendor
+FRONT_HASH=$(cat "$FRONT/package-lock.json" "$FRONT/editor.mjs" | sha256sum | cut -d' ' -f1)
+if [ "$(cat "$VENDOR/.bundle.sha256" 2>/dev/null)" != "$FRONT_HASH" ]; then
+  echo "[setup] web: npm ci and bundling the page's editor and plots"
+  ( cd "$FRONT" && npm ci --no-audit --no-fund --loglevel=error >/dev/null 9>&- \
+      && mkdir -p "$VENDOR" \
+      && node_modules/.bin/esbuild editor.mjs --bundle --format=esm --minify --log-level=warning \
+           --outfile="$VENDOR/editor.js" \
+      && cp node_modules/uplot/dist/uPlot.iife.min.js node_modules/uplot/dist/uPlot.min.css "$VENDOR/" ) \
+    || { echo "[setup] web: bundling failed" >&2; exit 1; }
+  echo "$FRONT_HASH" > "$VENDOR/.bundle.sha256"
 fi
 echo "[setup] ready: source tools/env.sh"

@@ -14,6 +14,19 @@ import yaml
 
 from tf_node.typed_config import ConfigError, from_mapping, merge  # noqa: F401 - merge is re-exported
 
+PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TRANSFER_DIR = os.path.join(PACKAGE_DIR, "transfer_functions")
+
+
+def transfer_file_candidates(path: str, config_dir: str) -> List[str]:
+    """Where a TF file named in ``transfer.files`` may be, in order: absolute, relative to the config file's
+    directory, in the package's transfer_functions/. Here (not in system.py) so that the web node resolves
+    the same files without importing torch."""
+    if os.path.isabs(path):
+        return [path]
+    return [os.path.normpath(os.path.join(config_dir or os.getcwd(), os.path.expanduser(path))),
+            os.path.join(TRANSFER_DIR, path)]
+
 
 @dataclasses.dataclass
 class ModelConfig:

@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from tf_node.algorithms import build_algorithm, policy_model_config
+from tf_node import config as config_module
 from tf_node.config import NodeConfig, action_bounds
 from tf_node.core.actor import Actor, RejectCounter, SampleRejected
 from tf_node.core.episodes import EpisodeRecord, EpisodeStartRecord, EpisodeStats, EvaluationResult
@@ -41,15 +42,12 @@ CHECKPOINT_FORMAT = 1
 DEFAULT_EXPLORATION = {"td3": 0.1, "ddpg": 0.1, "sac": 1.0}
 """Each actor's exploration scale when ``actors.exploration`` is empty (SB3's documented TD3 noise, 0.1)."""
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-TRANSFER_DIR = os.path.join(PACKAGE_DIR, "transfer_functions")
+TRANSFER_DIR = config_module.TRANSFER_DIR
 
 
 def resolve_transfer_file(path: str, config: NodeConfig) -> str:
     """A TF file named in the config: absolute, relative to the config file, or in transfer_functions/."""
-    if os.path.isabs(path):
-        candidates = [path]
-    else:
-        candidates = [config.resolve(path), os.path.join(TRANSFER_DIR, path)]
+    candidates = config_module.transfer_file_candidates(path, config.config_dir)
     for candidate in candidates:
         if os.path.isfile(candidate):
             return candidate

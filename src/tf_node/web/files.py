@@ -1,0 +1,75 @@
+"""The TF files the page may read and write: exactly those of tf_node's ``transfer.files``, nothing else.
+
+A request names a file by its entry in ``transfer.files`` (as the config spells it); the server looks the
+name up in a fixed table built at start. No request path is ever joined to a directory, so ``../`` or an
+absolute path cannot reach another file: an unknown name is refused whatever it contains.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import tempfile
+from typing import Dict, List, Sequence
+
+from tf_node.config import transfer_file_candidates
+
+
+class FileRefused(LookupError):
+    """A name that is not one of the node's TF files (the server answers 404 with this message)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TfFile:
+    name: str
+    """The entry of ``transfer.files`` (what the page shows and sends back)."""
+    path: str
+    """Where it is on disk, resolved as tf_node resolves it (symlinks followed)."""
+
+
+class TfFiles:
+    def __init__(self, entries: Sequence[str], config_dir: str):
+        self._files: Dict[str, TfFile] = {}
+        for entry in entries:
+            candidates = transfer_file_candidates(entry, config_dir)
+            found = next((c for c in candidates if os.path.isfile(c)), None)
+            if found is None:
+                raise FileNotFoundError(f"transfer.files: {entry!r} not found (looked in {', '.join(candidates)})")
+            self._files[entry] = TfFile(entry, os.path.realpath(found))
+        self._by_path = {f.path: f for f in self._files.values()}
+
+    def listing(self) -> List[TfFile]:
+        return list(self._files.values())
+
+    def get(self, name: str) -> TfFile:
+        try:
+            return self._files[name]
+        except (KeyError, TypeError):
+            raise FileRefused(f"not one of the node's transfer.files: {name!r}") from None
+
+    def name_of(self, path: str) -> str:
+        """The entry for a file tf_node reports (``TFError.file``), or '' when it is not one of ours."""
+        found = self._by_path.get(os.path.realpath(path)) if path else None
+        return found.name if found else ""
+
+    def read(self, name: str) -> str:
+        with open(self.get(name).path, encoding="utf-8") as stream:
+            return stream.read()
+
+    def write(self, name: str, text: str) -> None:
+        """Write atomically: a temp file in the same folder, fsync, os.replace. tf_node's watcher, polling
+        modification times, never loads half a file; the file keeps its permission bits."""
+        path = self.get(name).path
+        folder = os.path.dirname(path)
+        mode = os.stat(path).st_mode & 0o7777
+        fd, temp = tempfile.mkstemp(prefix=".tf_web_", suffix=".py.tmp", dir=folder)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as stream:
+                stream.write(text)
+                stream.flush()
+                os.fsync(stream.fileno())
+            os.chmod(temp, mode)
+            os.replace(temp, path)
+        except BaseException:
+            if os.path.exists(temp):
+                os.unlink(temp)
+            raise
