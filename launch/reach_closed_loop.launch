@@ -10,6 +10,9 @@
   <arg name="fast" default="false"/>
   <arg name="camera_rate" default="4.0"
        doc="images per second: one per step of the net (transfer.params.step_seconds, 0.25 s), as it was trained"/>
+  <arg name="web" default="false" doc="serve the web page (launch/web.launch; its URL with the token is in the log)"/>
+  <arg name="web_port" default="8765"/>
+  <arg name="web_token" default="" doc="empty: a random token printed in the log"/>
   <include file="$(find tf_node)/launch/ur10_world.launch">
     <arg name="gui" value="$(arg gui)"/>
     <arg name="camera_rate" value="$(arg camera_rate)"/>
@@ -27,4 +30,10 @@
          other kind is refused at load: the step is a buffer in the state dict) -->
     <param name="model/kwargs/goal_step" value="$(eval arg('goal_step') if arg('loop') == 'closed' else 0.0)"/>
   </node>
+  <include if="$(arg web)" file="$(find tf_node)/launch/web.launch">
+    <arg name="world" value="/"/>
+    <arg name="camera_topic" value="/camera/image_raw"/>
+    <arg name="port" value="$(arg web_port)"/>
+    <arg name="token" value="$(arg web_token)"/>
+  </include>
 </launch>

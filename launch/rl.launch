@@ -6,6 +6,9 @@
   <arg name="config" default="$(find tf_node)/config/rl_$(arg task).yaml" doc="tf_node's config"/>
   <arg name="seed" default="0" doc="the worlds' seeds are seed and seed + 1"/>
   <arg name="output" default="screen"/>
+  <arg name="web" default="false" doc="serve the web page (launch/web.launch; its URL with the token is in the log)"/>
+  <arg name="web_port" default="8765"/>
+  <arg name="web_token" default="" doc="empty: a random token printed in the log"/>
   <param name="/use_sim_time" value="false"/>
   <include file="$(find tf_node)/launch/rl_$(arg task)_world.launch">
     <arg name="namespace" value="world0"/>
@@ -20,5 +23,12 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="required" value="true"/>
+  </include>
+  <include if="$(arg web)" file="$(find tf_node)/launch/web.launch">
+    <arg name="world" value="/world0"/>
+    <arg name="odom_topic" value="$(eval '/world0/odom' if arg('task') == 'husky_goal' else '')"/>
+    <arg name="camera_topic" value="$(eval '/world0/camera/image_raw' if arg('task') == 'ur10_reach' else '')"/>
+    <arg name="port" value="$(arg web_port)"/>
+    <arg name="token" value="$(arg web_token)"/>
   </include>
 </launch>

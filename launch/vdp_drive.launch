@@ -13,6 +13,9 @@
   <arg name="seed" default="0"/>
   <arg name="starts" default="[[-2.3, 2.3, 0.0], [2.3, -2.3, 3.14159], [0.2, 0.1, 0.0], [-2.4, -0.8, 0.0]]"
        doc="start poses [x, y, yaw]"/>
+  <arg name="web" default="false" doc="serve the web page (launch/web.launch; its URL with the token is in the log)"/>
+  <arg name="web_port" default="8765"/>
+  <arg name="web_token" default="" doc="empty: a random token printed in the log"/>
   <arg name="steps_per_start" default="3000" doc="control periods per start (20 ms each)"/>
   <arg name="record_csv" default="$(env PWD)/vdp_trajectories.csv"/>
 
@@ -39,5 +42,12 @@
   <include file="$(find tf_node)/launch/tf_node.launch">
     <arg name="config" value="$(arg config)"/>
     <arg name="required" value="true"/>
+  </include>
+  <include if="$(arg web)" file="$(find tf_node)/launch/web.launch">
+    <arg name="world" value="/husky"/>
+    <arg name="odom_topic" value="/husky/odom"/>
+    <arg name="limit_cycle_mu" value="1.0"/>
+    <arg name="port" value="$(arg web_port)"/>
+    <arg name="token" value="$(arg web_token)"/>
   </include>
 </launch>

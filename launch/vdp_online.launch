@@ -13,6 +13,9 @@
   <arg name="seed" default="0" doc="seed of the world and of the respawn poses"/>
   <arg name="explore" default="true" doc="respawn the Husky at random poses (false: the thesis's run)"/>
   <arg name="every_steps" default="10" doc="commands between two respawns"/>
+  <arg name="web" default="false" doc="serve the web page (launch/web.launch; its URL with the token is in the log)"/>
+  <arg name="web_port" default="8765"/>
+  <arg name="web_token" default="" doc="empty: a random token printed in the log"/>
   <arg name="record" default="false" doc="record tf_node's TF topics and stats (tf_node_record) into record_bag"/>
   <arg name="record_bag" default="vdp_recording.bag" doc="the recording: absolute, or relative to ROS_HOME"/>
   <arg name="max_steps" default="0"
@@ -45,5 +48,12 @@
     <arg name="required" value="true"/>
     <arg name="record" value="$(arg record)"/>
     <arg name="record_bag" value="$(arg record_bag)"/>
+  </include>
+  <include if="$(arg web)" file="$(find tf_node)/launch/web.launch">
+    <arg name="world" value="/husky"/>
+    <arg name="odom_topic" value="/husky/odom"/>
+    <arg name="limit_cycle_mu" value="1.0"/>
+    <arg name="port" value="$(arg web_port)"/>
+    <arg name="token" value="$(arg web_token)"/>
   </include>
 </launch>

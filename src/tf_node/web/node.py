@@ -1,7 +1,7 @@
 """The web node: ``roslaunch tf_node web.launch`` (scripts/tf_node_web). The only rospy code of the page.
 
 It reads tf_node's ``transfer.files`` from the parameter server, subscribes to tf_node's topics (and the
-world's odometry or camera, and /rosout_agg for the log) into a :class:`Hub`, and serves the page with
+world's odometry or camera, and /rosout for the log) into a :class:`Hub`, and serves the page with
 uvicorn in the main thread; rospy's callbacks run in rospy's own threads (no spin needed), as nicegui #2356
 advises for a ROS node beside a web server.
 """
@@ -92,7 +92,9 @@ class WebBridge:
                              queue_size=10),
             rospy.Subscriber(f"{node}/success_rate", Float32, lambda m: value("success_rate", m.data),
                              queue_size=10),
-            rospy.Subscriber("/rosout_agg", Log, self._on_log, queue_size=100)]
+            # /rosout, not /rosout_agg: every node publishes there, with or without the rosout node (rostest
+            # runs none)
+            rospy.Subscriber("/rosout", Log, self._on_log, queue_size=100)]
         self._log_nodes = set(config.log_nodes or [node])
         self._updates: Dict[int, float] = {}
         if config.odom_topic:

@@ -4,6 +4,7 @@ import { EditorView, basicSetup, EditorState, keymap, python, setDiagnostics, li
   from "/static/vendor/editor.js";
 
 const MAX_POINTS = 600;
+const JUMP_M = 0.3;
 const PLOTS = [  // [chart id, title, [series, label, colour]...]
   ["loss", "loss (EMA)", [["loss", "loss", "#c0392b"]]],
   ["test_loss", "test loss", [["test_loss", "test loss", "#8e44ad"]]],
@@ -97,6 +98,7 @@ function makeCharts() {
   for (const [id, title, series] of PLOTS) {
     const box = document.createElement("div");
     box.className = "plot"; box.id = `plot-${id}`;
+    box.hidden = true;  // shown with its first point: an RL plot stays away in a supervised run
     box.innerHTML = `<h3>${title}</h3>`;
     $("plots").appendChild(box);
     const opts = { width, height: 120, legend: { show: series.length > 1 }, cursor: { show: false },
@@ -111,6 +113,7 @@ function redraw(ids) {
     const chart = state.charts[id];
     // series of one chart come from one message (actor loop median and p99), so their points line up
     const first = state.series[chart.series[0]] || [[], []];
+    if (first[0].length) document.getElementById(`plot-${id}`).hidden = false;
     chart.plot.setData([first[0], ...chart.series.map((s) => (state.series[s] || [[], []])[1])]);
   }
 }
@@ -137,7 +140,11 @@ function drawTopView() {
   const polyline = (points, colour, width) => {
     if (points.length < 2) return;
     g.strokeStyle = colour; g.lineWidth = width; g.beginPath();
-    points.forEach(([x, y], i) => (i ? g.lineTo(px(x), py(y)) : g.moveTo(px(x), py(y))));
+    // a jump (a respawn, a teleport) starts a new stroke instead of a line across the map
+    points.forEach(([x, y], i) => {
+      const [lx, ly] = i ? points[i - 1] : [x, y];
+      (i && Math.hypot(x - lx, y - ly) < JUMP_M ? g.lineTo(px(x), py(y)) : g.moveTo(px(x), py(y)));
+    });
     g.stroke(); g.lineWidth = 1;
   };
   polyline(state.cycle.length ? [...state.cycle, state.cycle[0]] : [], "#27ae60", 2);
