@@ -39,6 +39,7 @@ catkin_install_python(PROGRAMS
   scripts/reach_eval_ros
   scripts/vdp_explorer
   scripts/tf_node_web
+  scripts/tf_node_markers
   test/rostest/vdp_small_check
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

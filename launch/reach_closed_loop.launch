@@ -13,6 +13,7 @@
   <arg name="web" default="false" doc="serve the web page (launch/web.launch; its URL with the token is in the log)"/>
   <arg name="web_port" default="8765"/>
   <arg name="web_token" default="" doc="empty: a random token printed in the log"/>
+  <arg name="rviz" default="false" doc="start rviz with the study's view (config/rviz/) and the markers node"/>
   <include file="$(find tf_node)/launch/ur10_world.launch">
     <arg name="gui" value="$(arg gui)"/>
     <arg name="camera_rate" value="$(arg camera_rate)"/>
@@ -36,4 +37,11 @@
     <arg name="port" value="$(arg web_port)"/>
     <arg name="token" value="$(arg web_token)"/>
   </include>
+  <group if="$(arg rviz)">
+    <param name="robot_description" textfile="$(find tf_node)/src/tf_node/sim/urdf/ur10.urdf"/>
+    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers">
+      <param name="study" value="reach"/>
+    </node>
+    <node pkg="rviz" type="rviz" name="rviz" args="-d $(find tf_node)/config/rviz/reach.rviz"/>
+  </group>
 </launch>

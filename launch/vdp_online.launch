@@ -16,6 +16,7 @@
   <arg name="web" default="false" doc="serve the web page (launch/web.launch; its URL with the token is in the log)"/>
   <arg name="web_port" default="8765"/>
   <arg name="web_token" default="" doc="empty: a random token printed in the log"/>
+  <arg name="rviz" default="false" doc="start rviz with the study's view (config/rviz/) and the markers node"/>
   <arg name="record" default="false" doc="record tf_node's TF topics and stats (tf_node_record) into record_bag"/>
   <arg name="record_bag" default="vdp_recording.bag" doc="the recording: absolute, or relative to ROS_HOME"/>
   <arg name="max_steps" default="0"
@@ -56,4 +57,11 @@
     <arg name="port" value="$(arg web_port)"/>
     <arg name="token" value="$(arg web_token)"/>
   </include>
+  <group if="$(arg rviz)">
+    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers">
+      <param name="study" value="vdp"/>
+      <param name="odom_topic" value="/husky/odom"/>
+    </node>
+    <node pkg="rviz" type="rviz" name="rviz" args="-d $(find tf_node)/config/rviz/vdp.rviz"/>
+  </group>
 </launch>
