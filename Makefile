@@ -3,7 +3,8 @@ SHELL := /bin/bash
 RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
-.PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bag-bench husky-tracking clean
+.PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bench-web web-screenshots \
+        rviz-screenshots bag-bench husky-tracking clean
 
 setup:
 	@bash tools/setup.sh
@@ -46,6 +47,18 @@ rl: setup
 
 bench: setup
 	$(RUN) python -m tf_node.bench.run --out results/bench
+
+# The actor loop with and without the web page open and plotting, alternating (~3 min): results/web/bench.json
+bench-web: setup
+	flock /tmp/tf_node_ros.lock $(RUN) python -m tf_node.bench.web --out results/web
+
+# The browser test again, keeping its screenshots: results/web/page.png, page_error_marker.png
+web-screenshots: setup
+	flock /tmp/tf_node_ros.lock $(RUN) rostest tf_node web_page.test screenshot_dir:=$(CURDIR)/results/web
+
+# rviz under Xvfb (software GL) with each study running: results/rviz/vdp.png, reach.png (~2 min)
+rviz-screenshots: setup
+	flock /tmp/tf_node_ros.lock $(RUN) python -m tf_node.viz.screenshot --out results/rviz
 
 # How the bullet Husky follows cmd_vel over a grid of Twists (~30 s): results/husky/tracking.{json,md,png}
 husky-tracking: setup

@@ -7,12 +7,11 @@ import unittest
 
 import rospy
 import rostest
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
 from tf_node.msg import NodeStatus
+from tf_node.web.browser import headless_chromium
 
 BROKEN = "def broken(:"
 
@@ -37,16 +36,6 @@ def port_open(url):
         return False
 
 
-def chromium():
-    options = webdriver.ChromeOptions()
-    options.binary_location = "/usr/bin/chromium"
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                 "--window-size=1400,1250"):
-        options.add_argument(flag)
-    # Debian's driver, never Selenium Manager's download (there is no network here)
-    return webdriver.Chrome(options=options, service=Service("/usr/bin/chromedriver"))
-
-
 class WebPage(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -57,7 +46,7 @@ class WebPage(unittest.TestCase):
         rospy.Subscriber("/tf_node/status", NodeStatus, cls.statuses.append, queue_size=100)
         wait_for(lambda: port_open(cls.url), 60, "the web node's port")
         rospy.wait_for_service("/tf_node/stop_learning", 60)
-        cls.driver = chromium()
+        cls.driver = headless_chromium(1400, 1250)
 
     @classmethod
     def tearDownClass(cls):

@@ -15,6 +15,7 @@ python -m tf_node.bench.run --out /tmp/bench --tiny        # a smoke run (make t
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -23,7 +24,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Any, Dict, List, Optional
+from typing import Any, Callable, ContextManager, Dict, List, Optional
 
 import numpy as np
 import yaml
@@ -50,7 +51,8 @@ def variant_flags(variant: str) -> set:
 
 
 def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
-                    mode: str, warmup: int, steps: int, variant: str = "") -> Dict[str, Any]:
+                    mode: str, warmup: int, steps: int, variant: str = "",
+                    beside: Optional[Callable[[str], ContextManager[Any]]] = None) -> Dict[str, Any]:
     """One tf_node with ``actors`` world nodes; returns the raw measurements of the measured window.
 
     The world nodes share the actors' cores (config actors.cpus), SCHED_BATCH (:func:`floors.world_placement`): the two
@@ -59,7 +61,9 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
     and the learner a share of one; ``queued_publish`` is rospy's default publisher; ``normal_class`` runs the
     actors at the normal class instead of config/bench.yaml's ``actors.realtime_priority``; ``timing_detail``
     records each step's context switches (``long_steps`` then says what the long steps did; the two
-    ``getrusage`` calls cost about 9 us of the round trip here, so the other configurations go without)."""
+    ``getrusage`` calls cost about 9 us of the round trip here, so the other configurations go without).
+    ``beside(node_name)``, a context manager, runs something beside the loop (the web page, ``make
+    bench-web``): entered once tf_node is started, before the world nodes, left after they are done."""
     import rosparam
 
     name = f"bench_node_{index}"
@@ -86,7 +90,10 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
     node = subprocess.Popen([sys.executable, TF_NODE, f"__name:={name}"], env=core.env, stdout=log,
                             stderr=subprocess.STDOUT)
     clients, outs = [], []
+    extra = contextlib.ExitStack()
     try:
+        if beside is not None:
+            extra.enter_context(beside(name))
         for i, ns in enumerate(namespaces):
             out = os.path.join(workdir, f"rtt_{index}_{i}.npz")
             outs.append(out)
@@ -101,6 +108,7 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
         for client in clients:
             if client.poll() is None:
                 client.kill()
+        extra.close()
         node.send_signal(signal.SIGINT)
         try:
             node.wait(60)
