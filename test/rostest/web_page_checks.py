@@ -10,6 +10,8 @@ import rostest
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
+from nav_msgs.msg import Odometry
+
 from tf_node.msg import NodeStatus
 from tf_node.web.browser import headless_chromium
 
@@ -44,6 +46,8 @@ class WebPage(unittest.TestCase):
         cls.shots = rospy.get_param("~screenshot_dir", "")
         cls.statuses = []
         rospy.Subscriber("/tf_node/status", NodeStatus, cls.statuses.append, queue_size=100)
+        cls.odom = []
+        rospy.Subscriber("/husky/odom", Odometry, cls.odom.append, queue_size=100)
         wait_for(lambda: port_open(cls.url), 60, "the web node's port")
         rospy.wait_for_service("/tf_node/stop_learning", 60)
         cls.driver = headless_chromium(1400, 1250)
@@ -115,6 +119,24 @@ class WebPage(unittest.TestCase):
         self.assertIn("learning stopped", driver.find_element(By.ID, "command-result").text)
         driver.execute_script("window.scrollTo(0, 0)")
         self.shot("page.png")
+
+        # save a checkpoint (empty path: the node's checkpoint_path)
+        checkpoint = "/tmp/tf_node_web_test/checkpoint.pt"
+        if os.path.exists(checkpoint):
+            os.unlink(checkpoint)
+        driver.find_element(By.CSS_SELECTOR, "button[data-command=save_checkpoint]").click()
+        wait_for(lambda: "saved" in driver.find_element(By.ID, "command-result").text, 10, "save_checkpoint's answer")
+        self.assertTrue(os.path.isfile(checkpoint))
+
+        # pause the world: its odometry stops (lockstep: nothing advances); unpause: it goes on
+        driver.find_element(By.CSS_SELECTOR, "button[data-command=pause]").click()
+        wait_for(lambda: "pause_physics: done" in driver.find_element(By.ID, "command-result").text, 5, "pause")
+        time.sleep(0.3)
+        count = len(self.odom)
+        time.sleep(1.0)
+        self.assertLessEqual(len(self.odom) - count, 1, "odometry while paused")
+        driver.find_element(By.CSS_SELECTOR, "button[data-command=unpause]").click()
+        wait_for(lambda: len(self.odom) > count + 10, 5, "odometry after unpause")
 
 
 if __name__ == "__main__":

@@ -245,3 +245,21 @@ def test_files_missing_and_config_errors_name_the_culprit(tmp_path):
         load_web_config({"node": "tf_node"})
     with pytest.raises(FileRefused):
         TfFiles([], "").get("../x")
+
+
+def test_camera_frame_is_served_as_jpeg(setup):
+    import cv2
+    import numpy as np
+
+    client, _, hub, _, _, _ = setup
+    client = authed(client)
+    assert client.get("/api/camera.jpg").status_code == 204  # no frame yet
+    frame = np.zeros((48, 64, 3), np.uint8)
+    frame[:, :32] = (255, 0, 0)  # left half red (rgb8)
+    hub.on_camera(64, 48, frame.tobytes())
+    response = client.get("/api/camera.jpg")
+    assert response.status_code == 200 and response.headers["content-type"] == "image/jpeg"
+    image = cv2.imdecode(np.frombuffer(response.content, np.uint8), cv2.IMREAD_COLOR)  # BGR
+    assert image.shape == (48, 64, 3)
+    assert image[24, 10, 2] > 200 and image[24, 10, 0] < 60  # red stays red (rgb8 -> BGR for the encoder)
+    assert image[24, 50].max() < 60
