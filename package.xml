@@ -24,6 +24,8 @@
 
   <exec_depend>rospy</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>   <!-- the studies' rviz markers (tf_node_markers) -->
+  <exec_depend>rviz</exec_depend>                 <!-- rviz:=true -->
   <test_depend>cv_bridge</test_depend>   <!-- the UR10 rostest checks images with it -->
   <exec_depend>python3-yaml</exec_depend>
   <!-- torch, pybullet, opencv-python-headless: pinned in requirements.txt (pip, see tools/setup.sh). -->
