@@ -59,3 +59,16 @@ def test_net_target_is_the_worlds_forward_kinematics():
         np.testing.assert_allclose((base @ dh_forward_kinematics(q))[:3, 3], expected, atol=1e-9)
     finally:
         world.close()
+
+
+def test_markers_config_names_the_culprit_and_resolves_the_frame():
+    from tf_node.typed_config import ConfigError
+
+    assert markers.load_markers_config({}).resolved_frame() == "odom"
+    assert markers.load_markers_config({"study": "reach", "frame_prefix": "arm/"}).resolved_frame() == "arm/world"
+    with pytest.raises(ConfigError, match="study"):
+        markers.load_markers_config({"study": "gazebo"})
+    with pytest.raises(ConfigError, match="unknown key perod_s"):
+        markers.load_markers_config({"perod_s": 1.0})
+    with pytest.raises(ConfigError, match="period_s"):
+        markers.load_markers_config({"period_s": 0.0})

@@ -9,12 +9,47 @@ next waypoint toward it), the end effector's path.
 from __future__ import annotations
 
 import collections
+import dataclasses
 from typing import Deque, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
+
+from tf_node.typed_config import ConfigError, from_mapping
+
+@dataclasses.dataclass
+class MarkersConfig:
+    """The markers node's private parameters (``rosrun tf_node tf_node_markers _study:=reach``)."""
+
+    study: str = "vdp"
+    """``vdp`` (limit cycle, field, Husky path) or ``reach`` (sphere, net target, end-effector path)."""
+    period_s: float = 0.5
+    """How often the whole MarkerArray is published (wall clock: a paused lockstep world stops /clock)."""
+    frame: str = ""
+    """Frame of the markers; empty = ``odom`` (vdp) or ``world`` (reach), with ``frame_prefix``."""
+    frame_prefix: str = ""
+    """The world's tf prefix (``frame_prefix:=arm/`` of its launch file)."""
+    mu: float = 1.0
+    """vdp: the oscillator's damping."""
+    odom_topic: str = "/husky/odom"
+    """vdp: the Husky's nav_msgs/Odometry."""
+    sphere_diameter: float = 0.08
+    """reach: the sphere's diameter (src/tf_node/sim/urdf/sphere.urdf: radius 0.04 m)."""
+
+    def resolved_frame(self) -> str:
+        return self.frame or self.frame_prefix + ("odom" if self.study == "vdp" else "world")
+
+
+def load_markers_config(values) -> MarkersConfig:
+    config = from_mapping(MarkersConfig, dict(values))
+    if config.study not in ("vdp", "reach"):
+        raise ConfigError(f"study: vdp or reach, got {config.study!r}")
+    if config.period_s <= 0:
+        raise ConfigError(f"period_s: must be > 0, got {config.period_s}")
+    return config
+
 
 RGBA = Tuple[float, float, float, float]
 CYCLE_RGBA: RGBA = (0.15, 0.68, 0.38, 1.0)

@@ -16,6 +16,7 @@ from nav_msgs.msg import Odometry
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from tf_node.typed_config import ConfigError
 from tf_node.viz import markers
 
 
@@ -101,17 +102,16 @@ class ReachMarkers:
 
 def main(argv=None) -> None:
     rospy.init_node("tf_node_markers")
-    study = rospy.get_param("~study", "vdp")
-    period = float(rospy.get_param("~period_s", 0.5))
-    if study == "vdp":
-        source = VdpMarkers(float(rospy.get_param("~mu", 1.0)), rospy.get_param("~frame", "odom"),
-                            rospy.get_param("~odom_topic", "/husky/odom"))
-    elif study == "reach":
-        source = ReachMarkers(rospy.get_param("~frame", "world"), rospy.get_param("~frame_prefix", ""),
-                              float(rospy.get_param("~sphere_diameter", 0.08)))
-    else:
-        rospy.logfatal(f"tf_node_markers: ~study: vdp or reach, got {study!r}")
+    try:
+        config = markers.load_markers_config(rospy.get_param("~", {}))
+    except ConfigError as error:
+        rospy.logfatal(f"tf_node_markers: bad configuration: {error}")
         sys.exit(2)
+    period = config.period_s
+    if config.study == "vdp":
+        source = VdpMarkers(config.mu, config.resolved_frame(), config.odom_topic)
+    else:
+        source = ReachMarkers(config.resolved_frame(), config.frame_prefix, config.sphere_diameter)
     publisher = rospy.Publisher("~markers", MarkerArray, queue_size=2)
     # wall-clock timer: the markers go on while a lockstep world (and so /clock) waits
     ee_period, next_publish = 0.05, 0.0
