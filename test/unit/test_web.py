@@ -263,3 +263,27 @@ def test_camera_frame_is_served_as_jpeg(setup):
     assert image.shape == (48, 64, 3)
     assert image[24, 10, 2] > 200 and image[24, 10, 0] < 60  # red stays red (rgb8 -> BGR for the encoder)
     assert image[24, 50].max() < 60
+
+
+def test_errors_from_before_the_page_come_from_the_status(tmp_path):
+    """~tf_errors latches only its last record: older ones listed in ~status still become markers."""
+    tf, other = tmp_path / "tf.py", tmp_path / "b" / "tf.py"
+    tf.write_text("")
+    other.parent.mkdir()
+    other.write_text("")
+    files = TfFiles([str(tf)], "")
+    hub = Hub(files.name_of, names_by_base=files.names_by_base)
+    records = [FlawedRecord(str(tf), "drive", "runtime", "ZeroDivisionError: division by zero: x/0", 12),
+               FlawedRecord(str(tf), "", "compile", "SyntaxError: invalid syntax", 3, 7),
+               FlawedRecord(str(tmp_path / "elsewhere.py"), "", "import", "ImportError: no", 0)]
+    hub.on_status({"flawed": [str(r) for r in records]})
+    assert [(e["line"], e["function"], e["kind"], e["message"]) for e in hub.errors()] == [
+        (3, "", "compile", "SyntaxError: invalid syntax"),
+        (12, "drive", "runtime", "ZeroDivisionError: division by zero: x/0")]
+    hub.on_status({"flawed": [str(records[1])]})  # the runtime error was fixed
+    assert [e["line"] for e in hub.errors()] == [3]
+    # two files of one base name: the label cannot say which, so no marker is guessed
+    both = TfFiles([str(tf), str(other)], "")
+    ambiguous = Hub(both.name_of, names_by_base=both.names_by_base)
+    ambiguous.on_status({"flawed": [str(records[1])]})
+    assert ambiguous.errors() == []

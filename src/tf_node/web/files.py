@@ -51,6 +51,10 @@ class TfFiles:
         found = self._by_path.get(os.path.realpath(path)) if path else None
         return found.name if found else ""
 
+    def names_by_base(self, base: str) -> List[str]:
+        """The entries whose file has this base name (``~status``'s ``flawed`` names files so)."""
+        return [f.name for f in self._files.values() if os.path.basename(f.path) == base]
+
     def read(self, name: str) -> str:
         with open(self.get(name).path, encoding="utf-8") as stream:
             return stream.read()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import os
+import re
 import threading
 import time
 from typing import Any, Callable, Deque, Dict, Iterable, List, Optional, Tuple
@@ -50,6 +51,11 @@ class TfErrorEntry:
                 "kind": self.kind, "severity": self.severity, "message": self.message}
 
 
+LABEL = re.compile(r"^(?P<base>[^:]+)(?::(?P<line>\d+))?(?: (?P<function>\w+)\(\))?: (?P<kind>\w+) error: "
+                   r"(?P<message>.*)$", re.DOTALL)
+"""A :func:`flawed_label` taken apart."""
+
+
 class Hub:
     UNCONFIRMED_GRACE_S = 3.0
     """A TF error that no ~status has listed yet survives statuses for this long: ~status and ~tf_errors
@@ -57,8 +63,12 @@ class Hub:
 
     def __init__(self, name_of: Callable[[str], str], max_points: int = 600, max_events: int = 4000,
                  max_log: int = 400, max_path: int = 3000, clock: Callable[[], float] = time.monotonic,
-                 wall: Callable[[], float] = time.time):
+                 wall: Callable[[], float] = time.time,
+                 names_by_base: Callable[[str], List[str]] = lambda base: []):
+        """``name_of(path)``: the page's name of a file tf_node reports ('' if not the page's);
+        ``names_by_base(base name)``: the page's files of that base name (``~status`` lists only those)."""
         self._name_of = name_of
+        self._names_by_base = names_by_base
         self._clock, self._wall = clock, wall
         self._lock = threading.Lock()
         self._seq = 0
@@ -100,7 +110,9 @@ class Hub:
 
     def on_status(self, status: Dict[str, Any]) -> None:
         """``status``: NodeStatus's fields as a dict. Its ``flawed`` decides which markers stay: a confirmed
-        error no longer listed has been fixed (or replaced by the file's next error)."""
+        error no longer listed has been fixed (or replaced by the file's next error). A listed error the hub
+        has no record of (it failed before the page started: ``~tf_errors`` latches only the last record)
+        becomes a marker from the listed text."""
         listed = set(status.get("flawed", []))
         now = self._clock()
         with self._lock:
@@ -111,11 +123,28 @@ class Hub:
                 elif entry.confirmed or now - entry.received > self.UNCONFIRMED_GRACE_S:
                     del self._errors[key]
                     changed = True
+            known = {entry.label for entry in self._errors.values()}
+            for label in listed - known:
+                entry = self._entry_from_label(label, now)
+                if entry is not None and (entry.name, entry.function, entry.kind) not in self._errors:
+                    self._errors[(entry.name, entry.function, entry.kind)] = entry
+                    changed = True
             if changed:
                 self._emit_errors()
             if status != self._status:
                 self._status = dict(status)
                 self._emit({"type": "status", "status": self._status})
+
+    def _entry_from_label(self, label: str, now: float) -> Optional[TfErrorEntry]:
+        """Parse a :func:`flawed_label`; None when it names no file of the page, or two (same base name)."""
+        match = LABEL.match(label)
+        if match is None:
+            return None
+        names = self._names_by_base(match["base"])
+        if len(names) != 1:
+            return None
+        return TfErrorEntry(names[0], match["function"] or "", int(match["line"] or 0), 0, match["kind"], "error",
+                            match["message"], label, now, confirmed=True)
 
     def _emit_errors(self) -> None:  # with the lock held
         self._emit({"type": "errors", "errors": self._error_list()})

@@ -173,7 +173,7 @@ def main(argv=None) -> None:
     except (ConfigError, FileNotFoundError) as error:
         rospy.logfatal(f"tf_node_web: bad configuration: {error}")
         sys.exit(2)
-    hub = Hub(files.name_of, max_points=config.max_points)
+    hub = Hub(files.name_of, max_points=config.max_points, names_by_base=files.names_by_base)
     hub.world = world_facts(config)
     WebBridge(config, hub)
     token = config.token or new_token()
