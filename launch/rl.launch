@@ -27,7 +27,6 @@
   <include if="$(arg web)" file="$(find tf_node)/launch/web.launch">
     <arg name="world" value="/world0"/>
     <arg name="odom_topic" value="$(eval '/world0/odom' if arg('task') == 'husky_goal' else '')"/>
-    <arg name="camera_topic" value="$(eval '/world0/camera/image_raw' if arg('task') == 'ur10_reach' else '')"/>
     <arg name="port" value="$(arg web_port)"/>
     <arg name="token" value="$(arg web_token)"/>
   </include>
