@@ -11,8 +11,11 @@ add_message_files(FILES
   Episode.msg
   EpisodeStart.msg
   Evaluation.msg
+  Experience.msg
   LearnerStats.msg
   NodeStatus.msg
+  Parameters.msg
+  RemoteStats.msg
   TFError.msg
 )
 

@@ -293,6 +293,41 @@ class RosConfig:
 
 
 @dataclasses.dataclass
+class RemoteConfig:
+    """Actor-world pairs on other hosts than the learners' (:mod:`tf_node.remote`, docs/distributed.md).
+
+    A one-host run (``role: local``, the default) never touches any of this: its actors and learners share
+    memory as before."""
+    role: str = "local"
+    """``local`` (everything on this host), ``learner`` (this host's replay memory and learners take the
+    experience of remote actor hosts and broadcast parameter versions to them; local actors may run beside
+    them) or ``actor`` (this host's actors act on a local snapshot received from the learner host and send
+    their experience there; no learners here)."""
+    host: str = ""
+    """This host's name in experience messages and in the learner host's counters; empty = ``ROS_IP``, else
+    the hostname."""
+    experience_topic: str = "/tf_node_remote/experience"
+    """Where actor hosts send experience (tf_node/Experience) and the learner host listens."""
+    parameters_topic: str = "/tf_node_remote/parameters"
+    """The learner host's latched, versioned parameter topic (tf_node/Parameters)."""
+    version_topic: str = "/tf_node/parameter_version"
+    """The learner host's ``~parameter_version`` (std_msgs/UInt64): actor hosts read their version lag off it."""
+    batch_rows: int = 50
+    """An actor host sends its experience in batches of this many rows ..."""
+    batch_period_s: float = 0.1
+    """... or what it has after this long (a slow world still gets its rows across)."""
+    publish_every_versions: int = 10
+    """The learner host broadcasts the parameters every this many versions (K) ..."""
+    publish_period_s: float = 0.1
+    """... or, if fewer, once this long after the last broadcast when the version has moved (T)."""
+    poll_period_s: float = 0.001
+    """How often the learner host's broadcaster looks at the version counter (a shared-memory load)."""
+    queue_size: int = 20
+    """rospy queue of the experience publisher and subscriber: a stalled link drops the oldest batches
+    instead of blocking the actor's thread."""
+
+
+@dataclasses.dataclass
 class NodeConfig:
     seed: int = 0
     """The experiment's one seed: model initialisation, replay sampling, offline splits, exploration."""
@@ -307,6 +342,7 @@ class NodeConfig:
     episodes: EpisodeConfig = dataclasses.field(default_factory=EpisodeConfig)
     bags: BagConfig = dataclasses.field(default_factory=BagConfig)
     ros: RosConfig = dataclasses.field(default_factory=RosConfig)
+    remote: RemoteConfig = dataclasses.field(default_factory=RemoteConfig)
     checkpoint_path: str = "tf_node_checkpoint.pt"
     """Default file for the save/load services (relative to the ROS home / working directory)."""
     load_checkpoint: str = ""
@@ -338,8 +374,10 @@ def action_bounds(config: NodeConfig):
 
 def validate(config: NodeConfig) -> NodeConfig:
     """Cross-field checks; raises :class:`ConfigError` naming the key."""
-    if not config.actors.namespaces:
-        raise ConfigError("actors.namespaces: at least one actor is needed")
+    check_remote(config)
+    if not config.actors.namespaces and config.remote.role != "learner":
+        raise ConfigError("actors.namespaces: at least one actor is needed (only remote.role: learner may "
+                          "run without local actors)")
     if config.learners.count < 0:
         raise ConfigError(f"learners.count: must be >= 0, got {config.learners.count}")
     if config.learners.mode not in ("process", "thread", "serial"):
@@ -394,6 +432,33 @@ def validate(config: NodeConfig) -> NodeConfig:
     if config.load_checkpoint and not os.path.isfile(config.resolve(config.load_checkpoint)):
         raise ConfigError(f"load_checkpoint: file not found: {config.resolve(config.load_checkpoint)}")
     return config
+
+
+REMOTE_ROLES = ("local", "learner", "actor")
+
+
+def check_remote(config: NodeConfig) -> None:
+    """The ``remote`` section against the rest; raises :class:`ConfigError` naming the key."""
+    remote = config.remote
+    if remote.role not in REMOTE_ROLES:
+        raise ConfigError(f"remote.role: one of {', '.join(REMOTE_ROLES)}, got {remote.role!r}")
+    if remote.role == "local":
+        return
+    if config.algorithm.name != "supervised":
+        raise ConfigError(f"remote.role: {remote.role}: only algorithm.name: supervised runs across hosts so far "
+                          f"(got {config.algorithm.name!r}; an RL actor's rate limiter reads the local replay)")
+    for key in ("batch_rows", "publish_every_versions", "queue_size"):
+        if getattr(remote, key) < 1:
+            raise ConfigError(f"remote.{key}: must be >= 1, got {getattr(remote, key)}")
+    for key in ("batch_period_s", "publish_period_s", "poll_period_s"):
+        if getattr(remote, key) <= 0:
+            raise ConfigError(f"remote.{key}: must be > 0, got {getattr(remote, key)}")
+    if remote.role == "actor" and config.learners.count != 0:
+        raise ConfigError(f"learners.count: an actor host (remote.role: actor) runs no learners, got "
+                          f"{config.learners.count}")
+    if remote.role == "learner" and not config.actors.namespaces and config.learners.mode == "serial":
+        raise ConfigError("learners.mode: serial learners are stepped by local actors; a learner host without "
+                          "them needs process or thread")
 
 
 def check_dataset(config: NodeConfig, key: str, value: Union[str, List[str]]) -> None:

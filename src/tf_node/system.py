@@ -197,8 +197,18 @@ class System:
         process = config.learners.mode == "process"
         context = torch.multiprocessing.get_context("spawn") if process else None
         self.store = ParameterStore(self.model, shared=process, mp_context=context)
-        self.replay = ReplayMemory.with_fields(self.algorithm.replay_fields(), config.replay.capacity,
-                                               config.replay.min_size, shared=process, mp_context=context)
+        self.remote = None
+        make_client = ParameterClient
+        if config.remote.role == "actor":
+            # An actor host (tf_node.remote): the actors store into an outbox that sends their rows to the
+            # learner host, and refresh from a snapshot the learner host broadcasts. role local never gets here.
+            from tf_node.remote.actor_host import ActorHost
+            self.remote = ActorHost(config.remote, self.store, self.model, self.algorithm.replay_fields())
+            self.replay = self.remote.outbox
+            make_client = self.remote.client
+        else:
+            self.replay = ReplayMemory.with_fields(self.algorithm.replay_fields(), config.replay.capacity,
+                                                   config.replay.min_size, shared=process, mp_context=context)
         self.learners = LearnerPool(config.learners, self.algorithm, self.replay, self.store, config.seed,
                                     self._evaluation_spec(), config.model.threads, context)
         serial = config.learners.mode == "serial"
@@ -216,8 +226,8 @@ class System:
             scales = config.actors.exploration or [DEFAULT_EXPLORATION[config.algorithm.name]] * len(
                 config.actors.namespaces)
         for i, _ in enumerate(config.actors.namespaces):
-            client = ParameterClient(self.store, clone_model(self.model, config.model.device),
-                                     config.actors.update_period_steps, config.actors.update_period_s)
+            client = make_client(self.store, clone_model(self.model, config.model.device),
+                                 config.actors.update_period_steps, config.actors.update_period_s)
             options = dict(timing=TimingLog(config.actors.timing_log_size, config.actors.timing_detail),
                            on_reject=self._on_reject, after_step=self.learners.step_serial if serial else None,
                            device=config.model.device, realtime_priority=config.actors.realtime_priority,
@@ -243,7 +253,8 @@ class System:
         self.learners.start()
         if config.load_checkpoint:
             self.load(config.resolve(config.load_checkpoint))
-        self.transfer.start(self.actors)
+        if self.actors:  # a learner host for remote actors alone (remote.role: learner) has no TFs to wire
+            self.transfer.start(self.actors)
         self.phase = "running"
         self.log(f"running: {config.algorithm.name}, {len(self.actors)} actor(s), "
                  f"{config.learners.count} {config.learners.mode} learner(s), "

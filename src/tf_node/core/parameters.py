@@ -73,6 +73,13 @@ class ParameterStore:
             self._version += 1
             return int(self._version[0])
 
+    def publish_flat(self, flat: torch.Tensor, version: int) -> None:
+        """Make ``flat`` (all tensors, one after the other) the snapshot at ``version``: a remote actor host
+        storing what the learner host broadcast (:mod:`tf_node.remote`); its actors refresh as from a learner."""
+        with self._lock:
+            self._snapshot.copy_(flat.reshape(-1))
+            self._version[0] = version
+
     def read_flat(self, flat: torch.Tensor) -> int:
         """Copy the snapshot into one flat tensor (a :class:`ParameterClient`'s buffer); returns the version."""
         with self._lock:

@@ -126,6 +126,34 @@ class ReplayMemory:
             self._lock.release()
         return True
 
+    def add_block(self, columns: Sequence["np.ndarray"]) -> int:
+        """Store n rows given column by column (arrays of n x the field's numbers, float32), in a few slice
+        copies: the learner host's path for remote experience batches (:mod:`tf_node.remote`). Returns n."""
+        count = len(columns[0])
+        if count == 0:
+            return 0
+        if count > self.capacity:  # only the newest capacity rows would survive anyway
+            columns = [column[count - self.capacity:] for column in columns]
+            dropped_early, count = count - self.capacity, self.capacity
+        else:
+            dropped_early = 0
+        with self._lock:
+            counts = self._counts
+            # Rows cut off above still move the cursor, so the ring ends where row-by-row inserts leave it.
+            cursor = (int(counts[self.CURSOR]) + dropped_early) % self.capacity
+            first = min(count, self.capacity - cursor)  # up to the ring's end, then from slot 0
+            for array, column in zip(self._arrays, columns):
+                flat = array.reshape(self.capacity, -1)
+                flat[cursor:cursor + first] = column[:first]
+                flat[:count - first] = column[first:]
+            counts[self.CURSOR] = (cursor + count) % self.capacity
+            counts[self.INSERTED] += count + dropped_early
+            size = int(counts[self.SIZE])
+            grown = min(self.capacity, size + count)
+            counts[self.DROPPED] += size + count - grown + dropped_early
+            counts[self.SIZE] = grown
+        return count + dropped_early
+
     def _insert(self, row: Row) -> None:
         counts = self._counts
         slot = int(counts[self.CURSOR])

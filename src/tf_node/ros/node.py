@@ -63,6 +63,7 @@ class TfNode:
         self._last_updates: Dict[int, int] = {}
         self._last_stats_time = time.monotonic()
         self._dead_learners_reported = set()
+        self.remote_link = None
         self.stats_topics = [publisher.resolved_name for publisher in (
             self.errors, self.status_pub, self.loss_pub, self.test_loss_pub, self.replay_pub, self.version_pub,
             self.learner_pub, self.timing_pub)]
@@ -193,6 +194,8 @@ class TfNode:
         if learners and learners[0]["evaluations"] > self._last_evals:
             self._last_evals = learners[0]["evaluations"]
             self.test_loss_pub.publish(Float32(learners[0]["test_loss"]))
+        if self.remote_link is not None:
+            self.remote_link.publish_stats()
         for actor in self.system.actors:
             rows = actor.timing.window()
             if not len(rows):
@@ -239,6 +242,9 @@ class TfNode:
             rospy.logfatal(f"tf_node: {error}")
             self.system.shutdown()
             return 2
+        if self.config.remote.role != "local":  # actors or learners on other hosts (tf_node.remote)
+            from tf_node.remote.ros import link
+            self.remote_link = link(self.system, self.config)
         self.publish_io_topics()
         self.advertise_services()
         poll_period = min(0.05, self.config.transfer.watch_period_s)
@@ -270,6 +276,8 @@ class TfNode:
             if self.config.timing_log:
                 self.system.write_timing_log(self.config.resolve(self.config.timing_log))
                 rospy.loginfo(f"actor timings written to {self.config.resolve(self.config.timing_log)}")
+            if self.remote_link is not None:
+                self.remote_link.close()
             self.system.shutdown()
         return 0
 

@@ -1,0 +1,24 @@
+# tf_node.remote's stats (~remote_stats): an actor host's parameter lag and what it sent, or the learner
+# host's experience ingest by sending host.
+Header header
+string host
+string role                   # actor | learner
+# actor hosts
+uint64 parameter_version      # the snapshot the actors act on
+uint64 learner_version        # the learner host's newest version, as last heard (~parameter_version)
+uint64 version_lag            # learner_version - parameter_version (0 when the snapshot is newer)
+float32 lag_ms_median         # a learner's publish -> this host's first use of that version, recent versions
+float32 lag_ms_last
+uint64 rows_sent
+uint64 batches_sent
+uint64 parameters_received
+uint64 parameters_refused
+string last_refusal
+# learner host
+string[] senders              # actor hosts heard from
+uint64[] rows_received        # rows accepted from each sender
+uint64[] sender_versions      # the parameter version each sender last acted on
+uint64 rows_dropped
+string[] dropped              # "host reason: count"
+float32 ingest_rows_per_s
+uint64 broadcasts

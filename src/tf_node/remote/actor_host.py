@@ -1,0 +1,264 @@
+"""An actor host's side of remote actors (``remote.role: actor``), ROS-free.
+
+* :class:`ExperienceOutbox` stands where the replay memory stands on one host: the actors store their rows
+  into it exactly as they would into :class:`~tf_node.core.replay.ReplayMemory`, and it hands them on in
+  batches (``remote.batch_rows`` rows or ``remote.batch_period_s``) to a ``send`` callable (the ROS link's
+  publisher). It never blocks the actor's thread: rows wait in a bounded list until ``send`` exists.
+* :class:`ParameterInbox` checks a received parameter version against this host's model and writes it into
+  the local :class:`~tf_node.core.parameters.ParameterStore`; the actors' clients refresh from it as from a
+  learner. A message that does not fit is refused (naming the tensor) and the snapshot stays.
+* :class:`LagClock` and :class:`TimedParameterClient`: the time from a learner host's publish of a version to
+  this host's first use of it (the first actor step on it).
+"""
+from __future__ import annotations
+
+import collections
+import os
+import socket
+import threading
+import time
+from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import torch
+from torch import nn
+
+from tf_node.config import RemoteConfig
+from tf_node.core.parameters import ParameterClient, ParameterStore
+from tf_node.remote.codec import ParametersRefused, RowLayout, tensor_layout, unpack_parameters
+
+Row = Sequence[torch.Tensor]
+
+
+def host_name(remote: RemoteConfig) -> str:
+    """``remote.host``, else ``ROS_IP`` (what tells the hosts apart in one ROS graph), else the hostname."""
+    return remote.host or os.environ.get("ROS_IP", "") or socket.gethostname()
+
+
+class ExperienceOutbox:
+    """The replay memory's interface for the actors of an actor host; rows leave in batches."""
+
+    HOLD_BATCHES = 20
+    """Batches kept while nothing can send them (the link is not up yet); older rows are dropped, counted."""
+
+    def __init__(self, fields: Sequence[Tuple[str, Sequence[int]]], batch_rows: int, batch_period_s: float,
+                 tag: Callable[[], Tuple[str, int]], clock: Callable[[], float] = time.monotonic):
+        self.fields = [(name, tuple(shape)) for name, shape in fields]
+        self.layout = RowLayout.of(self.fields)
+        self.batch_rows = int(batch_rows)
+        self.batch_period_s = float(batch_period_s)
+        self.capacity = self.batch_rows * self.HOLD_BATCHES
+        self.min_size = 0
+        self.tag = tag
+        """() -> (run_id, parameter version) the rows were acted on: the inbox's current snapshot."""
+        self.send: Optional[Callable[[List[Row], str, int], None]] = None
+        self.clock = clock
+        self._pending: List[Row] = []
+        self._since = clock()
+        self._lock = threading.Lock()
+        self.rows_sent = 0
+        self.batches_sent = 0
+        self.rows_dropped = 0
+
+    # -- what the actors call (ReplayMemory's interface) -----------------------------------------------
+    def add_row(self, row: Row) -> None:
+        self.try_add_many([row])
+
+    def add(self, inputs: Sequence[torch.Tensor], target: torch.Tensor) -> None:
+        self.add_row((*inputs, target))
+
+    def try_add_many(self, rows: Sequence[Row]) -> bool:
+        with self._lock:
+            self._pending.extend(rows)
+            batch = self._take(force=False)
+        if batch:
+            self._send(batch)
+        return True  # never "locked": the actor's backlog stays empty
+
+    def flush(self, force: bool = True) -> int:
+        """Send what waits (``force``) or what is due by ``batch_period_s``; the ROS link calls this on a timer."""
+        with self._lock:
+            batch = self._take(force=force)
+        if batch:
+            self._send(batch)
+        return len(batch)
+
+    def _take(self, force: bool) -> List[Row]:
+        if not self._pending or self.send is None:
+            if len(self._pending) > self.capacity:  # nothing sends yet: keep the newest rows
+                self.rows_dropped += len(self._pending) - self.capacity
+                del self._pending[:len(self._pending) - self.capacity]
+            return []
+        due = len(self._pending) >= self.batch_rows or self.clock() - self._since >= self.batch_period_s
+        if not (force or due):
+            return []
+        batch, self._pending = self._pending, []
+        self._since = self.clock()
+        return batch
+
+    def _send(self, batch: List[Row]) -> None:
+        run_id, version = self.tag()
+        for start in range(0, len(batch), self.batch_rows):
+            part = batch[start:start + self.batch_rows]
+            self.send(part, run_id, version)
+            self.rows_sent += len(part)
+            self.batches_sent += 1
+
+    # -- what the System reads -------------------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._pending)
+
+    @property
+    def ready(self) -> bool:
+        return False  # no learner samples here
+
+    @property
+    def inserted(self) -> int:
+        return self.rows_sent + len(self._pending)
+
+    def counts(self) -> Dict[str, int]:
+        return {"size": len(self._pending), "capacity": self.capacity, "inserted": self.inserted,
+                "sampled": 0, "dropped": self.rows_dropped}
+
+    def state_dict(self) -> Dict[str, torch.Tensor]:
+        """A checkpoint of an actor host holds no experience: it lives in the learner host's replay."""
+        state = {name: torch.zeros((0, *shape)) for name, shape in self.fields}
+        state["counters"] = torch.zeros(5, dtype=torch.int64)
+        return state
+
+    def load_state_dict(self, state: Dict[str, torch.Tensor]) -> None:
+        """Experience in a checkpoint belongs to the learner host's replay; an actor host keeps none."""
+
+
+class LagClock:
+    """Publish-to-first-use lag of parameter versions on this host (ms), over the last ``keep`` versions."""
+
+    def __init__(self, keep: int = 200, wall: Callable[[], float] = time.time):
+        self.wall = wall
+        self._published: Dict[int, float] = {}
+        self._used: set = set()
+        self.lags_ms: Deque[float] = collections.deque(maxlen=keep)
+        self.version_lags: Deque[int] = collections.deque(maxlen=keep)
+        self._lock = threading.Lock()
+
+    def published(self, version: int, wall: float) -> None:
+        with self._lock:
+            self._published[version] = wall
+            if len(self._published) > 4 * self.lags_ms.maxlen:
+                for old in sorted(self._published)[:len(self._published) // 2]:
+                    self._published.pop(old, None)
+                    self._used.discard(old)
+
+    def first_use(self, version: int) -> None:
+        with self._lock:
+            if version in self._used or version not in self._published:
+                return
+            self._used.add(version)
+            self.lags_ms.append(1000.0 * (self.wall() - self._published[version]))
+
+    def reset(self) -> None:
+        """A new learner run: its versions start again, so the old ones' times no longer apply."""
+        with self._lock:
+            self._published.clear()
+            self._used.clear()
+
+    def median_ms(self) -> float:
+        with self._lock:
+            return float(np.median(self.lags_ms)) if self.lags_ms else 0.0
+
+    def last_ms(self) -> float:
+        with self._lock:
+            return self.lags_ms[-1] if self.lags_ms else 0.0
+
+
+class TimedParameterClient(ParameterClient):
+    """An actor host's ParameterClient: a refresh is the first use of a version (the next forward runs on it),
+    so it tells the lag clock. Only actor hosts build it; a one-host actor keeps the plain client."""
+
+    def __init__(self, store: ParameterStore, model: nn.Module, update_period_steps: int = 1,
+                 update_period_s: float = 0.0, clock=time.monotonic, lag: Optional[LagClock] = None):
+        super().__init__(store, model, update_period_steps, update_period_s, clock)
+        self.lag = lag
+
+    def maybe_refresh(self) -> bool:
+        refreshed = super().maybe_refresh()
+        if refreshed and self.lag is not None:
+            self.lag.first_use(self.version)
+        return refreshed
+
+
+class ParameterInbox:
+    """Received parameter versions into this host's store, checked against its model."""
+
+    def __init__(self, store: ParameterStore, model: nn.Module, lag: LagClock):
+        self.store = store
+        self.layout = tensor_layout(model)
+        self.lag = lag
+        self.run_id = ""
+        """The learner run whose snapshot the store holds ("" = this host's own initial parameters)."""
+        self.received = 0
+        self.refused = 0
+        self.stale = 0
+        self.last_refusal = ""
+        self.learner_version = 0
+        """The learner host's newest version as last heard (its ``~parameter_version`` or a broadcast)."""
+        self._lock = threading.Lock()
+
+    def tag(self) -> Tuple[str, int]:
+        return self.run_id, self.store.version
+
+    def apply(self, msg: Any) -> bool:
+        """Store ``msg``'s version; False for a re-sent old one of the same run (a latched copy on reconnect).
+        Raises :class:`ParametersRefused` (counted, the snapshot unchanged) when it does not fit the model."""
+        with self._lock:
+            self.received += 1
+            if msg.run_id == self.run_id and int(msg.version) <= self.store.version:
+                self.stale += 1
+                return False
+            try:
+                flat = unpack_parameters(self.layout, msg)
+            except ParametersRefused as error:
+                self.refused += 1
+                self.last_refusal = str(error)
+                raise
+            if msg.run_id != self.run_id:
+                self.lag.reset()
+                self.learner_version = 0
+            self.lag.published(int(msg.version), float(msg.published_wall))
+            self.store.publish_flat(torch.from_numpy(flat), int(msg.version))
+            self.run_id = msg.run_id
+            self.learner_version = max(self.learner_version, int(msg.version))
+            return True
+
+    def heard_version(self, version: int) -> None:
+        """The learner host's ``~parameter_version``; after its restart the counter starts again."""
+        self.learner_version = int(version)
+
+    @property
+    def version_lag(self) -> int:
+        return max(0, self.learner_version - self.store.version)
+
+
+class ActorHost:
+    """What System builds on an actor host: the outbox the actors store into, the inbox, the lag clock."""
+
+    def __init__(self, remote: RemoteConfig, store: ParameterStore, model: nn.Module,
+                 fields: Sequence[Tuple[str, Sequence[int]]]):
+        self.remote = remote
+        self.host = host_name(remote)
+        self.lag = LagClock()
+        self.inbox = ParameterInbox(store, model, self.lag)
+        self.outbox = ExperienceOutbox(fields, remote.batch_rows, remote.batch_period_s, self.inbox.tag)
+
+    def client(self, store: ParameterStore, model: nn.Module, update_period_steps: int,
+               update_period_s: float) -> TimedParameterClient:
+        return TimedParameterClient(store, model, update_period_steps, update_period_s, lag=self.lag)
+
+    def stats(self) -> Dict[str, Any]:
+        inbox, outbox = self.inbox, self.outbox
+        return {"host": self.host, "role": "actor", "parameter_version": inbox.store.version,
+                "learner_version": inbox.learner_version, "version_lag": inbox.version_lag,
+                "lag_ms_median": self.lag.median_ms(), "lag_ms_last": self.lag.last_ms(),
+                "rows_sent": outbox.rows_sent, "batches_sent": outbox.batches_sent,
+                "parameters_received": inbox.received, "parameters_refused": inbox.refused,
+                "last_refusal": inbox.last_refusal, "run_id": inbox.run_id}

@@ -1,0 +1,115 @@
+"""The learner host's side of remote actors (``remote.role: learner``), ROS-free.
+
+* :class:`ExperienceIngest` takes experience batches from actor hosts into this host's replay memory (one
+  block copy per batch), and drops a batch with other fields or shapes, NaN or inf, or a parameter version
+  this run never published, counting each drop by reason and sending host.
+* :class:`Broadcaster` decides when a new parameter version goes out (every ``remote.publish_every_versions``
+  versions, or ``remote.publish_period_s`` after the last broadcast if the version moved) and packs it.
+"""
+from __future__ import annotations
+
+import collections
+import threading
+import time
+from typing import Any, Callable, Dict, Optional, Tuple
+
+import numpy as np
+import torch
+from torch import nn
+
+from tf_node.config import RemoteConfig
+from tf_node.core.parameters import ParameterStore
+from tf_node.core.replay import ReplayMemory
+from tf_node.remote.codec import (UNKNOWN_VERSION, BatchRejected, RowLayout, pack_parameters, tensor_layout,
+                                  unpack_rows)
+
+
+class ExperienceIngest:
+    def __init__(self, replay: ReplayMemory, store: ParameterStore, run_id: str,
+                 warn: Callable[[str], None] = lambda text: None):
+        self.replay = replay
+        self.store = store
+        self.run_id = run_id
+        self.layout = RowLayout.of(replay.fields)
+        self.warn = warn
+        self.rows: Dict[str, int] = collections.Counter()
+        """Rows accepted, by sending host."""
+        self.versions: Dict[str, int] = {}
+        """The parameter version each host last acted on."""
+        self.dropped: Dict[Tuple[str, str], int] = collections.Counter()
+        """Batches dropped, by (host, reason)."""
+        self.rows_dropped = 0
+        self._lock = threading.Lock()
+
+    def accept(self, msg: Any) -> int:
+        """Insert one experience batch; returns its rows, or 0 when it was dropped (counted and warned about)."""
+        host = msg.host or "?"
+        try:
+            self._check_version(msg)
+            columns = unpack_rows(self.layout, msg)
+        except BatchRejected as error:
+            with self._lock:
+                self.dropped[(host, error.reason)] += 1
+                self.rows_dropped += int(msg.rows)
+                count = self.dropped[(host, error.reason)]
+            if count == 1 or count % 100 == 0:
+                self.warn(f"remote experience from {host} dropped ({count} so far for {error.reason}): {error.detail}")
+            return 0
+        inserted = self.replay.add_block(columns)
+        with self._lock:
+            self.rows[host] += inserted
+            self.versions[host] = int(msg.parameter_version)
+        return inserted
+
+    def _check_version(self, msg: Any) -> None:
+        version = int(msg.parameter_version)
+        if msg.run_id == "" and version == 0:
+            return  # acted on the initial parameters, before the first broadcast reached the host
+        if msg.run_id != self.run_id:
+            raise BatchRejected(UNKNOWN_VERSION, f"acted on version {version} of run {msg.run_id!r}, this learner "
+                                                 f"run is {self.run_id!r} (restarted?)")
+        if version > self.store.version:
+            raise BatchRejected(UNKNOWN_VERSION, f"acted on version {version}, this run has published only "
+                                                 f"{self.store.version}")
+
+    def totals(self) -> Dict[str, Any]:
+        with self._lock:
+            return {"rows": dict(self.rows), "versions": dict(self.versions),
+                    "dropped": {f"{host} {reason}": count for (host, reason), count in sorted(self.dropped.items())},
+                    "rows_dropped": self.rows_dropped}
+
+
+class Broadcaster:
+    """When to send a new parameter version, and the message for it."""
+
+    def __init__(self, remote: RemoteConfig, store: ParameterStore, model: nn.Module, run_id: str,
+                 clock: Callable[[], float] = time.monotonic, wall: Callable[[], float] = time.time):
+        self.every_versions = remote.publish_every_versions
+        self.period_s = remote.publish_period_s
+        self.store = store
+        self.layout = tensor_layout(model)
+        self.run_id = run_id
+        self.clock = clock
+        self.wall = wall
+        self.sent_version: Optional[int] = None
+        self._sent_at = clock()
+        self.broadcasts = 0
+
+    def due(self) -> bool:
+        version = self.store.version
+        if self.sent_version is None:
+            return True  # the first: actor hosts learn this run's id from it
+        if version == self.sent_version:
+            return False
+        return (abs(version - self.sent_version) >= self.every_versions
+                or self.clock() - self._sent_at >= self.period_s)
+
+    def make(self, msg: Any) -> Any:
+        """Read the snapshot (under the store's lock: never half a learner's publish) into ``msg``. A fresh
+        buffer each time: rospy keeps the latched message object and serialises it again for a late subscriber."""
+        flat = torch.empty(self.store.numel, dtype=torch.float32)
+        version = self.store.read_flat(flat)
+        self.sent_version = version
+        self._sent_at = self.clock()
+        self.broadcasts += 1
+        return pack_parameters(self.layout, flat.numpy(), version, self.run_id, self.wall(), msg)

@@ -1,0 +1,151 @@
+"""The rospy face of :mod:`tf_node.remote`: the topics between actor hosts and the learner host.
+
+* an actor host (:class:`ActorHostLink`) publishes its experience batches (tf_node/Experience, a queued
+  publisher: a stalled link drops the oldest batches, the actor's thread never waits on a socket), takes
+  parameter versions from the latched ``remote.parameters_topic`` and the learner's ``~parameter_version``,
+  and publishes ``~remote_stats`` (tf_node/RemoteStats: version lag, publish-to-use lag, rows sent);
+* the learner host (:class:`LearnerHostLink`) takes experience into its replay memory, broadcasts parameter
+  versions from a thread that watches the version counter, and publishes ``~remote_stats`` (rows by host,
+  drops by host and reason, ingest rate).
+
+Both use ``rospy.numpy_msg``: the float32[] fields travel as numpy buffers, not lists of Python floats.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+import uuid
+from typing import Any, List
+
+import rospy
+from rospy.numpy_msg import numpy_msg
+from std_msgs.msg import UInt64
+
+from tf_node.msg import Experience, Parameters, RemoteStats
+from tf_node.remote.actor_host import host_name
+from tf_node.remote.codec import ParametersRefused, pack_rows
+from tf_node.remote.learner_host import Broadcaster, ExperienceIngest
+
+ExperienceMsg = numpy_msg(Experience)
+ParametersMsg = numpy_msg(Parameters)
+BIG_BUFFER = 1 << 26
+"""rospy's receive buffer for parameter messages: a 20 x 500 model is 19 MB (the default is 64 KB)."""
+
+
+def link(system, config) -> Any:
+    """The link for ``remote.role`` (None for ``local``)."""
+    role = config.remote.role
+    if role == "actor":
+        return ActorHostLink(system, config)
+    if role == "learner":
+        return LearnerHostLink(system, config)
+    return None
+
+
+class ActorHostLink:
+    def __init__(self, system, config):
+        remote = config.remote
+        self.remote_host = system.remote
+        self.host = self.remote_host.host
+        self.outbox = self.remote_host.outbox
+        self.inbox = self.remote_host.inbox
+        self._seq = 0
+        self.experience_pub = rospy.Publisher(remote.experience_topic, ExperienceMsg, queue_size=remote.queue_size,
+                                              tcp_nodelay=True)
+        self.stats_pub = rospy.Publisher("~remote_stats", RemoteStats, queue_size=10)
+        self.parameters_sub = rospy.Subscriber(remote.parameters_topic, ParametersMsg, self._on_parameters,
+                                               queue_size=1, buff_size=BIG_BUFFER, tcp_nodelay=True)
+        self.version_sub = rospy.Subscriber(remote.version_topic, UInt64, self._on_version, queue_size=1)
+        self.outbox.send = self._send
+        # Rows of a slow world leave after batch_period_s even when no new row arrives to trigger it.
+        self._timer = rospy.Timer(rospy.Duration(remote.batch_period_s), lambda _event: self.outbox.flush(False))
+        rospy.loginfo(f"tf_node.remote: actor host {self.host}: experience to {remote.experience_topic}, "
+                      f"parameters from {remote.parameters_topic}")
+
+    def _send(self, rows: List[Any], run_id: str, version: int) -> None:
+        msg = ExperienceMsg(host=self.host, run_id=run_id, parameter_version=version)
+        pack_rows(self.outbox.layout, rows, msg)
+        msg.header.stamp = rospy.Time.from_sec(time.time())
+        self.experience_pub.publish(msg)
+
+    def _on_parameters(self, msg) -> None:
+        try:
+            if self.inbox.apply(msg):
+                rospy.logdebug(f"tf_node.remote: parameters version {msg.version} of run {msg.run_id}")
+        except ParametersRefused as error:
+            rospy.logerr(f"tf_node.remote: parameters refused, the actors keep version "
+                         f"{self.inbox.store.version}: {error}")
+
+    def _on_version(self, msg) -> None:
+        self.inbox.heard_version(msg.data)
+
+    def publish_stats(self) -> None:
+        stats = self.remote_host.stats()
+        msg = RemoteStats(host=stats["host"], role="actor", parameter_version=stats["parameter_version"],
+                          learner_version=stats["learner_version"], version_lag=stats["version_lag"],
+                          lag_ms_median=stats["lag_ms_median"], lag_ms_last=stats["lag_ms_last"],
+                          rows_sent=stats["rows_sent"], batches_sent=stats["batches_sent"],
+                          parameters_received=stats["parameters_received"],
+                          parameters_refused=stats["parameters_refused"], last_refusal=stats["last_refusal"])
+        msg.header.stamp = rospy.Time.from_sec(time.time())
+        self.stats_pub.publish(msg)
+
+    def close(self) -> None:
+        self._timer.shutdown()
+        self.outbox.flush(True)
+
+
+class LearnerHostLink:
+    def __init__(self, system, config):
+        remote = config.remote
+        self.system = system
+        self.host = host_name(remote)
+        # A new id per start: versions count from the checkpoint (or 0) again, so an actor host can tell a
+        # restarted learner's version 3 from the old run's version 3.
+        self.run_id = f"{self.host}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        self.ingest = ExperienceIngest(system.replay, system.store, self.run_id, warn=rospy.logwarn)
+        self.broadcaster = Broadcaster(remote, system.store, system.model, self.run_id)
+        self.poll_period_s = remote.poll_period_s
+        self.parameters_pub = rospy.Publisher(remote.parameters_topic, ParametersMsg, queue_size=1, latch=True,
+                                              tcp_nodelay=True)
+        self.stats_pub = rospy.Publisher("~remote_stats", RemoteStats, queue_size=10)
+        self.experience_sub = rospy.Subscriber(remote.experience_topic, ExperienceMsg, self.ingest.accept,
+                                               queue_size=max(100, remote.queue_size), buff_size=BIG_BUFFER,
+                                               tcp_nodelay=True)
+        self._last_rows, self._last_time = 0, time.monotonic()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._broadcast_loop, name="tf_node-remote-broadcast", daemon=True)
+        self._thread.start()
+        rospy.loginfo(f"tf_node.remote: learner host {self.host}, run {self.run_id}: experience from "
+                      f"{remote.experience_topic}, parameters on {remote.parameters_topic}")
+
+    def _broadcast_loop(self) -> None:
+        # A shared-memory load of the version counter every poll_period_s: the learners run in other
+        # processes and cannot call rospy, so this thread publishes for them.
+        while not self._stop.is_set() and not rospy.is_shutdown():
+            if self.broadcaster.due():
+                msg = self.broadcaster.make(ParametersMsg())
+                msg.header.stamp = rospy.Time.from_sec(msg.published_wall)
+                self.parameters_pub.publish(msg)
+            self._stop.wait(self.poll_period_s)
+
+    def publish_stats(self) -> None:
+        totals = self.ingest.totals()
+        now = time.monotonic()
+        rows = sum(totals["rows"].values())
+        rate = (rows - self._last_rows) / max(1e-6, now - self._last_time)
+        self._last_rows, self._last_time = rows, now
+        senders = sorted(totals["rows"])
+        msg = RemoteStats(host=self.host, role="learner", parameter_version=self.system.store.version,
+                          senders=senders, rows_received=[totals["rows"][h] for h in senders],
+                          sender_versions=[totals["versions"].get(h, 0) for h in senders],
+                          rows_dropped=totals["rows_dropped"],
+                          dropped=[f"{key}: {count}" for key, count in totals["dropped"].items()],
+                          ingest_rows_per_s=rate, broadcasts=self.broadcaster.broadcasts)
+        msg.header.stamp = rospy.Time.from_sec(time.time())
+        self.stats_pub.publish(msg)
+
+    def close(self) -> None:
+        self._stop.set()
+        self.experience_sub.unregister()
