@@ -44,6 +44,7 @@ catkin_install_python(PROGRAMS
   scripts/tf_node_web
   scripts/tf_node_markers
   test/rostest/vdp_small_check
+  test/rostest/remote_three_hosts_check
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch config transfer_functions DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -64,4 +65,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/rl_bag.test)
   add_rostest(test/rostest/web_page.test)
   add_rostest(test/rostest/markers.test)
+  add_rostest(test/rostest/remote_three_hosts.test)
 endif()

@@ -3,6 +3,7 @@
 Header header
 string host
 string role                   # actor | learner
+string run_id                 # the learner run (actor hosts: of the snapshot they act on)
 # actor hosts
 uint64 parameter_version      # the snapshot the actors act on
 uint64 learner_version        # the learner host's newest version, as last heard (~parameter_version)

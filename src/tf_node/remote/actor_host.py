@@ -17,6 +17,7 @@ import os
 import socket
 import threading
 import time
+import warnings
 from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -225,7 +226,10 @@ class ParameterInbox:
                 self.lag.reset()
                 self.learner_version = 0
             self.lag.published(int(msg.version), float(msg.published_wall))
-            self.store.publish_flat(torch.from_numpy(flat), int(msg.version))
+            with warnings.catch_warnings():  # a read-only buffer of the message: publish_flat only reads it
+                warnings.simplefilter("ignore", UserWarning)
+                snapshot = torch.from_numpy(flat)
+            self.store.publish_flat(snapshot, int(msg.version))
             self.run_id = msg.run_id
             self.learner_version = max(self.learner_version, int(msg.version))
             return True

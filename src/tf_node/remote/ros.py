@@ -82,7 +82,7 @@ class ActorHostLink:
 
     def publish_stats(self) -> None:
         stats = self.remote_host.stats()
-        msg = RemoteStats(host=stats["host"], role="actor", parameter_version=stats["parameter_version"],
+        msg = RemoteStats(host=stats["host"], role="actor", run_id=stats["run_id"], parameter_version=stats["parameter_version"],
                           learner_version=stats["learner_version"], version_lag=stats["version_lag"],
                           lag_ms_median=stats["lag_ms_median"], lag_ms_last=stats["lag_ms_last"],
                           rows_sent=stats["rows_sent"], batches_sent=stats["batches_sent"],
@@ -137,7 +137,7 @@ class LearnerHostLink:
         rate = (rows - self._last_rows) / max(1e-6, now - self._last_time)
         self._last_rows, self._last_time = rows, now
         senders = sorted(totals["rows"])
-        msg = RemoteStats(host=self.host, role="learner", parameter_version=self.system.store.version,
+        msg = RemoteStats(host=self.host, role="learner", run_id=self.run_id, parameter_version=self.system.store.version,
                           senders=senders, rows_received=[totals["rows"][h] for h in senders],
                           sender_versions=[totals["versions"].get(h, 0) for h in senders],
                           rows_dropped=totals["rows_dropped"],

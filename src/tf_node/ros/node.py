@@ -286,6 +286,9 @@ def main(argv=None) -> None:
     rospy.init_node("tf_node")
     params: Dict[str, Any] = rospy.get_param("~", {})
     config_file = params.pop("config_file", "")
+    # What an earlier run of this node wrote there (publish_io_topics): a restarted node under the same master
+    # would read it back as an unknown config key.
+    params.pop("io_topics", None)
     try:
         config = load_config(params, config_dir=os.path.dirname(os.path.abspath(config_file)) if config_file else "")
         node = TfNode(config)
