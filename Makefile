@@ -4,7 +4,7 @@ RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
 .PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bench-web web-screenshots \
-        rviz-screenshots bag-bench husky-tracking clean
+        rviz-screenshots bag-bench distributed husky-tracking clean
 
 setup:
 	@bash tools/setup.sh
@@ -69,6 +69,12 @@ husky-tracking: setup
 # Bags through the node's TFs: read speeds of both readers and the cache, results/rosbag/read.json (~2 min).
 bag-bench: setup
 	$(RUN) python -m tf_node.data.bench --out results/rosbag
+
+# Remote actors on network-namespace hosts (root): message sizes, parameter lag by model size, experience
+# ingest, 1/2/4 actor hosts; results/distributed/summary.json and distributed.png (~6 min).
+distributed: setup
+	flock /tmp/tf_node_ros.lock $(RUN) python -m tf_node.bench.distributed --out results/distributed \
+	  --vdp-work-dir data/vdp/full
 
 clean:
 	rm -rf .catkin_ws .pytest_cache

@@ -1,7 +1,7 @@
 <launch>
   <!-- An actor host of tf_node.remote (docs/distributed.md): a bullet Husky world, the VDP relay and tf_node
        with remote.role: actor, all in the namespace /$(arg host) so that hosts do not collide in one graph.
-       Set ROS_IP to this host's address and ROS_MASTER_URI to the learner host's master first. -->
+       On this host: export ROS_IP=<its address> ROS_MASTER_URI=http://<learner host>:11311. -->
   <arg name="host" doc="this host's name and namespace, e.g. host1"/>
   <arg name="config" default="$(find tf_node)/config/remote_actor.yaml" doc="tf_node YAML (remote.role: actor)"/>
   <arg name="world_config" default="$(find tf_node)/config/vdp_world.yaml" doc="bullet world YAML"/>
@@ -9,31 +9,35 @@
   <arg name="explore" default="true" doc="respawn the Husky at random poses every every_steps commands"/>
   <arg name="every_steps" default="10"/>
   <arg name="lockstep_timeout" default="0.5" doc="the world advances after this long without an answer"/>
+  <arg name="machine" default="" doc="a machine declared by the including file (remote_machines.launch); empty = here"/>
 
+  <!-- several worlds share one master: none publishes /clock, every node runs on wall time -->
+  <param name="/use_sim_time" value="false"/>
   <group ns="$(arg host)">
-    <group>
-      <!-- the relay sits between tf_node (cmd_vel) and the world (cmd_vel_applied), as in vdp_online.launch -->
+    <!-- the world, as launch/husky_world.launch starts it (written out here for the machine attribute);
+         the relay sits between tf_node (cmd_vel) and the world (cmd_vel_applied), as in vdp_online.launch -->
+    <node ns="husky" name="bullet_sim" pkg="tf_node" type="bullet_sim" output="screen" required="true"
+          machine="$(arg machine)">
       <remap from="cmd_vel" to="cmd_vel_applied"/>
-      <include file="$(find tf_node)/launch/husky_world.launch">
-        <arg name="config" value="$(arg world_config)"/>
-        <arg name="namespace" value="husky"/>
-        <arg name="mode" value="lockstep"/>
-        <arg name="fast" value="true"/>
-        <arg name="seed" value="$(arg seed)"/>
-        <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
-        <!-- several worlds share one master: none publishes /clock, every node runs on wall time -->
-        <arg name="publish_clock" value="false"/>
-        <arg name="use_sim_time" value="false"/>
-      </include>
-    </group>
-    <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true">
+      <rosparam command="load" file="$(arg world_config)"/>
+      <param name="gui" value="false"/>
+      <param name="mode" value="lockstep"/>
+      <param name="fast" value="true"/>
+      <param name="seed" value="$(arg seed)"/>
+      <param name="publish_clock" value="false"/>
+      <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
+      <param name="paused" value="false"/>
+      <param name="frame_prefix" value="$(arg host)/" type="str"/>
+    </node>
+    <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true"
+          machine="$(arg machine)">
       <param if="$(arg explore)" name="mode" value="random"/>
       <param unless="$(arg explore)" name="mode" value="none"/>
       <param name="every_steps" value="$(arg every_steps)"/>
       <param name="seed" value="$(arg seed)"/>
       <param name="spawn_z" value="0.02"/>
     </node>
-    <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="true">
+    <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="true" machine="$(arg machine)">
       <rosparam command="load" file="$(arg config)"/>
       <param name="config_file" value="$(arg config)"/>
       <param name="remote/host" value="$(arg host)"/>

@@ -1,12 +1,13 @@
 <launch>
   <!-- The learner host of tf_node.remote (docs/distributed.md): tf_node with remote.role: learner, its replay
        memory fed by actor hosts over /tf_node_remote/experience, its versions broadcast on the latched
-       /tf_node_remote/parameters. The master runs here too (roscore, or this launch starts one).
-       Set ROS_IP to this host's address first; actor hosts set ROS_MASTER_URI=http://THIS_HOST:11311. -->
-  <arg name="config" default="$(find tf_node)/config/remote_learner.yaml"/>
+       /tf_node_remote/parameters. The master runs on this host (roscore, or this launch starts one).
+       On this host: export ROS_IP=<its address>; actor hosts: ROS_MASTER_URI=http://<its address>:11311. -->
+  <arg name="config" default="$(find tf_node)/config/remote_learner.yaml" doc="tf_node YAML (remote.role: learner)"/>
+  <arg name="machine" default="" doc="a machine declared by the including file (remote_machines.launch); empty = here"/>
   <arg name="required" default="false"/>
-  <include file="$(find tf_node)/launch/tf_node.launch">
-    <arg name="config" value="$(arg config)"/>
-    <arg name="required" value="$(arg required)"/>
-  </include>
+  <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="$(arg required)" machine="$(arg machine)">
+    <rosparam command="load" file="$(arg config)"/>
+    <param name="config_file" value="$(arg config)"/>
+  </node>
 </launch>
