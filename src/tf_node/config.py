@@ -85,6 +85,28 @@ class AlgorithmConfig:
 
 
 @dataclasses.dataclass
+class LearnerGroupConfig:
+    """Learner hosts in one torch.distributed data-parallel group (:mod:`tf_node.distributed`,
+    docs/distributed.md): each host's learner all-reduces its gradients with the others' before every step."""
+    world_size: int = 1
+    """Learner hosts in the group (one learner process each); 1 = no group."""
+    rank: int = 0
+    """This host's place in the group; rank 0 hosts the rendezvous and its parameters are everyone's start."""
+    master_addr: str = ""
+    """Rank 0's address (its TCPStore listens there)."""
+    master_port: int = 29500
+    """The rendezvous port on rank 0."""
+    backend: str = "gloo"
+    """``gloo`` (CPU) or ``nccl`` (GPUs). gloo binds to what the hostname resolves to unless the environment
+    variable GLOO_SOCKET_IFNAME names the interface (no ``^lo`` exclusions there, unlike NCCL's)."""
+    timeout_s: float = 120.0
+    """How long rank 0 waits for the others at the rendezvous, and each collective for the slowest member."""
+    agreed: Dict[str, Any] = dataclasses.field(default_factory=dict)
+    """Set by the loader, not by users: the keys every member must share (model, algorithm, the learners'
+    hyperparameters), compared at the rendezvous."""
+
+
+@dataclasses.dataclass
 class LearnerConfig:
     count: int = 1
     """Number of learners n; each draws its own mini-batches and updates the shared parameters."""
@@ -120,6 +142,8 @@ class LearnerConfig:
     """RL: longest an actor waits for the learners in one step (a stopped learner must not stop the actors)."""
     start_learning: bool = True
     """Learning is on when the actors start; ``~stop_learning`` and ``~start_learning`` toggle it."""
+    group: LearnerGroupConfig = dataclasses.field(default_factory=LearnerGroupConfig)
+    """Learners across hosts (torch.distributed); the default is no group."""
     exit_after_updates: int = 0
     """Batch runs: once the learners have made this many updates (all together), stop learning, write the
     checkpoint (``checkpoint_path``) and exit (status 0); 0 = run until shut down. Learners in threads or
@@ -375,6 +399,7 @@ def action_bounds(config: NodeConfig):
 def validate(config: NodeConfig) -> NodeConfig:
     """Cross-field checks; raises :class:`ConfigError` naming the key."""
     check_remote(config)
+    check_group(config)
     if not config.actors.namespaces and config.remote.role != "learner":
         raise ConfigError("actors.namespaces: at least one actor is needed (only remote.role: learner may "
                           "run without local actors)")
@@ -459,6 +484,37 @@ def check_remote(config: NodeConfig) -> None:
     if remote.role == "learner" and not config.actors.namespaces and config.learners.mode == "serial":
         raise ConfigError("learners.mode: serial learners are stepped by local actors; a learner host without "
                           "them needs process or thread")
+
+
+GROUP_KEYS = ("model", "algorithm", "learners.optimizer", "learners.learning_rate", "learners.loss",
+              "learners.batch_size", "learners.count", "learners.publish_every")
+"""What the members of a learner group must share; the seed may differ (rank 0's parameters are broadcast)."""
+
+
+def check_group(config: NodeConfig) -> None:
+    group = config.learners.group
+    if group.world_size < 1 or not 0 <= group.rank < group.world_size:
+        raise ConfigError(f"learners.group: need world_size >= 1 and 0 <= rank < world_size, got "
+                          f"world_size={group.world_size}, rank={group.rank}")
+    if group.world_size == 1:
+        return
+    if not group.master_addr:
+        raise ConfigError("learners.group.master_addr: rank 0's address is needed for a group")
+    if group.backend not in ("gloo", "nccl"):
+        raise ConfigError(f"learners.group.backend: gloo or nccl, got {group.backend!r}")
+    if config.learners.count != 1 or config.learners.mode == "serial":
+        raise ConfigError(f"learners.count: a learner group has one learner process or thread per host, got "
+                          f"{config.learners.count} ({config.learners.mode})")
+    values = dataclasses.asdict(config)
+    agreed = {}
+    for key in GROUP_KEYS:
+        section, _, name = key.partition(".")
+        value = values[section][name] if name else values[section]
+        if isinstance(value, dict):
+            agreed.update({f"{key}.{k}": v for k, v in value.items()})
+        else:
+            agreed[key] = value
+    group.agreed = agreed
 
 
 def check_dataset(config: NodeConfig, key: str, value: Union[str, List[str]]) -> None:

@@ -220,6 +220,9 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
     evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
     learner = Learner(index, algorithm, replay, store, config, seed, stats, evaluator,
                       evaluation["every"] if evaluation else 100, update_lock, learners)
+    if config.group.world_size > 1:  # learners across hosts (tf_node.distributed): rendezvous, then all-reduce
+        from tf_node.distributed.group import join
+        join(learner, config.group)
     connection.send(("ready", None, 0))
     min_interval = 1.0 / config.max_updates_per_s if config.max_updates_per_s > 0 else 0.0
     held = False

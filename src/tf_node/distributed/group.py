@@ -1,0 +1,131 @@
+"""A learner group across hosts: rendezvous with a config check, then gradients all-reduced every step.
+
+``join(learner, group)`` is what a learner process does when ``learners.group.world_size > 1``:
+
+1. **Rendezvous** on rank 0's ``torch.distributed.TCPStore``: every member posts the keys it must share with
+   the others (``learners.group.agreed``: model, algorithm, the learners' hyperparameters); rank 0 compares
+   each member's with its own and posts a verdict. A member with another value is refused with an error
+   naming the key, the value on each side and the ranks; so is everyone else (nobody waits for it).
+2. ``init_process_group`` over the same store (gloo on CPU, nccl on GPUs), and rank 0's parameters are
+   broadcast: every member starts from the same network whatever its seed.
+3. Each optimizer is wrapped in :class:`AllReduceOptimizer`: before a step, the gradients of all members
+   are summed (one all-reduce of one flat buffer) and divided by the group's size, so every member takes the
+   same step and the networks stay equal, as DistributedDataParallel keeps them. torch.distributed.rpc is
+   not used (maintenance mode, deprecated in current PyTorch docs).
+
+The group steps together: a member waits in the all-reduce for the slowest (up to ``timeout_s``).
+"""
+from __future__ import annotations
+
+import datetime
+import json
+from typing import Any, Dict, Iterator, List, Optional
+
+import torch
+import torch.distributed as dist
+
+from tf_node.config import ConfigError, LearnerGroupConfig
+
+VERDICT = "tf_node/verdict"
+
+
+class GroupRefused(ConfigError):
+    """A member whose configuration differs from rank 0's; the message names the key."""
+
+
+def _store(group: LearnerGroupConfig) -> dist.TCPStore:
+    return dist.TCPStore(group.master_addr, group.master_port, group.world_size, group.rank == 0,
+                         timeout=datetime.timedelta(seconds=group.timeout_s), wait_for_workers=False)
+
+
+def differences(mine: Dict[str, Any], theirs: Dict[str, Any]) -> List[str]:
+    """The keys whose values differ (or that one side lacks), sorted."""
+    return sorted(key for key in set(mine) | set(theirs) if mine.get(key, "<missing>") != theirs.get(key, "<missing>"))
+
+
+def rendezvous(group: LearnerGroupConfig, store: Optional[dist.TCPStore] = None) -> dist.TCPStore:
+    """Post this member's keys and wait for rank 0's verdict; raises :class:`GroupRefused` naming the key."""
+    store = store or _store(group)
+    store.set(f"tf_node/keys/{group.rank}", json.dumps(group.agreed, sort_keys=True))
+    if group.rank == 0:
+        verdict = ""
+        for rank in range(1, group.world_size):
+            theirs = json.loads(store.get(f"tf_node/keys/{rank}"))  # waits up to timeout_s for that member
+            wrong = differences(group.agreed, theirs)
+            if wrong:
+                key = wrong[0]
+                verdict = (f"learners.group: rank {rank} has {key} = {theirs.get(key, '<missing>')!r}, rank 0 "
+                           f"{group.agreed.get(key, '<missing>')!r}" + (f" (and {len(wrong) - 1} more keys)"
+                                                                         if len(wrong) > 1 else ""))
+                break
+        store.set(VERDICT, verdict or "ok")
+    verdict = store.get(VERDICT).decode()
+    if verdict != "ok":
+        raise GroupRefused(f"refused at the rendezvous on {group.master_addr}:{group.master_port}: {verdict}")
+    return store
+
+
+def join(learner, group: LearnerGroupConfig) -> None:
+    """Make ``learner`` (a :class:`tf_node.core.learner.Learner`) a member of the group."""
+    store = rendezvous(group)
+    dist.init_process_group(group.backend, store=dist.PrefixStore("tf_node/pg", store), rank=group.rank,
+                            world_size=group.world_size, timeout=datetime.timedelta(seconds=group.timeout_s))
+    with torch.no_grad():
+        for tensor in _tensors(learner.algorithm):
+            dist.broadcast(tensor, src=0)
+    learner.optimizers = {name: AllReduceOptimizer(optimizer, group.world_size)
+                          for name, optimizer in learner.optimizers.items()}
+
+
+def leave() -> None:
+    if dist.is_initialized():
+        dist.destroy_process_group()
+
+
+def _tensors(module: torch.nn.Module) -> Iterator[torch.Tensor]:
+    for tensor in list(module.parameters()) + list(module.buffers()):
+        yield tensor.data
+
+
+class AllReduceOptimizer:
+    """An optimizer whose step first averages the gradients over the group (one flat all-reduce)."""
+
+    def __init__(self, inner: torch.optim.Optimizer, world_size: int):
+        self.inner = inner
+        self.world_size = world_size
+
+    @property
+    def param_groups(self):
+        return self.inner.param_groups
+
+    @property
+    def state(self):
+        return self.inner.state
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        self.inner.zero_grad(set_to_none=set_to_none)
+
+    def step(self, closure=None):
+        parameters = [p for group in self.inner.param_groups for p in group["params"]]
+        # A parameter without a gradient this step still takes part (zeros), so every member reduces the same
+        # buffer: a mismatch would hang the group instead of raising.
+        grads = [p.grad if p.grad is not None else torch.zeros_like(p) for p in parameters]
+        flat = torch.cat([g.reshape(-1) for g in grads])
+        dist.all_reduce(flat)
+        flat /= self.world_size
+        offset = 0
+        for parameter, grad in zip(parameters, grads):
+            size = grad.numel()
+            averaged = flat[offset:offset + size].view_as(grad)
+            if parameter.grad is None:
+                parameter.grad = averaged.clone()
+            else:
+                parameter.grad.copy_(averaged)
+            offset += size
+        return self.inner.step(closure)
+
+    def state_dict(self) -> Dict[str, Any]:
+        return self.inner.state_dict()
+
+    def load_state_dict(self, state: Dict[str, Any]) -> None:
+        self.inner.load_state_dict(state)
