@@ -45,6 +45,7 @@ catkin_install_python(PROGRAMS
   scripts/tf_node_markers
   test/rostest/vdp_small_check
   test/rostest/remote_three_hosts_check
+  test/rostest/remote_learner_group_check
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch config transfer_functions DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -65,5 +66,6 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/rl_bag.test)
   add_rostest(test/rostest/web_page.test)
   add_rostest(test/rostest/markers.test)
+  add_rostest(test/rostest/remote_learner_group.test)
   add_rostest(test/rostest/remote_three_hosts.test)
 endif()

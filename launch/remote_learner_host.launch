@@ -6,8 +6,11 @@
   <arg name="config" default="$(find tf_node)/config/remote_learner.yaml" doc="tf_node YAML (remote.role: learner)"/>
   <arg name="machine" default="" doc="a machine declared by the including file (remote_machines.launch); empty = here"/>
   <arg name="required" default="false"/>
-  <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="$(arg required)" machine="$(arg machine)">
-    <rosparam command="load" file="$(arg config)"/>
-    <param name="config_file" value="$(arg config)"/>
-  </node>
+  <arg name="ns" default="/" doc="the node's namespace: another member of a learner group (learners.group) needs its own"/>
+  <group ns="$(arg ns)">
+    <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="$(arg required)" machine="$(arg machine)">
+      <rosparam command="load" file="$(arg config)"/>
+      <param name="config_file" value="$(arg config)"/>
+    </node>
+  </group>
 </launch>

@@ -334,6 +334,9 @@ class RemoteConfig:
     """Where actor hosts send experience (tf_node/Experience) and the learner host listens."""
     parameters_topic: str = "/tf_node_remote/parameters"
     """The learner host's latched, versioned parameter topic (tf_node/Parameters)."""
+    run_topic: str = "/tf_node_remote/run"
+    """The learner run's id (std_msgs/String, latched) from the group's rank 0, so that the other learner hosts
+    of a group (``learners.group``) accept experience acted on rank 0's broadcasts."""
     version_topic: str = "/tf_node/parameter_version"
     """The learner host's ``~parameter_version`` (std_msgs/UInt64): actor hosts read their version lag off it."""
     batch_rows: int = 50
@@ -502,6 +505,9 @@ def check_group(config: NodeConfig) -> None:
         raise ConfigError("learners.group.master_addr: rank 0's address is needed for a group")
     if group.backend not in ("gloo", "nccl"):
         raise ConfigError(f"learners.group.backend: gloo or nccl, got {group.backend!r}")
+    if config.learners.max_updates_per_s:
+        raise ConfigError("learners.max_updates_per_s: a learner group steps when all its members can; pace it "
+                          "with learners.updates_per_sample instead")
     if config.learners.count != 1 or config.learners.mode == "serial":
         raise ConfigError(f"learners.count: a learner group has one learner process or thread per host, got "
                           f"{config.learners.count} ({config.learners.mode})")

@@ -62,6 +62,13 @@ class Cluster:
         self.learner = self._launch(0, "remote_learner_host.launch", {"config": config}, "learner")
         return self.learner
 
+    def start_group_member(self, host: int, config: str, ns: str) -> subprocess.Popen:
+        """Another learner host of a learner group (``learners.group.rank`` > 0), its tf_node in ``ns``."""
+        self.actor_hosts[host] = self._launch(host, "remote_learner_host.launch", {"config": config, "ns": ns},
+                                              f"learner_{ns.strip('/')}")
+        self.watch(f"/{ns.strip('/')}/tf_node/remote_stats")
+        return self.actor_hosts[host]
+
     def stop_learner(self) -> None:
         if self.learner is not None:
             NetnsHosts.stop(self.learner)

@@ -362,7 +362,7 @@ def plot(summary: Dict[str, Any], path: str) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     params = summary["sizes"]["parameters"]
-    names = list(params)
+    names = sorted(params, key=lambda n: params[n]["parameters"])
     counts = [params[n]["parameters"] for n in names]
     lag = {row["size"]: row for row in summary["lag"]}
     ax = axes[0]

@@ -220,9 +220,10 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
     evaluator = Evaluator(**evaluation["evaluator"]) if evaluation else None
     learner = Learner(index, algorithm, replay, store, config, seed, stats, evaluator,
                       evaluation["every"] if evaluation else 100, update_lock, learners)
+    group = None
     if config.group.world_size > 1:  # learners across hosts (tf_node.distributed): rendezvous, then all-reduce
         from tf_node.distributed.group import join
-        join(learner, config.group)
+        group = join(learner, config.group)
     connection.send(("ready", None, 0))
     min_interval = 1.0 / config.max_updates_per_s if config.max_updates_per_s > 0 else 0.0
     held = False
@@ -253,7 +254,11 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
             else:
                 connection.send(("ok", value, sequence))
             continue
-        if held or not int(control[LEARNING]) or not replay.ready or learner.paced:
+        if group is not None:  # a learner group steps together or not at all; every turn votes
+            if not group.vote(not (held or not int(control[LEARNING]) or not replay.ready or learner.paced)):
+                connection.poll(0.002)
+                continue
+        elif held or not int(control[LEARNING]) or not replay.ready or learner.paced:
             connection.poll(0.002)  # idle without spinning, but wake at once for a command
             continue
         if min_interval:
@@ -264,6 +269,8 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
             next_time = max(next_time + min_interval, now - min_interval)
         try:
             learner.step()
+            if group is not None:
+                group.after_step()
             failures = 0
         except Exception:  # noqa: BLE001 - e.g. a CUDA out-of-memory on one batch: skip it, count it
             failures += 1

@@ -13,7 +13,9 @@
    same step and the networks stay equal, as DistributedDataParallel keeps them. torch.distributed.rpc is
    not used (maintenance mode, deprecated in current PyTorch docs).
 
-The group steps together: a member waits in the all-reduce for the slowest (up to ``timeout_s``).
+The group steps together: before each step the members vote (:meth:`Group.vote`), and all step or none,
+so the slowest member (or one held for a checkpoint, or not learning) sets the pace; a collective waits at
+most ``timeout_s``.
 """
 from __future__ import annotations
 
@@ -65,7 +67,32 @@ def rendezvous(group: LearnerGroupConfig, store: Optional[dist.TCPStore] = None)
     return store
 
 
-def join(learner, group: LearnerGroupConfig) -> None:
+class Group:
+    """This process's membership: the vote before each step and the step every member must take part in."""
+
+    def __init__(self, optimizers: Dict[str, "AllReduceOptimizer"]):
+        self.optimizers = optimizers
+        self._vote = torch.zeros(1, dtype=torch.int32)
+
+    def vote(self, ready: bool) -> bool:
+        """True when every member can step now. Every member votes in every turn of its loop, also while held,
+        stopped or waiting for samples, so a member that cannot step holds the others instead of leaving
+        them in a gradient all-reduce it will not join (a hold for a checkpoint, ~stop_learning on one host)."""
+        self._vote[0] = int(ready)
+        dist.all_reduce(self._vote, op=dist.ReduceOp.MIN)
+        return bool(self._vote[0])
+
+    def after_step(self) -> None:
+        """An optimizer the update did not step (a non-finite loss skips it) still joins the all-reduce with zero
+        gradients, so the collectives stay in order and this member takes the others' averaged step."""
+        for optimizer in self.optimizers.values():
+            if not optimizer.stepped:
+                optimizer.zero_grad(set_to_none=True)
+                optimizer.step()
+            optimizer.stepped = False
+
+
+def join(learner, group: LearnerGroupConfig) -> Group:
     """Make ``learner`` (a :class:`tf_node.core.learner.Learner`) a member of the group."""
     store = rendezvous(group)
     dist.init_process_group(group.backend, store=dist.PrefixStore("tf_node/pg", store), rank=group.rank,
@@ -75,6 +102,7 @@ def join(learner, group: LearnerGroupConfig) -> None:
             dist.broadcast(tensor, src=0)
     learner.optimizers = {name: AllReduceOptimizer(optimizer, group.world_size)
                           for name, optimizer in learner.optimizers.items()}
+    return Group(learner.optimizers)
 
 
 def leave() -> None:
@@ -93,6 +121,8 @@ class AllReduceOptimizer:
     def __init__(self, inner: torch.optim.Optimizer, world_size: int):
         self.inner = inner
         self.world_size = world_size
+        self.stepped = False
+        """Stepped in this update (Group.after_step steps the ones an update left out)."""
 
     @property
     def param_groups(self):
@@ -122,6 +152,7 @@ class AllReduceOptimizer:
             else:
                 parameter.grad.copy_(averaged)
             offset += size
+        self.stepped = True
         return self.inner.step(closure)
 
     def state_dict(self) -> Dict[str, Any]:

@@ -26,10 +26,14 @@ from tf_node.remote.codec import (UNKNOWN_VERSION, BatchRejected, RowLayout, pac
 
 class ExperienceIngest:
     def __init__(self, replay: ReplayMemory, store: ParameterStore, run_id: str,
-                 warn: Callable[[str], None] = lambda text: None):
+                 warn: Callable[[str], None] = lambda text: None, version_slack: int = 0):
         self.replay = replay
         self.store = store
         self.run_id = run_id
+        """The run whose versions the actors act on: this host's, or the group's rank 0's on the others."""
+        self.version_slack = version_slack
+        """How far an actor's version may be ahead of this store's: 0 where this host broadcasts; on another
+        member of a learner group, whose versions follow rank 0's a step or a publish behind, a little more."""
         self.layout = RowLayout.of(replay.fields)
         self.warn = warn
         self.rows: Dict[str, int] = collections.Counter()
@@ -68,7 +72,7 @@ class ExperienceIngest:
         if msg.run_id != self.run_id:
             raise BatchRejected(UNKNOWN_VERSION, f"acted on version {version} of run {msg.run_id!r}, this learner "
                                                  f"run is {self.run_id!r} (restarted?)")
-        if version > self.store.version:
+        if version > self.store.version + self.version_slack:
             raise BatchRejected(UNKNOWN_VERSION, f"acted on version {version}, this run has published only "
                                                  f"{self.store.version}")
 

@@ -20,7 +20,7 @@ from typing import Any, List
 
 import rospy
 from rospy.numpy_msg import numpy_msg
-from std_msgs.msg import UInt64
+from std_msgs.msg import String, UInt64
 
 from tf_node.msg import Experience, Parameters, RemoteStats
 from tf_node.remote.actor_host import host_name
@@ -104,21 +104,39 @@ class LearnerHostLink:
         # A new id per start: versions count from the checkpoint (or 0) again, so an actor host can tell a
         # restarted learner's version 3 from the old run's version 3.
         self.run_id = f"{self.host}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-        self.ingest = ExperienceIngest(system.replay, system.store, self.run_id, warn=rospy.logwarn)
+        group = config.learners.group
+        # One parameter version is published: by this host, or in a learner group by rank 0 alone (the members'
+        # networks are equal after every averaged step). The others take rank 0's run id for the version check.
+        self.leader = group.world_size == 1 or group.rank == 0
+        self.ingest = ExperienceIngest(system.replay, system.store, self.run_id if self.leader else "",
+                                       warn=rospy.logwarn,
+                                       version_slack=0 if self.leader else 2 * max(1, config.learners.publish_every))
         self.broadcaster = Broadcaster(remote, system.store, system.model, self.run_id)
         self.poll_period_s = remote.poll_period_s
-        self.parameters_pub = rospy.Publisher(remote.parameters_topic, ParametersMsg, queue_size=1, latch=True,
-                                              tcp_nodelay=True)
+        if self.leader:
+            self.parameters_pub = rospy.Publisher(remote.parameters_topic, ParametersMsg, queue_size=1, latch=True,
+                                                  tcp_nodelay=True)
+            self.run_pub = rospy.Publisher(remote.run_topic, String, queue_size=1, latch=True)
+            self.run_pub.publish(String(self.run_id))
+        else:
+            self.run_sub = rospy.Subscriber(remote.run_topic, String, self._on_run, queue_size=1)
         self.stats_pub = rospy.Publisher("~remote_stats", RemoteStats, queue_size=10)
         self.experience_sub = rospy.Subscriber(remote.experience_topic, ExperienceMsg, self.ingest.accept,
                                                queue_size=max(100, remote.queue_size), buff_size=BIG_BUFFER,
                                                tcp_nodelay=True)
         self._last_rows, self._last_time = 0, time.monotonic()
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._broadcast_loop, name="tf_node-remote-broadcast", daemon=True)
-        self._thread.start()
+        if self.leader:
+            self._thread = threading.Thread(target=self._broadcast_loop, name="tf_node-remote-broadcast",
+                                            daemon=True)
+            self._thread.start()
         rospy.loginfo(f"tf_node.remote: learner host {self.host}, run {self.run_id}: experience from "
                       f"{remote.experience_topic}, parameters on {remote.parameters_topic}")
+
+    def _on_run(self, msg) -> None:
+        if msg.data != self.ingest.run_id:
+            rospy.loginfo(f"tf_node.remote: the learner group's run is {msg.data}")
+            self.ingest.run_id = msg.data
 
     def _broadcast_loop(self) -> None:
         # A shared-memory load of the version counter every poll_period_s: the learners run in other
@@ -137,7 +155,7 @@ class LearnerHostLink:
         rate = (rows - self._last_rows) / max(1e-6, now - self._last_time)
         self._last_rows, self._last_time = rows, now
         senders = sorted(totals["rows"])
-        msg = RemoteStats(host=self.host, role="learner", run_id=self.run_id, parameter_version=self.system.store.version,
+        msg = RemoteStats(host=self.host, role="learner", run_id=self.ingest.run_id, parameter_version=self.system.store.version,
                           senders=senders, rows_received=[totals["rows"][h] for h in senders],
                           sender_versions=[totals["versions"].get(h, 0) for h in senders],
                           rows_dropped=totals["rows_dropped"],
