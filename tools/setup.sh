@@ -31,6 +31,8 @@ APT_PACKAGES=(
   # the web page's browser test (Selenium drives Debian's chromium through chromium-driver) and the rviz
   # views with their screenshot under Xvfb (software GL from Mesa)
   chromium chromium-driver rviz xvfb libgl1-mesa-dri python3-visualization-msgs ros-visualization-msgs
+  # ip netns: the namespace hosts of the distributed tests and make distributed
+  iproute2
 )
 # The page's editor and plots are bundled from npm (step 4); Debian's npm only where no npm is installed.
 command -v npm >/dev/null 2>&1 || APT_PACKAGES+=(npm)
