@@ -57,6 +57,7 @@ class ExperienceOutbox:
         self._pending: List[Row] = []
         self._since = clock()
         self._lock = threading.Lock()
+        self._send_lock = threading.Lock()
         self.rows_sent = 0
         self.batches_sent = 0
         self.rows_dropped = 0
@@ -99,11 +100,12 @@ class ExperienceOutbox:
 
     def _send(self, batch: List[Row]) -> None:
         run_id, version = self.tag()
-        for start in range(0, len(batch), self.batch_rows):
-            part = batch[start:start + self.batch_rows]
-            self.send(part, run_id, version)
-            self.rows_sent += len(part)
-            self.batches_sent += 1
+        with self._send_lock:  # the actor's thread and the ROS link's timer both flush
+            for start in range(0, len(batch), self.batch_rows):
+                part = batch[start:start + self.batch_rows]
+                self.send(part, run_id, version)
+                self.rows_sent += len(part)
+                self.batches_sent += 1
 
     # -- what the System reads -------------------------------------------------------------------------
     def __len__(self) -> int:

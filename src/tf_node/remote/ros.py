@@ -74,8 +74,9 @@ class ActorHostLink:
             if self.inbox.apply(msg):
                 rospy.logdebug(f"tf_node.remote: parameters version {msg.version} of run {msg.run_id}")
         except ParametersRefused as error:
-            rospy.logerr(f"tf_node.remote: parameters refused, the actors keep version "
-                         f"{self.inbox.store.version}: {error}")
+            if self.inbox.refused == 1 or self.inbox.refused % 100 == 0:  # a broadcast every 0.1 s: no flood
+                rospy.logerr(f"tf_node.remote: parameters refused ({self.inbox.refused} so far), the actors keep "
+                             f"version {self.inbox.store.version}: {error}")
 
     def _on_version(self, msg) -> None:
         self.inbox.heard_version(msg.data)
