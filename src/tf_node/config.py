@@ -148,6 +148,14 @@ class LearnerConfig:
     """Batch runs: once the learners have made this many updates (all together), stop learning, write the
     checkpoint (``checkpoint_path``) and exit (status 0); 0 = run until shut down. Learners in threads or
     processes may overshoot by the updates of one poll of the node (50 ms)."""
+    max_restarts: int = 5
+    """Thread and process modes: a learner that dies (SIGKILL, the OOM killer, an exception out of its loop) is
+    started again from the current parameters with the optimizer state of the last checkpoint; one that dies
+    this many times within ``restart_window_s`` is reported and left stopped. 0 = never restart."""
+    restart_window_s: float = 60.0
+    """The window of ``max_restarts``."""
+    supervise_period_s: float = 0.1
+    """How often the learners are checked for life (a dead one is restarted at the next check)."""
 
 
 @dataclasses.dataclass
@@ -373,7 +381,15 @@ class NodeConfig:
     checkpoint_path: str = "tf_node_checkpoint.pt"
     """Default file for the save/load services (relative to the ROS home / working directory)."""
     load_checkpoint: str = ""
-    """Checkpoint loaded at start-up, after the offline stage; empty = none."""
+    """Checkpoint loaded at start-up, after the offline stage; empty = none; ``auto`` = the newest valid one
+    of the automatic checkpoints and ``checkpoint_path`` (a truncated or corrupt file is named in the log and
+    the one before it used; none at all = a fresh start), so a respawned node goes on where it was."""
+    checkpoint_every_s: float = 300.0
+    """Write an automatic checkpoint (model, optimizers, replay memory, version) every this many seconds next
+    to ``checkpoint_path`` as ``<stem>-auto-<seq>-<crc32>.pt``, in a writer process off the actors' path;
+    0 = only when asked. A ``kill -9`` of the node loses at most this much learning."""
+    checkpoint_keep: int = 3
+    """Automatic checkpoints kept (the oldest beyond this are deleted after each new one)."""
     stats_rate_hz: float = 2.0
     """Rate of the ~loss, ~learner_stats, ~actor_timing and ~status topics."""
     timing_log: str = ""
@@ -457,7 +473,13 @@ def validate(config: NodeConfig) -> NodeConfig:
         raise ConfigError(f"learners.exit_after_updates: must be >= 0, got {config.learners.exit_after_updates}")
     if config.bags.reader not in ("auto", "rosbags", "rosbag"):
         raise ConfigError(f"bags.reader: auto, rosbags or rosbag, got {config.bags.reader!r}")
-    if config.load_checkpoint and not os.path.isfile(config.resolve(config.load_checkpoint)):
+    if config.checkpoint_every_s < 0:
+        raise ConfigError(f"checkpoint_every_s: must be >= 0 (0 = off), got {config.checkpoint_every_s}")
+    if config.checkpoint_keep < 1:
+        raise ConfigError(f"checkpoint_keep: must be >= 1, got {config.checkpoint_keep}")
+    if config.learners.max_restarts < 0:
+        raise ConfigError(f"learners.max_restarts: must be >= 0, got {config.learners.max_restarts}")
+    if config.load_checkpoint not in ("", "auto") and not os.path.isfile(config.resolve(config.load_checkpoint)):
         raise ConfigError(f"load_checkpoint: file not found: {config.resolve(config.load_checkpoint)}")
     return config
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tempfile
 import threading
 import time
 from typing import Any, Callable, Dict, List, Optional
@@ -24,6 +23,9 @@ from tf_node.config import NodeConfig, action_bounds
 from tf_node.core.actor import Actor, RejectCounter, SampleRejected
 from tf_node.core.episodes import EpisodeRecord, EpisodeStartRecord, EpisodeStats, EvaluationResult
 from tf_node.core.affinity import pin_to_cpus
+from tf_node.core.checkpoints import (CHECKPOINT_FORMAT, AutoCheckpointer, WriterSpec, check_file,
+                                      checkpoint_state, load_newest, shared_copy,
+                                      write_atomically)
 from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, SKIPPED, TEST_LOSS, UPDATES, VERSION,
                                   dataset_tensors, load_dataset)
 from tf_node.core.offline import OfflineReport, OfflineTrainer, load_transitions, offline_rl, transition_columns
@@ -38,7 +40,6 @@ from tf_node.transfer import errors as tf_errors
 from tf_node.transfer.errors import FlawedRecord
 from tf_node.transfer.loader import Adapter, TransferManager
 
-CHECKPOINT_FORMAT = 1
 DEFAULT_EXPLORATION = {"td3": 0.1, "ddpg": 0.1, "sac": 1.0}
 """Each actor's exploration scale when ``actors.exploration`` is empty (SB3's documented TD3 noise, 0.1)."""
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -58,19 +59,7 @@ def resolve_transfer_file(path: str, config: NodeConfig) -> str:
 
 def _write_atomically(state: Dict[str, Any], path: str) -> None:
     """``torch.save`` to a temp file in the same folder, fsync, rename: a reader never sees half a checkpoint."""
-    folder = os.path.dirname(path)
-    os.makedirs(folder, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".pt", dir=folder)
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            torch.save(state, stream)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+    write_atomically(state, path)
 
 
 class System:
@@ -102,6 +91,12 @@ class System:
         self.store: Optional[ParameterStore] = None
         self.saved_version = 0
         """Parameter version inside the last checkpoint written (learning goes on after the save)."""
+        self.checkpointer: Optional[AutoCheckpointer] = None
+        self.loaded_checkpoint = ""
+        """The checkpoint loaded at start (``load_checkpoint``; with ``auto`` the newest valid one), or ""."""
+        self.checkpoints_loaded = 0
+        self.checkpoint_problems: List[str] = []
+        """``load_checkpoint: auto``: the newer files that were skipped, each with why."""
         self.bag_reports: Dict[str, Any] = {}
         """Data-set key -> :class:`tf_node.data.bags.BagReport` of each bag data set read."""
 
@@ -195,7 +190,13 @@ class System:
         config = self.config
         pin_to_cpus(config.actors.cpus)  # before the learners spawn, which then pin themselves
         process = config.learners.mode == "process"
-        context = torch.multiprocessing.get_context("spawn") if process else None
+        # An actor host (remote.role: actor) has no replay memory or learners of its own to checkpoint.
+        automatic = config.checkpoint_every_s > 0 and config.remote.role != "actor"
+        context = torch.multiprocessing.get_context("spawn") if (process or automatic) else None
+        if automatic and not process:
+            # The checkpoint writer is a process of its own: it reads the networks and the replay memory from
+            # shared memory (in process mode they are shared for the learners anyway).
+            self.algorithm.share_memory()
         self.store = ParameterStore(self.model, shared=process, mp_context=context)
         self.remote = None
         make_client = ParameterClient
@@ -208,9 +209,11 @@ class System:
             make_client = self.remote.client
         else:
             self.replay = ReplayMemory.with_fields(self.algorithm.replay_fields(), config.replay.capacity,
-                                                   config.replay.min_size, shared=process, mp_context=context)
+                                                   config.replay.min_size, shared=process or automatic,
+                                                   mp_context=context)
         self.learners = LearnerPool(config.learners, self.algorithm, self.replay, self.store, config.seed,
-                                    self._evaluation_spec(), config.model.threads, context)
+                                    self._evaluation_spec(), config.model.threads, context,
+                                    log=self.log, warn=self.warn)
         serial = config.learners.mode == "serial"
         self.actors: List[Actor] = []
         rl = self.algorithm.reinforcement
@@ -251,8 +254,22 @@ class System:
         for i, actor in enumerate(self.actors):
             self.transfer.episodes[i] = getattr(actor, "episode", None)
         self.learners.start()
-        if config.load_checkpoint:
+        if config.load_checkpoint == "auto":
+            self.load_newest()
+        elif config.load_checkpoint:
             self.load(config.resolve(config.load_checkpoint))
+            self.loaded_checkpoint = config.resolve(config.load_checkpoint)
+            self.checkpoints_loaded += 1
+        if automatic:
+            spec = WriterSpec(self.config.resolve(config.checkpoint_path), config.checkpoint_keep,
+                              self.algorithm.name, dataclasses.asdict(config.model), self.algorithm.reinforcement,
+                              list(config.actors.cpus))
+            self.checkpointer = AutoCheckpointer(
+                spec, config.checkpoint_every_s, self.algorithm, self.replay, context, self.learners.held,
+                self.learners.get_packed_states,
+                lambda: {"parameter_version": self.store.version, "actor_steps": self.actor_steps},
+                self.log, self.warn, self._on_checkpoint_written, self._save_lock)
+            self.checkpointer.start()
         if self.actors:  # a learner host for remote actors alone (remote.role: learner) has no TFs to wire
             self.transfer.start(self.actors)
         self.phase = "running"
@@ -299,31 +316,42 @@ class System:
                                            self.store.version, self.actor_steps)
             _write_atomically(state, path)
             self.saved_version = state["parameter_version"]
+            self.learners.checkpoint_states = shared_copy(state["learners"])
+        return path
+
+    def _on_checkpoint_written(self, path: str, learner_states: List[Dict[str, Any]]) -> None:
+        # The optimizer states a restarted learner resumes from (issue #14: "from the last checkpoint").
+        self.learners.checkpoint_states = learner_states
+
+    def load_newest(self) -> Optional[str]:
+        """``load_checkpoint: auto``: load the newest valid checkpoint next to ``checkpoint_path``; a truncated
+        or corrupt newer one is named in the log and skipped. None (a fresh start) when there is none."""
+        checkpoint_path = self.config.resolve(self.config.checkpoint_path)
+        path, version, problems = load_newest(checkpoint_path, self.load, self.warn)
+        self.checkpoint_problems = problems
+        if path is None:
+            self.log(f"load_checkpoint: auto: no valid checkpoint next to {checkpoint_path}"
+                     f"{f' ({len(problems)} unreadable)' if problems else ''}; starting fresh")
+            return None
+        self.loaded_checkpoint = path
+        self.checkpoints_loaded += 1
+        self.log(f"load_checkpoint: auto: resumed from {path} (parameter version {version}, "
+                 f"replay {len(self.replay)} samples)")
         return path
 
     def _checkpoint_state(self, learners: List[Dict[str, Any]], replay: Dict[str, torch.Tensor],
                           parameter_version: int, actor_steps: int) -> Dict[str, Any]:
         """What a checkpoint holds, in the format :meth:`load` reads (save and save_offline both write it)."""
-        return {
-            "format": CHECKPOINT_FORMAT,
-            "algorithm": self.algorithm.name,
-            "model_config": dataclasses.asdict(self.config.model),
-            "model": {k: v.detach().cpu().clone() for k, v in self.model.state_dict().items()},
-            # An RL rule's every network (policy, critics, targets, SAC's temperature); the policy also
-            # stands alone under "model", so a policy can be loaded for acting without the rest.
-            "networks": ({k: v.detach().cpu().clone() for k, v in self.algorithm.state_dict().items()}
-                         if self.algorithm.reinforcement else {}),
-            "learners": learners,
-            "replay": replay,
-            "parameter_version": parameter_version,
-            "actor_steps": actor_steps,
-        }
+        return checkpoint_state(self.algorithm.name, dataclasses.asdict(self.config.model), self.model,
+                                self.algorithm.state_dict() if self.algorithm.reinforcement else None,
+                                learners, replay, parameter_version, actor_steps)
 
     def load(self, path: str = "") -> int:
         """Load a checkpoint into the running system; returns the parameter version restored."""
         path = os.path.abspath(path or self.config.resolve(self.config.checkpoint_path))
         if not os.path.isfile(path):
             raise FileNotFoundError(f"checkpoint not found: {path}")
+        check_file(path)
         state = torch.load(path, map_location="cpu", weights_only=True)
         if state.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"{path}: unknown checkpoint format {state.get('format')!r}")
@@ -365,6 +393,7 @@ class System:
             learner_states = state["learners"]
             if len(learner_states) == self.learners.count:
                 self.learners.set_states(learner_states)
+                self.learners.checkpoint_states = shared_copy(learner_states)
             else:
                 self.log(f"load: checkpoint has {len(learner_states)} learner optimizer states, this node runs "
                          f"{self.learners.count}; optimizers start fresh")
@@ -411,6 +440,10 @@ class System:
             "transfer_functions": self.transfer.loaded() if hasattr(self, "transfer") else [],
             "flawed": [str(r) for r in self.transfer.flawed_records()] if hasattr(self, "transfer") else [],
             "learners_alive": self.learners.alive() if hasattr(self, "learners") else [],
+            "learner_restarts": list(self.learners.restarts[:self.learners.count]) if hasattr(self, "learners") else [],
+            "learners_given_up": list(self.learners.given_up) if hasattr(self, "learners") else [],
+            "checkpoints": dict(self.checkpointer.stats() if self.checkpointer else {"written": 0, "failed": 0},
+                                loaded=self.checkpoints_loaded, loaded_path=self.loaded_checkpoint),
             "algorithm": self.config.algorithm.name,
             "episodes": self._episode_summary() if self.algorithm.reinforcement else {},
         }
@@ -481,6 +514,8 @@ class System:
         self.phase = "stopping"
         if hasattr(self, "transfer"):
             self.transfer.shutdown()
+        if self.checkpointer is not None:
+            self.checkpointer.stop()
         if hasattr(self, "learners"):
             self.learners.stop()
         if hasattr(self, "episode_log"):

@@ -8,23 +8,34 @@
 """
 from __future__ import annotations
 
+import collections
 import contextlib
 import threading
 import time
-from typing import Any, Dict, Iterator, List, Optional
+from typing import Any, Callable, Deque, Dict, Iterator, List, Optional
 
 import torch
 
 from tf_node.algorithms.base import Algorithm
 from tf_node.config import LearnerConfig
-from tf_node.core.learner import LEARNING, STATS_COLUMNS, STOP, Learner, learner_loop
+from tf_node.core.learner import LEARNING, STATS_COLUMNS, STOP, UPDATES, Learner, learner_loop
 from tf_node.core.parameters import ParameterStore
 from tf_node.core.replay import ReplayMemory
 
+LOCK_PROBE_S = 0.5
+"""After a learner died: a shared lock not free within this time was held by the dead process (a live holder
+keeps one for microseconds), so it is released for the others."""
+
 
 class LearnerPool:
+    """The n learners, supervised: a learner thread or process that dies (SIGKILL, the OOM killer, an exception
+    out of its loop) is started again (checked every ``learners.supervise_period_s``) from the current shared parameters,
+    with its optimizer state from the last checkpoint (``checkpoint_states``); one that dies
+    ``learners.max_restarts`` times within ``learners.restart_window_s`` is reported and left stopped."""
+
     def __init__(self, config: LearnerConfig, algorithm: Algorithm, replay: ReplayMemory, store: ParameterStore,
-                 seed: int, evaluation: Optional[Dict[str, Any]] = None, threads: int = 1, mp_context=None):
+                 seed: int, evaluation: Optional[Dict[str, Any]] = None, threads: int = 1, mp_context=None,
+                 log: Callable[[str], None] = print, warn: Optional[Callable[[str], None]] = None):
         self.config = config
         self.mode = config.mode
         self.count = config.count
@@ -49,6 +60,20 @@ class LearnerPool:
         self._serial_lock = threading.RLock()  # serial mode: one learner update at a time, held() excludes them
         self._sequence = 0
         self.started = False
+        self.log = log
+        self.warn = warn or log
+        self._args: List[tuple] = []
+        self.restarts = [0] * max(1, self.count)
+        """Restarts per learner so far (``~status``)."""
+        self.given_up: List[int] = []
+        """Learners that died too often and are left stopped (``~status``)."""
+        self._deaths: List[Deque[float]] = [collections.deque() for _ in range(max(1, self.count))]
+        self.restart_seconds: List[float] = []
+        """Seconds from noticing each death to the new learner's ready (for the fault suite and the soak)."""
+        self.checkpoint_states: Optional[List[Dict[str, Any]]] = None
+        """The learners' optimizer states in the last checkpoint written or loaded: what a restart resumes from."""
+        self._supervisor: Optional[threading.Thread] = None
+        self._restart_context = None
 
     def start(self) -> None:
         if self.started:
@@ -66,17 +91,10 @@ class LearnerPool:
                 self.algorithm.share_memory()  # every network of the rule: policy, critics, targets
             update_lock = threading.Lock() if self.mode == "thread" else None
             for i in range(self.count):
-                mine, theirs = self.context.Pipe()
-                args = (i, self.algorithm, self.replay, self.store, self.config, self.seed, self.stats,
-                        self.control, theirs, self.evaluation if i == 0 else None, self.threads,
-                        self.mode == "process", update_lock, self.count)
-                if self.mode == "process":
-                    worker = self.context.Process(target=learner_loop, args=args, name=f"tf_node-learner-{i}",
-                                                  daemon=True)
-                else:
-                    worker = threading.Thread(target=learner_loop, args=args, name=f"tf_node-learner-{i}",
-                                              daemon=True)
-                worker.start()
+                self._args.append((i, self.algorithm, self.replay, self.store, self.config, self.seed, self.stats,
+                                   self.control, None, self.evaluation if i == 0 else None, self.threads,
+                                   self.mode == "process", update_lock, self.count))
+                worker, mine = self._launch(i, self.context)
                 self._workers.append(worker)
                 self._connections.append(mine)
             # A spawned learner imports torch first (seconds): wait, so "running" means learning can happen.
@@ -84,7 +102,90 @@ class LearnerPool:
                 if not connection.poll(120.0):
                     raise TimeoutError(f"learner {i} did not start within 120 s")
                 connection.recv()
+            if self.mode == "process" and self.config.max_restarts > 0:
+                self._restart_context = _preloaded_context()
+            if self.config.max_restarts > 0:
+                self._supervisor = threading.Thread(target=self._supervise, name="tf_node-learner-supervisor",
+                                                    daemon=True)
+                self._supervisor.start()
         self.started = True
+
+    def _launch(self, i: int, context):
+        mine, theirs = context.Pipe() if self.mode == "process" else self.context.Pipe()
+        args = self._args[i][:8] + (theirs,) + self._args[i][9:]
+        if self.mode == "process":
+            worker = context.Process(target=learner_loop, args=args, name=f"tf_node-learner-{i}", daemon=True)
+        else:
+            worker = threading.Thread(target=learner_loop, args=args, name=f"tf_node-learner-{i}", daemon=True)
+        worker.start()
+        return worker, mine
+
+    # -- supervision ----------------------------------------------------------------------------------
+    def _supervise(self) -> None:
+        period = max(0.01, self.config.supervise_period_s)
+        while not int(self.control[STOP]):
+            time.sleep(period)
+            for i in range(self.count):
+                if int(self.control[STOP]) or i in self.given_up or self._workers[i].is_alive():
+                    continue
+                try:
+                    self._restart(i)
+                except Exception as error:  # noqa: BLE001 - the next round tries again (and counts the death)
+                    self.warn(f"learner {i}: restart failed: {type(error).__name__}: {error}")
+
+    def _restart(self, i: int) -> None:
+        noticed = time.monotonic()
+        deaths = self._deaths[i]
+        deaths.append(noticed)
+        while deaths and noticed - deaths[0] > self.config.restart_window_s:
+            deaths.popleft()
+        exitcode = getattr(self._workers[i], "exitcode", None)
+        why = f"exit code {exitcode}" if exitcode is not None else "its thread ended"
+        if len(deaths) >= self.config.max_restarts:
+            self.given_up.append(i)
+            self.warn(f"learner {i} died {len(deaths)} times within {self.config.restart_window_s:.0f} s "
+                      f"({why}); left stopped, the actors keep acting on the last parameters")
+            return
+        self._free_locks(i)
+        with self._lock:  # no command exchange meanwhile: the pool's connection i is replaced
+            context = self._restart_context or self.context
+            try:
+                worker, mine = self._launch(i, context)
+            except Exception:  # noqa: BLE001 - the preloaded server is gone: the plain way
+                context = self._restart_context = None
+                worker, mine = self._launch(i, self.context)
+            if not mine.poll(120.0):
+                raise TimeoutError(f"learner {i} did not start again within 120 s")
+            mine.recv()
+            self._workers[i], self._connections[i] = worker, mine
+            states = self.checkpoint_states
+            if states and i < len(states) and states[i]:
+                # The optimizer of the last checkpoint; the update count goes on from the live one.
+                state = dict(states[i], updates=int(self.stats[i, UPDATES]))
+                self._sequence += 1
+                mine.send(("set_state", state, self._sequence))
+                if not mine.poll(30.0):
+                    raise TimeoutError(f"learner {i} did not take its optimizer state within 30 s")
+                status, value, _ = mine.recv()
+                if status != "ok":
+                    self.warn(f"learner {i}: optimizer state from the checkpoint refused ({value}); it starts fresh")
+        self.restarts[i] += 1
+        seconds = time.monotonic() - noticed
+        self.restart_seconds.append(seconds)
+        self.warn(f"learner {i} died ({why}); restarted in {seconds:.2f} s from the current parameters"
+                  f"{' and the last checkpoint optimizer state' if states else ' with a fresh optimizer'} "
+                  f"(restart {self.restarts[i]})")
+
+    def _free_locks(self, i: int) -> None:
+        """A process killed inside ``with lock:`` leaves the lock taken for good: release it for the others."""
+        if self.mode != "process":
+            return  # a thread that raised left its ``with`` blocks, releasing them
+        for name, lock in (("replay memory", self.replay._lock), ("parameter store", self.store._lock)):
+            if lock.acquire(timeout=LOCK_PROBE_S):
+                lock.release()
+            else:
+                lock.release()  # a multiprocessing.Lock may be released by another process
+                self.warn(f"learner {i} died holding the {name}'s lock; released")
 
     # -- control --------------------------------------------------------------------------------------
     @property
@@ -109,9 +210,14 @@ class LearnerPool:
         replies = []
         with self._lock:
             self._sequence += 1
-            for i, connection in enumerate(self._connections):
-                connection.send((command, arguments[i] if arguments else None, self._sequence))
-            for i, connection in enumerate(self._connections):
+            live = [i for i in range(len(self._connections)) if i not in self.given_up]
+            for i in live:
+                self._connections[i].send((command, arguments[i] if arguments else None, self._sequence))
+            for i in range(len(self._connections)):
+                if i not in live:
+                    replies.append(None)  # left stopped: nothing to hold, no state to give
+                    continue
+                connection = self._connections[i]
                 deadline = time.monotonic() + timeout
                 while True:
                     if int(self.control[STOP]) or not self._workers[i].is_alive():
@@ -143,10 +249,33 @@ class LearnerPool:
             if not int(self.control[STOP]):
                 self._command("resume")
 
+    def get_packed_states(self) -> List[Any]:
+        """Snapshots of the learners' states, each packed into one shared tensor (:func:`pack_state`): what
+        the automatic checkpoints pass on to their writer process."""
+        from tf_node.core.checkpoints import pack_state, unpack_state
+
+        if self.mode == "serial":
+            return [pack_state(learner.state_dict()) for learner in self._serial]
+        states = self._command("get_packed_state")
+        for i, state in enumerate(states):
+            if state is None:
+                saved = self.checkpoint_states[i] if self.checkpoint_states else None
+                if not saved:
+                    raise RuntimeError(f"learner {i} is stopped and no checkpoint holds its optimizer state")
+                states[i] = pack_state(saved)
+        return states
+
     def get_states(self) -> List[Dict[str, Any]]:
         if self.mode == "serial":
             return [learner.state_dict() for learner in self._serial]
-        return self._command("get_state")
+        states = self._command("get_state")
+        for i, state in enumerate(states):
+            if state is None:  # a learner left stopped: its state of the last checkpoint, if any
+                saved = self.checkpoint_states[i] if self.checkpoint_states else None
+                if not saved:
+                    raise RuntimeError(f"learner {i} is stopped and no checkpoint holds its optimizer state")
+                states[i] = saved
+        return states
 
     def set_states(self, states: List[Dict[str, Any]]) -> None:
         if len(states) != self.count:
@@ -164,8 +293,39 @@ class LearnerPool:
 
     def stop(self, timeout: float = 5.0) -> None:
         self.control[STOP] = 1
+        if self._supervisor is not None:
+            self._supervisor.join(timeout)
         for worker in self._workers:
             worker.join(timeout)
             if self.mode == "process" and worker.is_alive():
                 worker.terminate()
         self._workers.clear()
+
+
+def _preloaded_context():
+    """A forkserver context whose server has imported torch and the learner already: a restarted learner is
+    forked from it in milliseconds, where a spawned one imports torch again (1 s here, more under load)."""
+    try:
+        from multiprocessing import forkserver
+
+        context = torch.multiprocessing.get_context("forkserver")
+        # torch._dynamo: the first optimizer a process builds imports it (1.9 s here), so the server does once.
+        forkserver.set_forkserver_preload(["torch", "torch._dynamo", "tf_node.core.learner"])
+        # Start the server now, in the background, and fork one child that does nothing from it: then the
+        # server has finished its imports before the first restart needs it.
+        def warm() -> None:
+            try:
+                child = context.Process(target=_nothing, daemon=True)
+                child.start()
+                child.join(120.0)
+            except Exception:  # noqa: BLE001 - a restart falls back to spawn then
+                pass
+
+        threading.Thread(target=warm, name="tf_node-forkserver", daemon=True).start()
+        return context
+    except (ValueError, ImportError, OSError):
+        return None
+
+
+def _nothing() -> None:
+    """The forkserver's warm-up child."""
