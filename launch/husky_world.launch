@@ -11,10 +11,12 @@
   <arg name="frame_prefix" default="" doc="prefix of the tf frame ids (e.g. robot0/ for a second world)"/>
   <arg name="paused" default="false" doc="start paused (gazebo's paused:=true); lockstep publishes its first observation on unpause_physics"/>
   <arg name="use_sim_time" default="true" doc="set /use_sim_time so that other nodes follow /clock"/>
+  <arg name="respawn" default="false" doc="roslaunch starts the world again when it dies (then it is not required)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <group ns="$(arg namespace)">
-    <node name="bullet_sim" pkg="tf_node" type="bullet_sim" output="screen" required="true">
+    <node name="bullet_sim" pkg="tf_node" type="bullet_sim" output="screen"
+          required="$(eval not respawn)" respawn="$(arg respawn)">
       <rosparam command="load" file="$(arg config)"/>
       <param name="gui" value="$(arg gui)"/>
       <param name="mode" value="$(arg mode)"/>

@@ -8,12 +8,16 @@
   <arg name="node_name" default="tf_node"/>
   <arg name="output" default="screen"/>
   <arg name="required" default="false"/>
+  <arg name="respawn" default="false"
+       doc="roslaunch starts tf_node again when it dies; with load_checkpoint: auto it goes on from its newest checkpoint"/>
+  <arg name="respawn_delay" default="0.0"/>
   <arg name="record" default="false"
        doc="record what the node's TFs read and write and its stats topics with rosbag record (tf_node_record)"/>
   <arg name="record_bag" default="tf_node_recording.bag"
        doc="the recording (rosbag record -O): absolute, or relative to ROS_HOME (~/.ros)"/>
   <group ns="$(arg ns)">
-    <node pkg="tf_node" type="tf_node" name="$(arg node_name)" output="$(arg output)" required="$(arg required)">
+    <node pkg="tf_node" type="tf_node" name="$(arg node_name)" output="$(arg output)" required="$(arg required)"
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <rosparam command="load" file="$(arg config)"/>
       <param name="config_file" value="$(arg config)"/>
       <rosparam if="$(eval tf_files != '')" param="transfer/files" subst_value="true">$(arg tf_files)</rosparam>

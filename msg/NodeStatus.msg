@@ -16,3 +16,11 @@ uint64 samples_rejected    # dropped bad samples (shape, NaN/inf, conversion err
 string[] rejected_reasons  # "reason: count", one entry per reason
 string[] transfer_functions  # loaded and running: "file:function"
 string[] flawed              # failed: "file:function: message"
+uint32[] learner_restarts    # per learner: restarts after it died (SIGKILL, OOM, an exception out of its loop)
+uint32[] learners_stopped    # learners that died learners.max_restarts times within restart_window_s: left stopped
+uint32 checkpoints_written   # automatic checkpoints (checkpoint_every_s) written by this run
+uint32 checkpoints_failed    # automatic checkpoints that failed (retried at the next period)
+uint32 checkpoints_loaded    # 1 after a load at start (load_checkpoint), +1 per ~load_checkpoint
+string checkpoint_last       # the newest automatic checkpoint written
+string checkpoint_loaded     # the checkpoint loaded at start (with load_checkpoint: auto, the one chosen)
+uint32[] learner_pids        # process mode: each learner process's pid (0 for a thread), e.g. for the fault suite

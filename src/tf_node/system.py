@@ -442,6 +442,7 @@ class System:
             "learners_alive": self.learners.alive() if hasattr(self, "learners") else [],
             "learner_restarts": list(self.learners.restarts[:self.learners.count]) if hasattr(self, "learners") else [],
             "learners_given_up": list(self.learners.given_up) if hasattr(self, "learners") else [],
+            "learner_pids": self.learners.pids() if hasattr(self, "learners") else [],
             "checkpoints": dict(self.checkpointer.stats() if self.checkpointer else {"written": 0, "failed": 0},
                                 loaded=self.checkpoints_loaded, loaded_path=self.loaded_checkpoint),
             "algorithm": self.config.algorithm.name,

@@ -168,3 +168,23 @@ def test_paused_start_stops_cleanly():
     thread.join(1.0)
     assert not thread.is_alive()
     world.close()
+
+
+def test_lockstep_awaits_an_answer_only_between_an_observation_and_its_answer():
+    # What the node's newcomer hand-over keys on: a controller that (re)connects then gets the latest state.
+    world, loop, published, thread = make("lockstep", fast=False)
+    assert not loop.awaiting_answer  # nothing published yet
+    thread.start()
+    assert wait_for(lambda: len(published) == 1)
+    assert loop.awaiting_answer
+    loop.notify_command()
+    assert wait_for(lambda: len(published) == 2)
+    assert loop.awaiting_answer  # the next observation is out, unanswered
+    world.paused = True
+    assert not loop.awaiting_answer
+    loop.request_stop()
+    thread.join(1.0)
+    world.close()
+    realtime, rt_loop, _, _ = make("realtime")
+    assert not rt_loop.awaiting_answer
+    realtime.close()

@@ -286,6 +286,12 @@ class LearnerPool:
             return
         self._command("set_state", list(states))
 
+    def pids(self) -> List[int]:
+        """Each learner process's pid (0 for threads and serial learners)."""
+        if self.mode != "process":
+            return [0] * self.count
+        return [int(worker.pid or 0) for worker in self._workers]
+
     def alive(self) -> List[bool]:
         if self.mode == "serial":
             return [True] * self.count
@@ -310,7 +316,8 @@ def _preloaded_context():
 
         context = torch.multiprocessing.get_context("forkserver")
         # torch._dynamo: the first optimizer a process builds imports it (1.9 s here), so the server does once.
-        forkserver.set_forkserver_preload(["torch", "torch._dynamo", "tf_node.core.learner"])
+        forkserver.set_forkserver_preload(["tf_node.core._forkserver_quiet", "torch", "torch._dynamo",
+                                          "tf_node.core.learner"])
         # Start the server now, in the background, and fork one child that does nothing from it: then the
         # server has finished its imports before the first restart needs it.
         def warm() -> None:

@@ -132,6 +132,7 @@ class TfNode:
                 else:
                     path = os.path.abspath(request.path or self.config.resolve(self.config.checkpoint_path))
                     version = self.system.load(path)
+                    self.system.checkpoints_loaded += 1
                     message = f"loaded {path}"
             except Exception as error:  # noqa: BLE001
                 rospy.logerr(f"{operation}_checkpoint: {type(error).__name__}: {error}")
@@ -162,7 +163,14 @@ class TfNode:
                          replay_inserted=replay.get("inserted", 0), replay_dropped=replay.get("dropped", 0),
                          samples_rejected=status["samples_rejected"],
                          rejected_reasons=[f"{k}: {v}" for k, v in sorted(status["rejected_reasons"].items())],
-                         transfer_functions=status["transfer_functions"], flawed=status["flawed"])
+                         transfer_functions=status["transfer_functions"], flawed=status["flawed"],
+                         learner_restarts=status["learner_restarts"], learners_stopped=status["learners_given_up"],
+                         checkpoints_written=status["checkpoints"].get("written", 0),
+                         checkpoints_failed=status["checkpoints"].get("failed", 0),
+                         checkpoints_loaded=status["checkpoints"]["loaded"],
+                         checkpoint_last=status["checkpoints"].get("last_path", ""),
+                         checkpoint_loaded=status["checkpoints"]["loaded_path"],
+                         learner_pids=status["learner_pids"])
         msg.header.stamp = rospy.Time.now()
         return msg
 
@@ -173,10 +181,15 @@ class TfNode:
         status = self.status_message()
         self.status_pub.publish(status)
         self.replay_pub.publish(UInt32(status.replay_size))
-        for i, alive in enumerate(self.system.learners.alive()):
-            if not alive and i not in self._dead_learners_reported:
-                self._dead_learners_reported.add(i)  # once: the actors go on with the last parameters
-                rospy.logerr(f"tf_node: learner {i} has stopped; the actors keep acting on the last parameters")
+        # A dead learner is restarted by the pool (which logs it); one left stopped is an error, said once.
+        stopped = list(self.system.learners.given_up)
+        if not self.config.learners.max_restarts:  # unsupervised: a dead learner stays dead
+            stopped += [i for i, alive in enumerate(self.system.learners.alive()) if not alive]
+        for i in stopped:
+            if i not in self._dead_learners_reported:
+                self._dead_learners_reported.add(i)
+                rospy.logerr(f"tf_node: learner {i} keeps dying and is left stopped; the actors keep acting on "
+                             f"the last parameters")
         self.version_pub.publish(UInt64(status.parameter_version))
         stamp = rospy.Time.now()
         learners = self.system.learner_stats()

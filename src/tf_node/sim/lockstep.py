@@ -56,6 +56,16 @@ class SimLoop:
             world.paused = True
         self.advances = 0
         """Number of control periods advanced by the loop (not counting step_now)."""
+        self._observed = False
+        """Lockstep: an observation is out (the first publish happened)."""
+
+    @property
+    def awaiting_answer(self) -> bool:
+        """Lockstep: an observation is out and no command has answered it yet. A controller that connects now
+        (it restarted, or this world did and it reconnected) missed that observation: the node hands it the
+        latest one, so neither side waits for the other forever (issue #14)."""
+        return (self.world.config.mode == "lockstep" and self._observed and not self._answered
+                and not self.world.paused)
 
     # -------------------------------------------------------------------------------- other threads
     def notify_command(self) -> None:
@@ -165,6 +175,7 @@ class SimLoop:
         with self.lock:
             self._clear_answer()
             self.publish(True)
+            self._observed = True
         last_advance = self.wall_clock()
         while not self._stopped(should_stop):
             with self._cond:

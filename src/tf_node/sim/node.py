@@ -62,6 +62,23 @@ def _pose_msg(position, orientation) -> Pose:
     return pose
 
 
+class _LatestToNewcomers(rospy.SubscribeListener):
+    """Lockstep: a subscriber that connects while the world waits for an answer gets the latest message of the
+    topic, on its connection only (the others have it already). Without it a lockstep world and a controller
+    that restarted (either of them) would each wait for the other forever."""
+
+    def __init__(self, node: "BulletSimNode", topic: str):
+        super().__init__()
+        self.node = node
+        self.topic = topic
+
+    def peer_subscribe(self, topic_name, topic_publish, peer_publish):
+        msg = self.node.latest.get(self.topic)
+        if msg is not None and self.node.loop.awaiting_answer:
+            peer_publish(msg)
+            self.node.handed_to_newcomers += 1
+
+
 class BulletSimNode:
     """Topics, tf, services and /clock around one world and its SimLoop."""
 
@@ -71,6 +88,10 @@ class BulletSimNode:
         self.lock = threading.RLock()
         self._pending: Deque[Tuple[str, object]] = collections.deque()
         self.loop = SimLoop(world, self.publish, self.apply_commands, self.lock)
+        self.latest = {}
+        """The last message of each state topic, for :class:`_LatestToNewcomers`."""
+        self.handed_to_newcomers = 0
+        self.commands_rejected = 0
         self.prefix = self.config.frame_prefix
         self._last_tf_stamp = None
         self._reset_schedule()
@@ -79,12 +100,15 @@ class BulletSimNode:
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if self.config.publish_clock else None
         # 100: a recorder (rosbag record) beside a fast lockstep loop lags the controller by tens of messages
         # under load, and rospy drops what overflows a connection's queue (10 lost 3 of 2,000 odometry messages)
-        self.joint_pub = rospy.Publisher("joint_states", JointState, queue_size=100)
+        self.joint_pub = rospy.Publisher("joint_states", JointState, queue_size=100,
+                                         subscriber_listener=_LatestToNewcomers(self, "joint_states"))
         if isinstance(world, HuskyWorld):
-            self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=100)
+            self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=100,
+                                            subscriber_listener=_LatestToNewcomers(self, "odom"))
             rospy.Subscriber("cmd_vel", Twist, self._on_twist, queue_size=10)
         if isinstance(world, Ur10World):
-            self.image_pub = rospy.Publisher("camera/image_raw", Image, queue_size=2)
+            self.image_pub = rospy.Publisher("camera/image_raw", Image, queue_size=2,
+                                             subscriber_listener=_LatestToNewcomers(self, "camera/image_raw"))
             self.info_pub = rospy.Publisher("camera/camera_info", CameraInfo, queue_size=2)
             self.depth_pub = self.depth_info_pub = None
             if self.config.ur10.camera.depth:
@@ -129,7 +153,10 @@ class BulletSimNode:
                     self.world.execute_trajectory(command)
             except (WorldError, TrajectoryError) as exc:
                 topic = "cmd_vel" if kind == "twist" else "arm_controller/command"
-                rospy.logerr("%s: command ignored: %s", rospy.resolve_name(topic), exc)
+                self.commands_rejected += 1
+                if self.commands_rejected <= 10 or self.commands_rejected % 100 == 0:  # a flood must not flood the log
+                    rospy.logerr("%s: command ignored (%d so far): %s", rospy.resolve_name(topic),
+                                 self.commands_rejected, exc)
 
     # ------------------------------------------------------------------------------------------ publishing
     def _reset_schedule(self) -> None:
@@ -160,6 +187,7 @@ class BulletSimNode:
         js = JointState(name=names, position=positions, velocity=velocities, effort=efforts)
         js.header.stamp = stamp
         self.joint_pub.publish(js)
+        self.latest["joint_states"] = js
         transforms: List[TransformStamped] = []
         if isinstance(self.world, HuskyWorld):
             odom = self.world.odometry()
@@ -171,6 +199,7 @@ class BulletSimNode:
             msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.linear.z = odom.linear
             msg.twist.twist.angular.x, msg.twist.twist.angular.y, msg.twist.twist.angular.z = odom.angular
             self.odom_pub.publish(msg)
+            self.latest["odom"] = msg
             transforms.append(_transform(self.frame("odom"), self.frame("base_link"), stamp, odom.position,
                                          odom.orientation))
         if isinstance(self.world, Ur10World):
@@ -228,6 +257,7 @@ class BulletSimNode:
             self.depth_pub.publish(depth_image)
             self.depth_info_pub.publish(info)
         self.image_pub.publish(image)
+        self.latest["camera/image_raw"] = image
         self.info_pub.publish(info)
 
     # ------------------------------------------------------------------------------------------- services

@@ -25,7 +25,7 @@ import numpy as np
 import pybullet
 
 from .config import CameraConfig, WorldConfig
-from .trajectory import JointState, Trajectory, TrajectoryCommand, TrajectoryPoint
+from .trajectory import JointState, Trajectory, TrajectoryCommand, TrajectoryError, TrajectoryPoint
 from .world import World, WorldError, check_finite
 
 JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
@@ -249,6 +249,15 @@ class Ur10World(World):
         """Replace the running trajectory, starting from the current desired state (like ros_control).
         Raises TrajectoryError naming the culprit; the running trajectory then continues unchanged."""
         trajectory = Trajectory.build(command, JOINT_NAMES, self.sim_time, self.desired)
+        # A finite but absurd target (1e38 rad) would have the motors chase it at full force forever.
+        order = [list(command.joint_names).index(name) for name in JOINT_NAMES]
+        for i, point in enumerate(command.points):
+            for j, name in enumerate(JOINT_NAMES):
+                low, high = self.lower_limits[j], self.upper_limits[j]
+                value = float(point.positions[order[j]])
+                if low < high and not low - 1e-6 <= value <= high + 1e-6:
+                    raise TrajectoryError(f"point {i}: position of joint {name!r} is {value}, outside its limits "
+                                          f"[{low:.4f}, {high:.4f}]")
         self.trajectory = trajectory
         return trajectory
 
