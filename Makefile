@@ -4,7 +4,7 @@ RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
 .PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bench-web web-screenshots \
-        rviz-screenshots bag-bench distributed husky-tracking clean
+        rviz-screenshots bag-bench distributed husky-tracking soak checkpoint-bench clean
 
 setup:
 	@bash tools/setup.sh
@@ -75,6 +75,18 @@ bag-bench: setup
 distributed: setup
 	flock /tmp/tf_node_ros.lock $(RUN) python -m tf_node.bench.distributed --out results/distributed \
 	  --vdp-work-dir data/vdp/full
+
+# Issue #14: 30 min of the VDP online loop under TF edits, fuzz bursts, learner kills and checkpoints;
+# results/reliability/summary.json and soak.png. SOAK_MINUTES=2 for a short one (kills and windows scale down).
+SOAK_MINUTES ?= 30
+soak: setup
+	flock /tmp/tf_node_ros.lock $(RUN) python -m tf_node.studies.soak --out results/reliability --minutes $(SOAK_MINUTES) \
+	  $(if $(filter 30,$(SOAK_MINUTES)),,--kill_every_s 60 --window_s 60)
+
+# What an automatic checkpoint of a 20x500 MLP and a full 100,000-sample replay costs the actor loop (~2 min):
+# results/reliability/checkpoint_cost.json
+checkpoint-bench: setup
+	$(RUN) python -m tf_node.bench.checkpoint --out results/reliability
 
 clean:
 	rm -rf .catkin_ws .pytest_cache

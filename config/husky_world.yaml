@@ -10,6 +10,7 @@ gravity: -9.81               # m/s^2 along world z
 mode: realtime               # realtime | lockstep
 fast: false                  # no pacing to the wall clock
 lockstep_timeout: 0.0        # lockstep: advance anyway after this many wall seconds without a command; 0 = wait
+lockstep_resend_s: 1.0       # lockstep: publish an unanswered state again after this many wall seconds (a restarted controller lost it); 0 = never
 paused: false                # start paused; lockstep publishes its first observation on unpause_physics
 publish_clock: true          # publish /clock (one world per ROS master)
 frame_prefix: ""             # prefix of every tf frame id

@@ -10,6 +10,7 @@ gravity: -9.81
 mode: lockstep               # one control period per action: the world waits for tf_node
 fast: true                   # no wall-clock pacing
 lockstep_timeout: 0.0
+lockstep_resend_s: 0.0       # an actor may wait up to learners.max_wait_s for the learners: no second copy of a state meanwhile
 paused: false
 publish_clock: false         # m worlds under one master: none of them owns /clock
 frame_prefix: ""

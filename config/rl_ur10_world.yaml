@@ -10,6 +10,7 @@ gravity: -9.81
 mode: lockstep
 fast: true
 lockstep_timeout: 0.0
+lockstep_resend_s: 0.0       # an actor may wait up to learners.max_wait_s for the learners: no second copy of a state meanwhile
 publish_clock: false
 frame_prefix: ""
 robot_model: ur10

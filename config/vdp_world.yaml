@@ -9,6 +9,7 @@ gravity: -9.81               # m/s^2 along world z
 mode: lockstep               # the study runs lockstep: a seed repeats a run
 fast: true                   # no wall-clock pacing
 lockstep_timeout: 0.0        # never advance without an answer (the launch arg lockstep_timeout overrides it: 0.5 by hand)
+lockstep_resend_s: 0.0       # never publish a state twice either: a run repeats bit for bit even on a machine so loaded that tf_node takes over a second
 paused: false                # the study launches paused:=true and unpauses once tf_node and the relay are connected
 publish_clock: true          # publish /clock (one world per ROS master)
 frame_prefix: ""             # prefix of every tf frame id

@@ -8,6 +8,7 @@
   <arg name="namespace" default="/" doc="namespace of the node's topics and services"/>
   <arg name="publish_clock" default="true" doc="publish /clock (one world per master)"/>
   <arg name="lockstep_timeout" default="0.0" doc="lockstep: seconds to wait for a command; 0 = forever"/>
+  <arg name="lockstep_resend_s" default="" doc="lockstep: publish an unanswered state again after this many wall seconds; 0 = never (empty: the config's)"/>
   <arg name="frame_prefix" default="" doc="prefix of the tf frame ids (e.g. robot0/ for a second world)"/>
   <arg name="paused" default="false" doc="start paused (gazebo's paused:=true); lockstep publishes its first observation on unpause_physics"/>
   <arg name="use_sim_time" default="true" doc="set /use_sim_time so that other nodes follow /clock"/>
@@ -24,6 +25,7 @@
       <param name="seed" value="$(arg seed)"/>
       <param name="publish_clock" value="$(arg publish_clock)"/>
       <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
+      <param if="$(eval lockstep_resend_s != '')" name="lockstep_resend_s" value="$(arg lockstep_resend_s)" type="double"/>
       <param name="paused" value="$(arg paused)"/>
       <param name="frame_prefix" value="$(arg frame_prefix)" type="str"/>
     </node>

@@ -24,3 +24,4 @@ uint32 checkpoints_loaded    # 1 after a load at start (load_checkpoint), +1 per
 string checkpoint_last       # the newest automatic checkpoint written
 string checkpoint_loaded     # the checkpoint loaded at start (with load_checkpoint: auto, the one chosen)
 uint32[] learner_pids        # process mode: each learner process's pid (0 for a thread), e.g. for the fault suite
+string[] checkpoints_skipped # load_checkpoint: auto: each newer checkpoint it skipped (truncated, corrupt), with why

@@ -444,7 +444,8 @@ class System:
             "learners_given_up": list(self.learners.given_up) if hasattr(self, "learners") else [],
             "learner_pids": self.learners.pids() if hasattr(self, "learners") else [],
             "checkpoints": dict(self.checkpointer.stats() if self.checkpointer else {"written": 0, "failed": 0},
-                                loaded=self.checkpoints_loaded, loaded_path=self.loaded_checkpoint),
+                                loaded=self.checkpoints_loaded, loaded_path=self.loaded_checkpoint,
+                                skipped=list(self.checkpoint_problems)),
             "algorithm": self.config.algorithm.name,
             "episodes": self._episode_summary() if self.algorithm.reinforcement else {},
         }

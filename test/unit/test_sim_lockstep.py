@@ -188,3 +188,49 @@ def test_lockstep_awaits_an_answer_only_between_an_observation_and_its_answer():
     realtime, rt_loop, _, _ = make("realtime")
     assert not rt_loop.awaiting_answer
     realtime.close()
+
+
+def test_lockstep_publishes_again_when_a_controller_connects_its_commands_while_waiting():
+    # A restarted controller whose command connection came up after the observation: its answer was lost.
+    world = HuskyWorld(WorldConfig(world="husky", mode="lockstep", fast=True, lockstep_timeout=0.0,
+                                   lockstep_resend_s=0.0))
+    published, connected = [], [frozenset({"tf_node-1"})]
+    loop = SimLoop(world, lambda observation: published.append(world.step_count), lambda: None,
+                   command_connections=lambda: connected[0])
+    thread = threading.Thread(target=loop.run, daemon=True)
+    thread.start()
+    assert wait_for(lambda: len(published) == 1)
+    connected[0] = frozenset({"tf_node-1", "first"})
+    time.sleep(0.15)
+    assert len(published) == 1  # before the first answer: a first connection, not a restart
+    loop.notify_command()
+    assert wait_for(lambda: len(published) == 2)
+    published.clear()
+    published.append(world.step_count)
+    connected[0] = frozenset({"tf_node-1", "recorder"})
+    time.sleep(0.15)
+    assert len(published) == 2  # any new connection: the latest observation again
+    connected[0] = frozenset({"tf_node-2"})  # killed and replaced in one master update: the count stays 1
+    assert wait_for(lambda: len(published) == 3)
+    period = world.config.control_period_steps
+    assert published == [period] * 3 and loop.republished_for_newcomers == 2  # the same state again, no advance
+    loop.notify_command()
+    assert wait_for(lambda: len(published) == 4 and world.step_count == 2 * period)
+    loop.request_stop()
+    thread.join(1.0)
+    world.close()
+
+
+def test_lockstep_resends_an_unanswered_state_after_lockstep_resend_s():
+    world = HuskyWorld(WorldConfig(world="husky", mode="lockstep", fast=True, lockstep_resend_s=0.2))
+    published = []
+    loop = SimLoop(world, lambda observation: published.append(world.step_count), lambda: None)
+    thread = threading.Thread(target=loop.run, daemon=True)
+    thread.start()
+    assert wait_for(lambda: len(published) >= 3, 2.0)  # the answer was lost: the same state, again and again
+    assert set(published) == {0} and loop.resent >= 2 and world.step_count == 0
+    loop.notify_command()
+    assert wait_for(lambda: world.step_count == world.config.control_period_steps)
+    loop.request_stop()
+    thread.join(1.0)
+    world.close()

@@ -466,7 +466,8 @@ class AutoCheckpointer:
         self._thread.join(timeout)
         if self._process is not None:
             try:
-                self._connection.send(("stop", None))
+                if self._connection is not None:  # None: stopped while the writer was starting
+                    self._connection.send(("stop", None))
             except (OSError, ValueError):
                 pass
             self._process.join(timeout)

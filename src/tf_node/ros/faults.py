@@ -87,6 +87,7 @@ class Watch:
         self.last = None
         self.last_time = 0.0
         self.times: List[float] = []
+        self.messages: List[Any] = []
         self._keep = keep
         self._lock = threading.Lock()
         self.subscriber = rospy.Subscriber(topic, msg_type, self._on, queue_size=100, tcp_nodelay=True)
@@ -99,6 +100,9 @@ class Watch:
             self.count += 1
             self.last, self.last_time = msg, now
             self.times.append(now)
+            self.messages.append(msg)
+            if len(self.times) > 20000:  # a long watch (the soak) keeps the recent ones
+                del self.times[:10000], self.messages[:10000]
 
     def first_after(self, moment: float) -> Optional[float]:
         with self._lock:

@@ -170,7 +170,8 @@ class TfNode:
                          checkpoints_loaded=status["checkpoints"]["loaded"],
                          checkpoint_last=status["checkpoints"].get("last_path", ""),
                          checkpoint_loaded=status["checkpoints"]["loaded_path"],
-                         learner_pids=status["learner_pids"])
+                         learner_pids=status["learner_pids"],
+                         checkpoints_skipped=status["checkpoints"]["skipped"])
         msg.header.stamp = rospy.Time.now()
         return msg
 

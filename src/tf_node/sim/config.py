@@ -154,6 +154,10 @@ class WorldConfig:
     """No pacing to the wall clock: lockstep advances as soon as answered, real time runs free."""
     lockstep_timeout: float = 0.0
     """Lockstep: wall seconds to wait for an answer before advancing anyway; 0 waits forever."""
+    lockstep_resend_s: float = 1.0
+    """Lockstep: an observation unanswered for this many wall seconds is published again (not advanced): the
+    answer of a controller that restarted, or that this world restarted under, can be lost while its
+    connections come up (issue #14). 0 = never; a controller slower than this then sees a state twice."""
     paused: bool = False
     """Start paused (Gazebo's ``paused:=true``): nothing advances until ``unpause_physics``; in lockstep the first
     observation is published on unpause, so a supervisor can unpause once its controllers are connected."""
@@ -193,6 +197,8 @@ class WorldConfig:
                 raise ConfigError(f"{key}: must be > 0, got {getattr(self, key)!r}")
         if self.control_period_steps < 1:
             raise ConfigError(f"control_period_steps: must be >= 1, got {self.control_period_steps}")
+        if self.lockstep_resend_s < 0:
+            raise ConfigError(f"lockstep_resend_s: must be >= 0, got {self.lockstep_resend_s}")
         if self.lockstep_timeout < 0:
             raise ConfigError(f"lockstep_timeout: must be >= 0, got {self.lockstep_timeout}")
         if not self.robot_model:

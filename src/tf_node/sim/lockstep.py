@@ -42,12 +42,22 @@ class SimLoop:
     """
 
     def __init__(self, world: World, publish: Callable[[bool], None], apply_commands: Callable[[], None],
-                 lock: threading.RLock = None, wall_clock: Callable[[], float] = time.monotonic):
+                 lock: threading.RLock = None, wall_clock: Callable[[], float] = time.monotonic,
+                 command_connections: Callable[[], frozenset] = frozenset):
         self.world = world
         self.publish = publish
         self.apply_commands = apply_commands
         self.lock = lock if lock is not None else threading.RLock()
         self.wall_clock = wall_clock
+        self.command_connections = command_connections
+        """Lockstep: the identities of the command topic's connections. A new one while the world waits for an
+        answer is a controller that (re)started: its answer to the observation out there would have been lost
+        while its command connection was not up, so the observation goes out again. Identities, not a count:
+        a node killed with SIGKILL never unregisters, and the master replaces the old connection with its
+        successor's in one update, so the count stays the same."""
+        self.republished_for_newcomers = 0
+        self.resent = 0
+        """Lockstep: observations published again after ``lockstep_resend_s`` without an answer."""
         self._cond = threading.Condition()
         self._answered = False
         self._ever_answered = False
@@ -177,10 +187,25 @@ class SimLoop:
             self.publish(True)
             self._observed = True
         last_advance = self.wall_clock()
+        connections = self.command_connections()
         while not self._stopped(should_stop):
             with self._cond:
-                waited_since = self.wall_clock()
+                waited_since = resent_since = self.wall_clock()
                 while not (self._answered or self._stop):
+                    now_connected = self.command_connections()
+                    # Only once the loop has run (a restart): a controller connecting for the first time gets
+                    # its first state from the node's newcomer hand-over or its own step_world.
+                    if now_connected - connections and self._ever_answered and not self.world.paused:
+                        with self.lock:
+                            self.publish(True)
+                        self.republished_for_newcomers += 1
+                    connections = now_connected
+                    if (config.lockstep_resend_s > 0 and not self.world.paused
+                            and self.wall_clock() - resent_since >= config.lockstep_resend_s):
+                        with self.lock:  # a lost answer (a restart on either side): the same state once more
+                            self.publish(True)
+                        self.resent += 1
+                        resent_since = self.wall_clock()
                     if config.lockstep_timeout > 0 and self.wall_clock() - waited_since >= config.lockstep_timeout:
                         if self._ever_answered:
                             break

@@ -87,7 +87,9 @@ class BulletSimNode:
         self.config: WorldConfig = world.config
         self.lock = threading.RLock()
         self._pending: Deque[Tuple[str, object]] = collections.deque()
-        self.loop = SimLoop(world, self.publish, self.apply_commands, self.lock)
+        self._command_subscribers = []
+        self.loop = SimLoop(world, self.publish, self.apply_commands, self.lock,
+                            command_connections=self._command_connections)
         self.latest = {}
         """The last message of each state topic, for :class:`_LatestToNewcomers`."""
         self.handed_to_newcomers = 0
@@ -105,7 +107,7 @@ class BulletSimNode:
         if isinstance(world, HuskyWorld):
             self.odom_pub = rospy.Publisher("odom", Odometry, queue_size=100,
                                             subscriber_listener=_LatestToNewcomers(self, "odom"))
-            rospy.Subscriber("cmd_vel", Twist, self._on_twist, queue_size=10)
+            self._command_subscribers.append(rospy.Subscriber("cmd_vel", Twist, self._on_twist, queue_size=10))
         if isinstance(world, Ur10World):
             self.image_pub = rospy.Publisher("camera/image_raw", Image, queue_size=2,
                                              subscriber_listener=_LatestToNewcomers(self, "camera/image_raw"))
@@ -117,7 +119,8 @@ class BulletSimNode:
             self.sphere_pub = rospy.Publisher("sphere_pose", PoseStamped, queue_size=10)
             self.static_tf = tf2_ros.StaticTransformBroadcaster()
             self._publish_camera_frames()
-            rospy.Subscriber("arm_controller/command", JointTrajectory, self._on_trajectory, queue_size=10)
+            self._command_subscribers.append(
+                rospy.Subscriber("arm_controller/command", JointTrajectory, self._on_trajectory, queue_size=10))
 
         rospy.Service("reset_world", Empty, self._srv_reset)
         rospy.Service("pause_physics", Empty, self._srv_pause)
@@ -128,6 +131,14 @@ class BulletSimNode:
         rospy.Service("spawn_model", SpawnModel, self._srv_spawn_model)
         rospy.Service("delete_model", DeleteModel, self._srv_delete_model)
         rospy.Service("step_world", StepWorld, self._srv_step_world)
+
+    def _command_connections(self) -> frozenset:
+        """Identities of the command subscribers' connections (for the lockstep loop's newcomer check)."""
+        found = set()
+        for subscriber in self._command_subscribers:
+            for connection in list(getattr(subscriber.impl, "connections", [])):
+                found.add((getattr(connection, "endpoint_id", ""), id(connection)))
+        return frozenset(found)
 
     def frame(self, name: str) -> str:
         """tf frame id with the configured prefix."""

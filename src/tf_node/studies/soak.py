@@ -1,0 +1,306 @@
+"""The soak (issue #14 item 7, ``make soak``): the VDP online loop for a long time under every fault at once.
+
+On a private roscore (a free port): the bullet Husky in real time and tf_node (a learner process, automatic
+checkpoints every ``--checkpoint_every_s``, the TF file watched), launched by roslaunch. Meanwhile this process
+
+- edits the TF file every ``--edit_every_s``: a syntax error and the working file in turn (tf_node keeps the
+  last good version running and reloads the fixed one);
+- fuzzes every topic tf_node and the world subscribe to every ``--fuzz_every_s`` (:mod:`tf_node.testing.fuzz`;
+  ``/clock`` excepted: a fuzzed clock jumps every node's time, which is the fault suite's business);
+- kills the learner process with SIGKILL every ``--kill_every_s``;
+- samples every ``--sample_s`` tf_node's resident memory, threads and open file descriptors (its own and its
+  children's: learner, checkpoint writer, forkserver) and its ``~status``.
+
+At the end tf_node writes every actor step's timing (``timing_log``); the actor loop's p99 is computed per
+``--window_s`` window. Written: ``<out>/summary.json`` and ``<out>/soak.png``.
+
+python -m tf_node.studies.soak --out results/reliability --minutes 30          # make soak
+python -m tf_node.studies.soak --out /tmp/soak --minutes 1 --kill_every_s 20 --window_s 20   # a short run
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any, Dict, List
+
+import numpy as np
+import yaml
+
+from tf_node.studies.vdp.launcher import package_path
+
+BROKEN = "\ndef broken(:\n    pass  # soak: a syntax error, fixed at the next edit\n"
+
+
+def _proc_figures(pid: int) -> Dict[str, float]:
+    """RSS (MB), threads and open file descriptors of ``pid``; zeros if it is gone."""
+    try:
+        with open(f"/proc/{pid}/status") as stream:
+            fields = dict(line.split(":", 1) for line in stream if ":" in line)
+        rss = float(fields["VmRSS"].split()[0]) / 1024.0
+        threads = int(fields["Threads"])
+        fds = len(os.listdir(f"/proc/{pid}/fd"))
+        return {"rss_mb": rss, "threads": threads, "fds": fds}
+    except (OSError, KeyError, ValueError):
+        return {"rss_mb": 0.0, "threads": 0, "fds": 0}
+
+
+def _children(pid: int) -> List[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as stream:
+            return [int(p) for p in stream.read().split()]
+    except OSError:
+        return []
+
+
+def node_config(work: str, args) -> str:
+    with open(package_path("config", "vdp_online.yaml")) as stream:
+        config = yaml.safe_load(stream)
+    config.pop("evaluation", None)
+    tf_file = os.path.join(work, "vdp_husky.py")
+    shutil.copy(package_path("transfer_functions", "vdp_husky.py"), tf_file)
+    config["learners"].update({"mode": "process", "max_updates_per_s": 500.0})
+    config["replay"] = {"capacity": 5000, "min_size": 250}
+    config["transfer"].update({"files": [tf_file], "watch": True, "watch_period_s": 1.0})
+    config.update({"checkpoint_path": os.path.join(work, "checkpoints", "soak.pt"),
+                   "checkpoint_every_s": float(args.checkpoint_every_s), "checkpoint_keep": 3,
+                   "load_checkpoint": "", "timing_log": os.path.join(work, "timing.npz"), "stats_rate_hz": 1.0})
+    config["actors"]["timing_log_size"] = int(60 * args.minutes * 60 + 10000)  # 50 Hz with room to spare
+    path = os.path.join(work, "tf_node.yaml")
+    with open(path, "w") as stream:
+        yaml.safe_dump(config, stream)
+    return path
+
+
+def run(out: str, args) -> Dict[str, Any]:
+    from tf_node.ros.master import PrivateMaster
+
+    work = tempfile.mkdtemp(prefix="tf_node-soak-")
+    core = PrivateMaster(work)
+    launch = None
+    try:
+        config = node_config(work, args)
+        log = open(os.path.join(work, "roslaunch.log"), "w")
+        launch = subprocess.Popen(["roslaunch", "--wait", package_path("launch", "soak.launch"), f"config:={config}"],
+                                  env=core.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        summary = drive(work, args)
+    finally:
+        if launch is not None and launch.poll() is None:
+            os.killpg(launch.pid, signal.SIGINT)
+            try:
+                launch.wait(60)
+            except subprocess.TimeoutExpired:
+                os.killpg(launch.pid, signal.SIGKILL)
+        core.close()
+    summary.update(finish(work, args, summary))
+    os.makedirs(out, exist_ok=True)
+    plot(summary, os.path.join(out, "soak.png"), args.window_s)
+    summary["plot"] = os.path.join(out, "soak.png")
+    summary.pop("samples")  # the plot has them; the JSON keeps the figures
+    with open(os.path.join(out, "summary.json"), "w") as stream:
+        json.dump(summary, stream, indent=2)
+    shutil.rmtree(work, ignore_errors=True)
+    return summary
+
+
+def drive(work: str, args) -> Dict[str, Any]:
+    import rospy
+
+    from tf_node.ros import faults
+
+    rospy.init_node("soak", disable_signals=True)
+    faults.wait_status("/tf_node", lambda s: s.phase == "running" and s.replay_size > 10, 120.0)
+    pid = faults.node_pid("/tf_node")
+    world_pid = faults.node_pid("/husky/bullet_sim")
+    tf_file = os.path.join(work, "vdp_husky.py")
+    with open(tf_file) as stream:
+        good = stream.read()
+    topics = faults.subscriptions(["/tf_node", "/husky/bullet_sim"])
+    started = time.monotonic()
+    end = started + 60.0 * args.minutes
+    next_edit, next_fuzz, next_kill = started + args.edit_every_s, started + args.fuzz_every_s, started + args.kill_every_s
+    next_sample = started
+    broken = False
+    samples, events = [], []
+    kills, fuzzed, edits, crashes = 0, 0, 0, []
+    while time.monotonic() < end:
+        now = time.monotonic()
+        if not faults.alive(pid):
+            crashes.append({"t": now - started, "what": "tf_node"})
+            break
+        if not faults.alive(world_pid):
+            crashes.append({"t": now - started, "what": "bullet_sim"})
+            break
+        if now >= next_edit:
+            broken = not broken
+            with open(tf_file, "w") as stream:
+                stream.write(good + (BROKEN if broken else ""))
+            edits += 1
+            next_edit += args.edit_every_s
+        if now >= next_fuzz:
+            sent = faults.fuzz(topics, rate_hz=200.0, skip=["/clock"])
+            fuzzed += sum(sent.values())
+            events.append({"t": time.monotonic() - started, "what": "fuzz", "messages": sum(sent.values())})
+            next_fuzz += args.fuzz_every_s
+        if now >= next_kill:
+            status = faults.status_of("/tf_node")
+            if status is not None and status.learner_pids and status.learner_pids[0]:
+                faults.kill9(status.learner_pids[0])
+                kills += 1
+                events.append({"t": now - started, "what": "learner killed", "pid": status.learner_pids[0]})
+            next_kill += args.kill_every_s
+        if now >= next_sample:
+            status = faults.status_of("/tf_node", timeout=2.0)
+            row = {"t": now - started, **_proc_figures(pid)}
+            for child in _children(pid):
+                figures = _proc_figures(child)
+                row["rss_mb_children"] = row.get("rss_mb_children", 0.0) + figures["rss_mb"]
+                row["threads_children"] = row.get("threads_children", 0) + figures["threads"]
+                row["fds_children"] = row.get("fds_children", 0) + figures["fds"]
+            if status is not None:
+                row.update(actor_steps=status.actor_steps, learner_updates=status.learner_updates,
+                           learner_restarts=sum(status.learner_restarts), stopped=len(status.learners_stopped),
+                           checkpoints_written=status.checkpoints_written, checkpoints_failed=status.checkpoints_failed,
+                           replay_inserted=status.replay_inserted, samples_rejected=status.samples_rejected,
+                           flawed=len(status.flawed), parameter_version=status.parameter_version)
+            samples.append(row)
+            next_sample += args.sample_s
+        time.sleep(0.05)
+    with open(tf_file, "w") as stream:
+        stream.write(good)
+    final = faults.status_of("/tf_node")
+    return {"samples": samples, "events": events, "kills": kills, "fuzzed_messages": fuzzed, "tf_edits": edits,
+            "crashes": crashes, "final_status": {
+                "actor_steps": final.actor_steps, "learner_updates": final.learner_updates,
+                "learner_restarts": list(final.learner_restarts), "learners_stopped": list(final.learners_stopped),
+                "checkpoints_written": final.checkpoints_written, "checkpoints_failed": final.checkpoints_failed,
+                "replay_inserted": final.replay_inserted, "samples_rejected": final.samples_rejected,
+                "rejected_reasons": list(final.rejected_reasons), "parameter_version": final.parameter_version,
+                "transfer_functions": list(final.transfer_functions)} if final else {},
+            "seconds": time.monotonic() - started}
+
+
+def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
+    """Figures over the samples and the timing log; the checkpoints left are loaded back (each one checked)."""
+    import torch
+
+    from tf_node.core import checkpoints
+
+    samples = summary["samples"]
+    t = np.array([s["t"] for s in samples])
+    after5 = [s for s in samples if s["t"] >= min(300.0, args.window_s)] or samples
+    rss = np.array([s["rss_mb"] + s.get("rss_mb_children", 0.0) for s in after5])
+    threads = np.array([s["threads"] for s in after5])
+    fds = np.array([s["fds"] for s in after5])
+    result: Dict[str, Any] = {
+        "rss_growth_after_first_window": float(rss[-1] / rss[0] - 1.0) if len(rss) and rss[0] else None,
+        "rss_mb_first_last": [float(rss[0]), float(rss[-1])] if len(rss) else [],
+        "threads_min_max": [int(threads.min()), int(threads.max())] if len(threads) else [],
+        "fds_min_max": [int(fds.min()), int(fds.max())] if len(fds) else [],
+    }
+    loaded, problems = 0, []
+    for path in checkpoints.newest_first(os.path.join(work, "checkpoints", "soak.pt")):
+        try:
+            checkpoints.check_file(path)
+            torch.load(path, weights_only=True)
+            loaded += 1
+        except Exception as error:  # noqa: BLE001
+            problems.append(f"{path}: {error}")
+    result["checkpoints_loaded_back"] = loaded
+    result["checkpoint_problems"] = problems
+    timing = os.path.join(work, "timing.npz")
+    windows = []
+    if os.path.exists(timing):
+        with np.load(timing) as data:
+            rows = data["actor_0"]
+        loop = rows[:, :4].sum(axis=1) * 1000.0
+        clock = np.cumsum(rows[:, :5].sum(axis=1))
+        for start in np.arange(0.0, clock[-1] if len(clock) else 0.0, args.window_s):
+            inside = (clock >= start) & (clock < start + args.window_s)
+            if inside.sum() > 10:
+                windows.append({"start_s": float(start), "steps": int(inside.sum()),
+                                "loop_ms_median": float(np.median(loop[inside])),
+                                "loop_ms_p99": float(np.percentile(loop[inside], 99)),
+                                "loop_ms_max": float(loop[inside].max())})
+    result["actor_loop_windows"] = windows
+    final = summary.get("final_status") or {}
+    steps, inserted = final.get("actor_steps", 0), final.get("replay_inserted", 0)
+    rejected = final.get("samples_rejected", 0)
+    # Each actor step stores one sample (the supervisor reads the same message) unless its target is rejected;
+    # a rejected state is not a step. What remains: samples in an actor's backlog, or lost.
+    result["samples_lost"] = max(0, steps - inserted - rejected)
+    result["samples_lost_note"] = ("actor steps - replay inserts - rejected samples at the end (an upper bound: "
+                                   "rejected states are not steps, and up to 64 samples may wait in the backlog)")
+    result["targets"] = {
+        "rss_growth_le_5_percent": result["rss_growth_after_first_window"] is not None
+        and result["rss_growth_after_first_window"] <= 0.05,
+        "no_crash": not summary["crashes"],
+        "learners_not_given_up": not final.get("learners_stopped"),
+    }
+    result["command"] = (f"python -m tf_node.studies.soak --out {args.out} --minutes {args.minutes} "
+                         f"--kill_every_s {args.kill_every_s} --window_s {args.window_s}")
+    result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "load_average": os.getloadavg()}
+    result["parameters"] = {k: getattr(args, k) for k in ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s",
+                                                        "checkpoint_every_s", "sample_s", "window_s")}
+    return result
+
+
+def plot(summary: Dict[str, Any], path: str, window_s: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    samples = summary["samples"]
+    t = np.array([s["t"] for s in samples]) / 60.0
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    series = [("RSS, MB (node + children)", [s["rss_mb"] + s.get("rss_mb_children", 0.0) for s in samples]),
+              ("threads (node)", [s["threads"] for s in samples]),
+              ("open file descriptors (node)", [s["fds"] for s in samples]),
+              ("learner restarts", [s.get("learner_restarts", 0) for s in samples]),
+              ("checkpoints written", [s.get("checkpoints_written", 0) for s in samples])]
+    for axis, (title, values) in zip(axes.flat, series):
+        axis.plot(t, values)
+        axis.set_title(title, fontsize=9)
+    axis = axes.flat[5]
+    windows = summary.get("actor_loop_windows", [])
+    if windows:
+        axis.step([w["start_s"] / 60.0 for w in windows], [w["loop_ms_p99"] for w in windows], where="post")
+    axis.set_title(f"actor loop p99 per {window_s:.0f} s window, ms", fontsize=9)
+    for a in axes[-1]:
+        a.set_xlabel("minutes")
+    fig.suptitle(f"soak: {summary['seconds'] / 60:.1f} min, {summary['kills']} learner kills, "
+                 f"{summary['tf_edits']} TF edits, {summary['fuzzed_messages']} fuzzed messages, "
+                 f"{len(summary['crashes'])} crashes", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="results/reliability")
+    parser.add_argument("--minutes", type=float, default=30.0)
+    parser.add_argument("--edit_every_s", type=float, default=10.0)
+    parser.add_argument("--fuzz_every_s", type=float, default=60.0)
+    parser.add_argument("--kill_every_s", type=float, default=300.0)
+    parser.add_argument("--checkpoint_every_s", type=float, default=60.0)
+    parser.add_argument("--sample_s", type=float, default=5.0)
+    parser.add_argument("--window_s", type=float, default=300.0)
+    args = parser.parse_args(argv)
+    summary = run(args.out, args)
+    print(json.dumps({k: summary[k] for k in ("seconds", "kills", "tf_edits", "fuzzed_messages", "crashes",
+                                              "rss_growth_after_first_window", "threads_min_max", "fds_min_max",
+                                              "samples_lost", "checkpoints_loaded_back", "targets")}, indent=1))
+    sys.exit(0 if not summary["crashes"] else 1)
+
+
+if __name__ == "__main__":
+    main()
