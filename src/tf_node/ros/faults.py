@@ -52,8 +52,13 @@ def alive(pid: int) -> bool:
         return False
 
 
-def kill9(pid: int) -> None:
-    os.kill(pid, signal.SIGKILL)
+def kill9(pid: int) -> bool:
+    """SIGKILL ``pid``; False if it was gone already."""
+    try:
+        os.kill(pid, signal.SIGKILL)
+        return True
+    except ProcessLookupError:
+        return False
 
 
 def wait_for_new_pid(name: str, old_pid: int, timeout: float = 60.0) -> int:

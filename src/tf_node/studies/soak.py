@@ -151,8 +151,8 @@ def drive(work: str, args) -> Dict[str, Any]:
             next_fuzz += args.fuzz_every_s
         if now >= next_kill:
             status = faults.status_of("/tf_node")
-            if status is not None and status.learner_pids and status.learner_pids[0]:
-                faults.kill9(status.learner_pids[0])
+            if status is not None and status.learner_pids and status.learner_pids[0] \
+                    and faults.kill9(status.learner_pids[0]):
                 kills += 1
                 events.append({"t": now - started, "what": "learner killed", "pid": status.learner_pids[0]})
             next_kill += args.kill_every_s
