@@ -1,0 +1,26 @@
+"""A 45-second soak (python -m tf_node.studies.soak with every period scaled down): it runs every fault and
+writes the summary and the plot. No speed assertions: this checks the soak's machinery, not the figures."""
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+
+@pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
+def test_a_short_soak_runs_every_fault_and_writes_the_summary(tmp_path):
+    out = tmp_path / "soak"
+    subprocess.run([sys.executable, "-m", "tf_node.studies.soak", "--out", str(out), "--minutes", "0.75",
+                    "--edit_every_s", "5", "--fuzz_every_s", "20", "--kill_every_s", "15",
+                    "--checkpoint_every_s", "10", "--sample_s", "2", "--window_s", "15"], check=True, timeout=240)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["crashes"] == []
+    assert summary["kills"] >= 2 and summary["tf_edits"] >= 7 and summary["fuzzed_messages"] > 100
+    final = summary["final_status"]
+    assert sum(final["learner_restarts"]) == summary["kills"] and final["learners_stopped"] == []
+    assert final["checkpoints_written"] >= 2 and summary["checkpoints_loaded_back"] >= 1
+    assert summary["checkpoint_problems"] == []
+    assert len(summary["actor_loop_windows"]) >= 2
+    assert final["learner_updates"] > 0 and final["actor_steps"] > 500
+    assert (out / "soak.png").stat().st_size > 10000
