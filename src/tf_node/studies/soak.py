@@ -244,8 +244,9 @@ def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
         "no_crash": not summary["crashes"],
         "learners_not_given_up": not final.get("learners_stopped"),
     }
-    result["command"] = (f"python -m tf_node.studies.soak --out {args.out} --minutes {args.minutes} "
-                         f"--kill_every_s {args.kill_every_s} --window_s {args.window_s}")
+    result["command"] = f"python -m tf_node.studies.soak --out {args.out} " + " ".join(
+        f"--{k} {getattr(args, k)}" for k in ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s",
+                                              "checkpoint_every_s", "sample_s", "window_s"))
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "load_average": os.getloadavg()}
     result["parameters"] = {k: getattr(args, k) for k in ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s",
                                                         "checkpoint_every_s", "sample_s", "window_s")}
