@@ -176,10 +176,10 @@ def test_lockstep_awaits_an_answer_only_between_an_observation_and_its_answer():
     assert not loop.awaiting_answer  # nothing published yet
     thread.start()
     assert wait_for(lambda: len(published) == 1)
-    assert loop.awaiting_answer
+    assert not loop.awaiting_answer  # no answer ever yet: a first controller starts the usual way
     loop.notify_command()
     assert wait_for(lambda: len(published) == 2)
-    assert loop.awaiting_answer  # the next observation is out, unanswered
+    assert loop.awaiting_answer  # the loop has run; the next observation is out, unanswered
     world.paused = True
     assert not loop.awaiting_answer
     loop.request_stop()

@@ -73,9 +73,11 @@ class SimLoop:
     def awaiting_answer(self) -> bool:
         """Lockstep: an observation is out and no command has answered it yet. A controller that connects now
         (it restarted, or this world did and it reconnected) missed that observation: the node hands it the
-        latest one, so neither side waits for the other forever (issue #14)."""
-        return (self.world.config.mode == "lockstep" and self._observed and not self._answered
-                and not self.world.paused)
+        latest one, so neither side waits for the other forever (issue #14). Only once the loop has run: a first
+        controller gets its first state from the usual start (paused start, step_world, lockstep_timeout,
+        lockstep_resend_s), and a state handed to it on connecting could reach it after it began counting."""
+        return (self.world.config.mode == "lockstep" and self._observed and self._ever_answered
+                and not self._answered and not self.world.paused)
 
     # -------------------------------------------------------------------------------- other threads
     def notify_command(self) -> None:
