@@ -102,9 +102,12 @@ class LearnerPool:
                 if not connection.poll(120.0):
                     raise TimeoutError(f"learner {i} did not start within 120 s")
                 connection.recv()
-            if self.mode == "process" and self.config.max_restarts > 0:
+            # A member of a learner group across hosts (learners.group) cannot rejoin a running group alone: its
+            # death is for the group to handle, not restarted here.
+            supervised = self.config.max_restarts > 0 and self.config.group.world_size == 1
+            if self.mode == "process" and supervised:
                 self._restart_context = _preloaded_context()
-            if self.config.max_restarts > 0:
+            if supervised:
                 self._supervisor = threading.Thread(target=self._supervise, name="tf_node-learner-supervisor",
                                                     daemon=True)
                 self._supervisor.start()
