@@ -90,6 +90,15 @@ class LearnerPool:
             if self.mode == "process":
                 self.algorithm.share_memory()  # every network of the rule: policy, critics, targets
             update_lock = threading.Lock() if self.mode == "thread" else None
+            # A member of a learner group across hosts (learners.group) cannot rejoin a running group alone: its
+            # death is for the group to handle, not restarted here.
+            supervised = self.config.max_restarts > 0 and self.config.group.world_size == 1
+            warming = None
+            if self.mode == "process" and supervised:
+                # The restart server imports torch (seconds of a core) beside the learners' own start-up, and
+                # start() waits for both: done later, its imports ran beside the first seconds of the loop and
+                # halved the learner's rate there (bench.run: 560 against 1,300 updates/s).
+                self._restart_context, warming = _preloaded_context()
             for i in range(self.count):
                 self._args.append((i, self.algorithm, self.replay, self.store, self.config, self.seed, self.stats,
                                    self.control, None, self.evaluation if i == 0 else None, self.threads,
@@ -102,11 +111,8 @@ class LearnerPool:
                 if not connection.poll(120.0):
                     raise TimeoutError(f"learner {i} did not start within 120 s")
                 connection.recv()
-            # A member of a learner group across hosts (learners.group) cannot rejoin a running group alone: its
-            # death is for the group to handle, not restarted here.
-            supervised = self.config.max_restarts > 0 and self.config.group.world_size == 1
-            if self.mode == "process" and supervised:
-                self._restart_context = _preloaded_context()
+            if warming is not None:
+                warming.join(120.0)
             if supervised:
                 self._supervisor = threading.Thread(target=self._supervise, name="tf_node-learner-supervisor",
                                                     daemon=True)
@@ -312,8 +318,9 @@ class LearnerPool:
 
 
 def _preloaded_context():
-    """A forkserver context whose server has imported torch and the learner already: a restarted learner is
-    forked from it in milliseconds, where a spawned one imports torch again (1 s here, more under load)."""
+    """A forkserver context whose server imports torch and the learner: a restarted learner is forked from it in
+    milliseconds, where a spawned one imports torch again (1 s here, more under load). Returns the context (None
+    where there is no forkserver) and the thread that starts the server (join it: then the imports are done)."""
     try:
         from multiprocessing import forkserver
 
@@ -321,20 +328,21 @@ def _preloaded_context():
         # torch._dynamo: the first optimizer a process builds imports it (1.9 s here), so the server does once.
         forkserver.set_forkserver_preload(["tf_node.core._forkserver_quiet", "torch", "torch._dynamo",
                                           "tf_node.core.learner"])
-        # Start the server now, in the background, and fork one child that does nothing from it: then the
-        # server has finished its imports before the first restart needs it.
-        def warm() -> None:
-            try:
-                child = context.Process(target=_nothing, daemon=True)
-                child.start()
-                child.join(120.0)
-            except Exception:  # noqa: BLE001 - a restart falls back to spawn then
-                pass
-
-        threading.Thread(target=warm, name="tf_node-forkserver", daemon=True).start()
-        return context
     except (ValueError, ImportError, OSError):
-        return None
+        return None, None
+
+    def warm() -> None:
+        # Fork one child that does nothing: the server has then finished its imports.
+        try:
+            child = context.Process(target=_nothing, daemon=True)
+            child.start()
+            child.join(120.0)
+        except Exception:  # noqa: BLE001 - a restart falls back to spawn then
+            pass
+
+    thread = threading.Thread(target=warm, name="tf_node-forkserver", daemon=True)
+    thread.start()
+    return context, thread
 
 
 def _nothing() -> None:
