@@ -44,6 +44,26 @@ def test_rotation_keeps_the_newest_and_the_crc_in_the_name_finds_a_flipped_byte(
         checkpoints.check_file(files[-1])
 
 
+def test_a_packed_state_is_freed_when_dropped_without_waiting_for_the_garbage_collector():
+    # Each checkpoint passes the learners' packed states around; one kept alive by a reference cycle until a
+    # collection is a shared-memory file descriptor open in the node (the soak's climbing descriptor count).
+    import gc
+    import weakref
+
+    state = {"state": {0: {"exp_avg": torch.ones(3, 2), "step": torch.tensor(4.0)}}, "lr": [1e-3, (2, 3)]}
+    gc.disable()
+    try:
+        packed = checkpoints.pack_state(state)
+        flat = weakref.ref(packed[0])
+        views = checkpoints.unpack_state(packed)
+        assert torch.equal(views["state"][0]["exp_avg"], state["state"][0]["exp_avg"])
+        assert views["lr"] == [1e-3, (2, 3)]
+        del packed, views
+        assert flat() is None, "the packed tensor outlived its last reference"
+    finally:
+        gc.enable()
+
+
 def test_auto_checkpoints_resume_from_the_newest_valid_one(tmp_path):
     system = start(_auto_config(tmp_path, keep=2))
     try:

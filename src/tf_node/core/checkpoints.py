@@ -61,22 +61,8 @@ def pack_state(state: Any) -> Tuple[torch.Tensor, Any]:
     tensor (an Adam state of a 20 x 500 MLP: 160 of them, each a socket round trip to the sender's
     resource sharer: hundreds of ms on a busy machine, with the learners held)."""
     tensors: List[torch.Tensor] = []
-
-    def skeleton(value):
-        if isinstance(value, torch.Tensor) and value.dtype == torch.float32 and value.device.type == "cpu":
-            tensors.append(value.detach())
-            return (PACKED, len(tensors) - 1, tuple(value.shape))
-        if isinstance(value, torch.Tensor):
-            return value.detach().clone()
-        if isinstance(value, dict):
-            return {key: skeleton(item) for key, item in value.items()}
-        if isinstance(value, (list, tuple)):
-            return type(value)(skeleton(item) for item in value)
-        return value
-
-    shape = skeleton(state)
-    total = sum(t.numel() for t in tensors)
-    flat = torch.empty(max(1, total), dtype=torch.float32)
+    shape = _skeleton(state, tensors)
+    flat = torch.empty(max(1, sum(t.numel() for t in tensors)), dtype=torch.float32)
     flat.share_memory_()  # allocated there: no second copy when it is pickled to another process
     offset, places = 0, []
     for tensor in tensors:
@@ -84,43 +70,59 @@ def pack_state(state: Any) -> Tuple[torch.Tensor, Any]:
         flat[offset:offset + size].view_as(tensor).copy_(tensor)
         places.append(offset)
         offset += size
+    return flat, _with_offsets(shape, places)
 
-    def with_offsets(value):
-        if isinstance(value, tuple) and len(value) == 3 and value[0] == PACKED:
-            return (PACKED, places[value[1]], value[2])
-        if isinstance(value, dict):
-            return {key: with_offsets(item) for key, item in value.items()}
-        if isinstance(value, list):
-            return [with_offsets(item) for item in value]
-        if isinstance(value, tuple):
-            return tuple(with_offsets(item) for item in value)
-        return value
 
-    return flat, with_offsets(shape)
+# The walks below are module functions, not closures: a recursive closure is a reference cycle (the function,
+# its cell, itself) that holds what it captured until the garbage collector runs. Holding the flat tensor so,
+# each checkpoint left one shared-memory file descriptor open until a collection (the soak's sawtooth).
+def _skeleton(value: Any, tensors: List[torch.Tensor]) -> Any:
+    if isinstance(value, torch.Tensor) and value.dtype == torch.float32 and value.device.type == "cpu":
+        tensors.append(value.detach())
+        return (PACKED, len(tensors) - 1, tuple(value.shape))
+    if isinstance(value, torch.Tensor):
+        return value.detach().clone()
+    if isinstance(value, dict):
+        return {key: _skeleton(item, tensors) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_skeleton(item, tensors) for item in value)
+    return value
+
+
+def _with_offsets(value: Any, places: List[int]) -> Any:
+    if isinstance(value, tuple) and len(value) == 3 and value[0] == PACKED:
+        return (PACKED, places[value[1]], value[2])
+    if isinstance(value, dict):
+        return {key: _with_offsets(item, places) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_with_offsets(item, places) for item in value]
+    if isinstance(value, tuple):
+        return tuple(_with_offsets(item, places) for item in value)
+    return value
 
 
 def unpack_state(packed: Tuple[torch.Tensor, Any], clone: bool = False) -> Any:
     """The state :func:`pack_state` packed: views into the flat tensor, or (``clone``) tensors of their own
     (what a checkpoint file holds, so its layout does not depend on the packing)."""
     flat, shape = packed
+    return _build(shape, flat, clone)
 
-    def build(value):
-        if isinstance(value, tuple) and len(value) == 3 and value[0] == PACKED:
-            _, offset, dims = value
-            size = 1
-            for d in dims:
-                size *= d
-            view = flat[offset:offset + size].view(dims)
-            return view.clone() if clone else view
-        if isinstance(value, dict):
-            return {key: build(item) for key, item in value.items()}
-        if isinstance(value, list):
-            return [build(item) for item in value]
-        if isinstance(value, tuple):
-            return tuple(build(item) for item in value)
-        return value
 
-    return build(shape)
+def _build(value: Any, flat: torch.Tensor, clone: bool) -> Any:
+    if isinstance(value, tuple) and len(value) == 3 and value[0] == PACKED:
+        _, offset, dims = value
+        size = 1
+        for d in dims:
+            size *= d
+        view = flat[offset:offset + size].view(dims)
+        return view.clone() if clone else view
+    if isinstance(value, dict):
+        return {key: _build(item, flat, clone) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_build(item, flat, clone) for item in value]
+    if isinstance(value, tuple):
+        return tuple(_build(item, flat, clone) for item in value)
+    return value
 
 
 def shared_copy(value: Any) -> Any:
