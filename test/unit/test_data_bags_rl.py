@@ -132,13 +132,15 @@ def test_a_recorder_started_late_gives_a_part_of_the_transitions(tmp_path, syste
     assert distance.max() < 1e-6
 
 
-def write_commands_bag(path, commands, states=None, start_stamp=1):
-    """States 0.1 s apart (x = 0.1 i), each followed after 2 ms by the command ``commands[i]`` (None: none)."""
+def write_commands_bag(path, commands, states=None, start_stamp=1, stamp_step=1.0, late=None):
+    """States 0.1 s apart (x = 0.1 i), each followed after 2 ms by the command ``commands[i]`` (None: none).
+    Stamps ``stamp_step`` apart; ``late`` maps a state's index to how much later it is recorded."""
     with rosbag.Bag(str(path), "w") as bag:
         for i, command in enumerate(commands):
             msg = Vector3Stamped(vector=Vector3(0.1 * i if states is None else states[i], 0.0, 0.0))
-            msg.header.stamp.secs = start_stamp + i
-            bag.write("/p0/point/state", msg, t=genpy.Time.from_sec(1.0 + 0.1 * i))
+            msg.header.stamp = genpy.Time.from_sec(start_stamp + stamp_step * i)
+            delay = (late or {}).get(i, 0.0)
+            bag.write("/p0/point/state", msg, t=genpy.Time.from_sec(1.0 + 0.1 * i + delay))
             if command is not None:
                 bag.write("/p0/point/cmd", Vector3Stamped(vector=Vector3(command, 0.0, 0.0)),
                           t=genpy.Time.from_sec(1.0 + 0.1 * i + 0.002))
@@ -159,6 +161,28 @@ def test_commands_out_of_bounds_are_clipped_and_a_missing_command_leaves_the_ste
     offsets = arrays["obs_0"][:, 0] - arrays["obs_0"][0, 0]
     assert offsets.tolist() == pytest.approx([0.0, 0.1, 0.2, 0.4], abs=1e-6)
     assert (arrays["next_obs_0"] - arrays["obs_0"])[:, 0].tolist() == pytest.approx([0.1] * 4, abs=1e-6)
+
+
+def test_a_state_recorded_after_its_answer_is_placed_back_by_its_stamp(tmp_path):
+    # A real-time world (stamps 0.1 s apart, as the record clock), recorded on a busy machine: states 8 and 13
+    # reach the recorder 30 ms late, after the node's answer to them. By record time alone, that answer
+    # (recorded 28 ms before the state, more than bags.reorder_s) would be taken as the command of the step
+    # into the state; the stamps tell when the state came, and each step keeps its own command.
+    config = point_config(tmp_path, episodes={"max_steps": 1000})
+    commands = [0.05 * i - 0.4 for i in range(16)] + [None]
+    converted = []
+    for late in ({}, {8: 0.03, 13: 0.03}):
+        bag = write_commands_bag(tmp_path / f"late{len(late)}.bag", commands, start_stamp=10, stamp_step=0.1,
+                                 late=late)
+        arrays, report = convert(config, bag)
+        assert report.unpaired == 0 and report.samples >= 13
+        converted.append(arrays)
+    on_time, late = converted
+    # The same transitions as the recording without delays, whose steps each take the answer to their state.
+    answers = np.array(commands[1:-1])
+    assert all(np.abs(answers - action).min() < 1e-6 for action in on_time["action"][:, 0])
+    for name in on_time:
+        assert np.array_equal(late[name], on_time[name]), name
 
 
 def test_an_rl_conversion_needs_a_recorded_action_tf(tmp_path):

@@ -389,6 +389,10 @@ class _RlCollector:
 
     PENDING = 64
     """States kept while waiting for a recorded episode start (more are counted as skipped)."""
+    TIMELINE = 50
+    """Stamped states over which a real-time world's recording delay is judged (5 s at 10 Hz)."""
+    REALTIME_TOLERANCE = 0.05
+    """Stamps that advance within 5 % of the record clock are a real-time world's (sim time follows wall time)."""
 
     def __init__(self, index: int, manager: TransferManager, rejects: RejectCounter, conversion: Conversion,
                  clock: "_BagClock"):
@@ -426,6 +430,8 @@ class _RlCollector:
         self._held: List[Tuple[Any, float]] = []
         """States of a running episode waiting for the stamped command of the state before them (recorded
         after them), with their record times: the TFs see them in order once it comes, or the window passes."""
+        self._timeline: Deque[Tuple[float, float]] = collections.deque(maxlen=self.TIMELINE)
+        """(record time, stamp) of the latest stamped states: how late each was recorded (:meth:`_state_time`)."""
 
     def wired(self) -> None:
         recorded = self.manager.functions(self.index).recorded_action
@@ -496,9 +502,27 @@ class _RlCollector:
         """The end of the recording: the states still waiting for a command are taken without one."""
         self._flush(force=True)
 
+    def _state_time(self, recorded: float, stamp: Optional[float]) -> float:
+        """When a state was published, as near as the recording tells: its record time, or, from a real-time
+        world, its stamp plus the smallest recording delay of the latest states. On a busy machine the recorder
+        can take a state tens of ms late, after the node's answer to it; judged by its record time, that answer
+        would look like the command in effect before it (the rule of ``bags.reorder_s``). A lockstep world's
+        stamps do not follow the record clock: its record times are used as they are."""
+        timeline = self._timeline
+        if stamp is None or len(timeline) < 5:
+            return recorded
+        (first_recorded, first_stamp), (last_recorded, last_stamp) = timeline[0], timeline[-1]
+        span = last_recorded - first_recorded
+        if span <= 0.0 or abs((last_stamp - first_stamp) / span - 1.0) > self.REALTIME_TOLERANCE:
+            return recorded
+        delay = min(r - s for r, s in timeline)
+        return min(recorded, stamp + delay)
+
     def _process(self, msg: Any, recorded: float) -> None:
         """One state, recorded at ``recorded``: as :meth:`RlActor.on_world_state` takes it."""
         stamp = stamp_of(msg)
+        if stamp is not None and (not self._timeline or stamp > self._timeline[-1][1]):
+            self._timeline.append((recorded, stamp))
         if stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp + STAMP_SLACK_S:
             self.skipped += 1  # taken before the reset took effect
             return
@@ -542,10 +566,12 @@ class _RlCollector:
         if action is None:
             # The command in effect: the latest recorded before this state, if recent. rosbag records each
             # topic from its own connection, so the answer to this very state can be recorded a moment before
-            # it: commands within ``bags.reorder_s`` before it are its own, not the previous state's.
-            before = recorded - self.reorder
+            # it: commands within ``bags.reorder_s`` before it are its own, not the previous state's. A state
+            # recorded late is placed back where its stamp says (:meth:`_state_time`).
+            published = self._state_time(recorded, stamp)
+            before = published - self.reorder
             action = next((entry for entry in reversed(self._unstamped)
-                           if entry[2] <= before and recorded - entry[2] <= self.window), None)
+                           if entry[2] <= before and published - entry[2] <= self.window), None)
         # The reward TF runs on every state, as online, known action or not: a TF may keep state between
         # calls (the Husky's progress reward keeps the last distance).
         try:
