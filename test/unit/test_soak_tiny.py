@@ -1,4 +1,4 @@
-"""A 45-second soak (python -m tf_node.studies.soak with every period scaled down): it runs every fault and
+"""A 33-second soak (after a 6-second fault-free reference run) (python -m tf_node.studies.soak with every period scaled down): it runs every fault and
 writes the summary and the plot. No speed assertions: this checks the soak's machinery, not the figures."""
 import json
 import shutil
@@ -11,9 +11,10 @@ import pytest
 @pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
 def test_a_short_soak_runs_every_fault_and_writes_the_summary(tmp_path):
     out = tmp_path / "soak"
-    subprocess.run([sys.executable, "-m", "tf_node.studies.soak", "--out", str(out), "--minutes", "0.75",
-                    "--edit_every_s", "5", "--fuzz_every_s", "20", "--kill_every_s", "15",
-                    "--checkpoint_every_s", "10", "--sample_s", "2", "--window_s", "15"], check=True, timeout=240)
+    subprocess.run([sys.executable, "-m", "tf_node.studies.soak", "--out", str(out), "--minutes", "0.55",
+                    "--edit_every_s", "4", "--fuzz_every_s", "20", "--kill_every_s", "10",
+                    "--checkpoint_every_s", "10", "--sample_s", "2", "--window_s", "15",
+                    "--reference_runs", "1", "--reference_minutes", "0.1"], check=True, timeout=300)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["crashes"] == []
     assert summary["kills"] >= 2 and summary["tf_edits"] >= 7 and summary["fuzzed_messages"] > 100
@@ -22,5 +23,10 @@ def test_a_short_soak_runs_every_fault_and_writes_the_summary(tmp_path):
     assert final["checkpoints_written"] >= 2 and summary["checkpoints_loaded_back"] >= 1
     assert summary["checkpoint_problems"] == []
     assert len(summary["actor_loop_windows"]) >= 2
+    # The fault-free reference ran and every window is judged against it; the descriptors are judged flat
+    # (the verdicts are figures of this machine, not asserted here).
+    assert len(summary["reference_runs"]) == 1 and summary["reference_runs"][0]["steps"] > 100
+    assert len(summary["windows_p99_over_reference_max"]) == len(summary["actor_loop_windows"])
+    assert {"fds_flat", "threads_flat", "actor_loop_p99_within_reference_spread"} <= set(summary["targets"])
     assert final["learner_updates"] > 0 and final["actor_steps"] > 500
     assert (out / "soak.png").stat().st_size > 10000

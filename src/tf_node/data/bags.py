@@ -75,7 +75,7 @@ from tf_node.testing.fakes import resolve_name
 from tf_node.transfer.errors import FlawedRecord
 from tf_node.transfer.loader import TransferManager
 
-CACHE_FORMAT = 2
+CACHE_FORMAT = 3  # 3: states recorded late are placed at their stamps (real-time worlds)
 """Bumped when the conversion's rules or the cache's layout change: old entries are then never read."""
 READERS = ("auto", "rosbags", "rosbag")
 STAMP_SLACK_S = 1e-6

@@ -29,12 +29,17 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 import yaml
+from tqdm import tqdm
 
 from tf_node.studies.vdp.launcher import package_path
+
+FLAT_SPAN = 3
+"""Threads and descriptors count as flat while they stay within this many of each other after the first window:
+a learner restart holds a pipe and a thread or two for a moment, a leak climbs without end."""
 
 BROKEN = "\ndef broken(:\n    pass  # soak: a syntax error, fixed at the next edit\n"
 
@@ -60,7 +65,7 @@ def _children(pid: int) -> List[int]:
         return []
 
 
-def node_config(work: str, args) -> str:
+def node_config(work: str, args, checkpoint_every_s: Optional[float] = None) -> str:
     with open(package_path("config", "vdp_online.yaml")) as stream:
         config = yaml.safe_load(stream)
     config.pop("evaluation", None)
@@ -70,7 +75,8 @@ def node_config(work: str, args) -> str:
     config["replay"] = {"capacity": 5000, "min_size": 250}
     config["transfer"].update({"files": [tf_file], "watch": True, "watch_period_s": 1.0})
     config.update({"checkpoint_path": os.path.join(work, "checkpoints", "soak.pt"),
-                   "checkpoint_every_s": float(args.checkpoint_every_s), "checkpoint_keep": 3,
+                   "checkpoint_every_s": float(args.checkpoint_every_s if checkpoint_every_s is None
+                                               else checkpoint_every_s), "checkpoint_keep": 3,
                    "load_checkpoint": "", "timing_log": os.path.join(work, "timing.npz"), "stats_rate_hz": 1.0})
     config["actors"]["timing_log_size"] = int(60 * args.minutes * 60 + 10000)  # 50 Hz with room to spare
     path = os.path.join(work, "tf_node.yaml")
@@ -79,18 +85,15 @@ def node_config(work: str, args) -> str:
     return path
 
 
-def run(out: str, args) -> Dict[str, Any]:
-    from tf_node.ros.master import PrivateMaster
-
-    work = tempfile.mkdtemp(prefix="tf_node-soak-")
-    core = PrivateMaster(work)
+def _launched(core, work: str, config: str, body):
+    """``body()`` while the soak's launch file (the bullet Husky and tf_node) runs on ``core``, a private
+    roscore that every run shares: this process's rospy node can only ever talk to one master."""
     launch = None
     try:
-        config = node_config(work, args)
         log = open(os.path.join(work, "roslaunch.log"), "w")
         launch = subprocess.Popen(["roslaunch", "--wait", package_path("launch", "soak.launch"), f"config:={config}"],
                                   env=core.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-        summary = drive(work, args)
+        return body()
     finally:
         if launch is not None and launch.poll() is None:
             os.killpg(launch.pid, signal.SIGINT)
@@ -98,16 +101,83 @@ def run(out: str, args) -> Dict[str, Any]:
                 launch.wait(60)
             except subprocess.TimeoutExpired:
                 os.killpg(launch.pid, signal.SIGKILL)
+
+
+def _wait_running() -> None:
+    import rospy
+
+    from tf_node.ros import faults
+
+    if not rospy.core.is_initialized():
+        rospy.init_node("soak", disable_signals=True)
+    faults.wait_status("/tf_node", lambda s: s.phase == "running" and s.replay_size > 10, 120.0)
+
+
+def reference(core, args) -> List[Dict[str, Any]]:
+    """The same loop without any fault, ``--reference_runs`` times for ``--reference_minutes`` each, a fresh
+    world and node per run: the run-to-run spread the soak's windows are judged against. (make bench's spread
+    is of another loop: the benchmark's echo world and 3-float TF, 0.1 ms; this one runs the Husky in bullet
+    and the VDP TFs, 0.5 ms.) No automatic checkpoints: a checkpoint is one of the soak's loads."""
+    runs = []
+    for index in tqdm(range(args.reference_runs), desc="soak reference (no faults)", unit="run",
+                      disable=args.reference_runs == 0):
+        work = tempfile.mkdtemp(prefix="tf_node-soak-reference-")
+        config = node_config(work, args, checkpoint_every_s=0.0)
+
+        def wait() -> None:
+            _wait_running()
+            time.sleep(60.0 * args.reference_minutes)
+
+        _launched(core, work, config, wait)
+        windows = loop_windows(os.path.join(work, "timing.npz"), 60.0 * args.reference_minutes + 60.0)
+        if windows:
+            runs.append(dict(windows[0], run=index))
+        shutil.rmtree(work, ignore_errors=True)
+    return runs
+
+
+def run(out: str, args) -> Dict[str, Any]:
+    from tf_node.ros.master import PrivateMaster
+
+    work = tempfile.mkdtemp(prefix="tf_node-soak-")
+    core = PrivateMaster(work)
+    try:
+        runs = reference(core, args)
+        config = node_config(work, args)
+        summary = _launched(core, work, config, lambda: drive(work, args))
+    finally:
         core.close()
+    summary["reference_runs"] = runs
     summary.update(finish(work, args, summary))
     os.makedirs(out, exist_ok=True)
     plot(summary, os.path.join(out, "soak.png"), args.window_s)
     summary["plot"] = os.path.join(out, "soak.png")
     summary.pop("samples")  # the plot has them; the JSON keeps the figures
-    with open(os.path.join(out, "summary.json"), "w") as stream:
+    path = os.path.join(out, "summary.json")
+    with open(path + ".tmp", "w") as stream:  # atomically: a soak stopped while writing keeps the last one
         json.dump(summary, stream, indent=2)
+    os.replace(path + ".tmp", path)
     shutil.rmtree(work, ignore_errors=True)
     return summary
+
+
+def loop_windows(timing: str, window_s: float) -> List[Dict[str, Any]]:
+    """The actor loop's median, p99 and max per ``window_s`` of the node's own clock (its timing log)."""
+    windows: List[Dict[str, Any]] = []
+    if not os.path.exists(timing):
+        return windows
+    with np.load(timing) as data:
+        rows = data["actor_0"]
+    loop = rows[:, :4].sum(axis=1) * 1000.0
+    clock = np.cumsum(rows[:, :5].sum(axis=1))
+    for start in np.arange(0.0, clock[-1] if len(clock) else 0.0, window_s):
+        inside = (clock >= start) & (clock < start + window_s)
+        if inside.sum() > 10:
+            windows.append({"start_s": float(start), "steps": int(inside.sum()),
+                            "loop_ms_median": float(np.median(loop[inside])),
+                            "loop_ms_p99": float(np.percentile(loop[inside], 99)),
+                            "loop_ms_max": float(loop[inside].max())})
+    return windows
 
 
 def drive(work: str, args) -> Dict[str, Any]:
@@ -115,8 +185,7 @@ def drive(work: str, args) -> Dict[str, Any]:
 
     from tf_node.ros import faults
 
-    rospy.init_node("soak", disable_signals=True)
-    faults.wait_status("/tf_node", lambda s: s.phase == "running" and s.replay_size > 10, 120.0)
+    _wait_running()
     pid = faults.node_pid("/tf_node")
     world_pid = faults.node_pid("/husky/bullet_sim")
     tf_file = os.path.join(work, "vdp_husky.py")
@@ -215,21 +284,20 @@ def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
             problems.append(f"{path}: {error}")
     result["checkpoints_loaded_back"] = loaded
     result["checkpoint_problems"] = problems
-    timing = os.path.join(work, "timing.npz")
-    windows = []
-    if os.path.exists(timing):
-        with np.load(timing) as data:
-            rows = data["actor_0"]
-        loop = rows[:, :4].sum(axis=1) * 1000.0
-        clock = np.cumsum(rows[:, :5].sum(axis=1))
-        for start in np.arange(0.0, clock[-1] if len(clock) else 0.0, args.window_s):
-            inside = (clock >= start) & (clock < start + args.window_s)
-            if inside.sum() > 10:
-                windows.append({"start_s": float(start), "steps": int(inside.sum()),
-                                "loop_ms_median": float(np.median(loop[inside])),
-                                "loop_ms_p99": float(np.percentile(loop[inside], 99)),
-                                "loop_ms_max": float(loop[inside].max())})
+    windows = loop_windows(os.path.join(work, "timing.npz"), args.window_s)
     result["actor_loop_windows"] = windows
+    runs = summary.get("reference_runs") or []
+    if runs:
+        p99 = [r["loop_ms_p99"] for r in runs]
+        result["reference_p99_ms_min_max"] = [float(min(p99)), float(max(p99))]
+        # Each window's p99 against the fault-free runs' largest: "within their spread" (a window may be faster
+        # than the fastest reference run; the faults are meant to cost nothing, not to speed the loop up).
+        result["windows_p99_over_reference_max"] = [w["loop_ms_p99"] / max(p99) for w in windows]
+    # The log runs on until the node has stopped: a last window much shorter than the others holds the shutdown
+    # (the world gone, the learners being stopped), not the soak, and is shown but not judged.
+    full = np.median([w["steps"] for w in windows]) if windows else 0
+    for window in windows:
+        window["partial"] = bool(window["steps"] < 0.5 * full)
     final = summary.get("final_status") or {}
     steps, inserted = final.get("actor_steps", 0), final.get("replay_inserted", 0)
     rejected = final.get("samples_rejected", 0)
@@ -243,13 +311,20 @@ def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
         and result["rss_growth_after_first_window"] <= 0.05,
         "no_crash": not summary["crashes"],
         "learners_not_given_up": not final.get("learners_stopped"),
+        # Flat: after the first window, no more than FLAT_SPAN apart (a restart's pipes and threads come and go).
+        "threads_flat": bool(len(threads)) and int(threads.max() - threads.min()) <= FLAT_SPAN,
+        "fds_flat": bool(len(fds)) and int(fds.max() - fds.min()) <= FLAT_SPAN,
     }
+    if runs:
+        result["targets"]["actor_loop_p99_within_reference_spread"] = all(
+            ratio <= 1.0 for ratio, window in zip(result["windows_p99_over_reference_max"], windows)
+            if not window["partial"])
+    keys = ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s", "checkpoint_every_s", "sample_s", "window_s",
+            "reference_runs", "reference_minutes")
     result["command"] = f"python -m tf_node.studies.soak --out {args.out} " + " ".join(
-        f"--{k} {getattr(args, k)}" for k in ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s",
-                                              "checkpoint_every_s", "sample_s", "window_s"))
+        f"--{k} {getattr(args, k)}" for k in keys)
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "load_average": os.getloadavg()}
-    result["parameters"] = {k: getattr(args, k) for k in ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s",
-                                                        "checkpoint_every_s", "sample_s", "window_s")}
+    result["parameters"] = {k: getattr(args, k) for k in keys}
     return result
 
 
@@ -273,7 +348,13 @@ def plot(summary: Dict[str, Any], path: str, window_s: float) -> None:
     axis = axes.flat[5]
     windows = summary.get("actor_loop_windows", [])
     if windows:
-        axis.step([w["start_s"] / 60.0 for w in windows], [w["loop_ms_p99"] for w in windows], where="post")
+        axis.step([w["start_s"] / 60.0 for w in windows], [w["loop_ms_p99"] for w in windows], where="post",
+                  label="soak")
+    spread = summary.get("reference_p99_ms_min_max")
+    if spread:
+        axis.axhspan(spread[0], spread[1], color="tab:green", alpha=0.3,
+                     label=f"{len(summary['reference_runs'])} fault-free runs")
+        axis.legend(fontsize=7)
     axis.set_title(f"actor loop p99 per {window_s:.0f} s window, ms", fontsize=9)
     for a in axes[-1]:
         a.set_xlabel("minutes")
@@ -295,11 +376,15 @@ def main(argv=None) -> None:
     parser.add_argument("--checkpoint_every_s", type=float, default=60.0)
     parser.add_argument("--sample_s", type=float, default=5.0)
     parser.add_argument("--window_s", type=float, default=300.0)
+    parser.add_argument("--reference_runs", type=int, default=3,
+                        help="fault-free runs of the same loop first: the spread each window's p99 is judged against")
+    parser.add_argument("--reference_minutes", type=float, default=2.0)
     args = parser.parse_args(argv)
     summary = run(args.out, args)
-    print(json.dumps({k: summary[k] for k in ("seconds", "kills", "tf_edits", "fuzzed_messages", "crashes",
-                                              "rss_growth_after_first_window", "threads_min_max", "fds_min_max",
-                                              "samples_lost", "checkpoints_loaded_back", "targets")}, indent=1))
+    print(json.dumps({k: summary.get(k) for k in ("seconds", "kills", "tf_edits", "fuzzed_messages", "crashes",
+                                                  "rss_growth_after_first_window", "threads_min_max", "fds_min_max",
+                                                  "reference_p99_ms_min_max", "windows_p99_over_reference_max",
+                                                  "samples_lost", "checkpoints_loaded_back", "targets")}, indent=1))
     sys.exit(0 if not summary["crashes"] else 1)
 
 
