@@ -93,26 +93,31 @@ class LearnerPool:
             # A member of a learner group across hosts (learners.group) cannot rejoin a running group alone: its
             # death is for the group to handle, not restarted here.
             supervised = self.config.max_restarts > 0 and self.config.group.world_size == 1
-            warming = None
+            context = self.context
             if self.mode == "process" and supervised:
-                # The restart server imports torch (seconds of a core) beside the learners' own start-up, and
-                # start() waits for both: done later, its imports ran beside the first seconds of the loop and
-                # halved the learner's rate there (bench.run: 560 against 1,300 updates/s).
-                self._restart_context, warming = _preloaded_context()
+                # Learners fork from a server that has imported torch and the learner once: a restart then takes
+                # milliseconds, where a spawned learner imports torch again (seconds). The first learners come
+                # from it too, so the start-up imports torch once, not once per learner plus once for the server.
+                self._restart_context = _preloaded_context()
+                context = self._restart_context or self.context
             for i in range(self.count):
                 self._args.append((i, self.algorithm, self.replay, self.store, self.config, self.seed, self.stats,
                                    self.control, None, self.evaluation if i == 0 else None, self.threads,
                                    self.mode == "process", update_lock, self.count))
-                worker, mine = self._launch(i, self.context)
+                try:
+                    worker, mine = self._launch(i, context)
+                except Exception:  # noqa: BLE001 - no forkserver after all: the plain way, restarts too
+                    context = self.context
+                    self._restart_context = None
+                    worker, mine = self._launch(i, context)
                 self._workers.append(worker)
                 self._connections.append(mine)
-            # A spawned learner imports torch first (seconds): wait, so "running" means learning can happen.
+            # A learner imports torch first (seconds), or its server does: wait, so "running" means learning can
+            # happen.
             for i, connection in enumerate(self._connections):
                 if not connection.poll(120.0):
                     raise TimeoutError(f"learner {i} did not start within 120 s")
                 connection.recv()
-            if warming is not None:
-                warming.join(120.0)
             if supervised:
                 self._supervisor = threading.Thread(target=self._supervise, name="tf_node-learner-supervisor",
                                                     daemon=True)
@@ -318,9 +323,8 @@ class LearnerPool:
 
 
 def _preloaded_context():
-    """A forkserver context whose server imports torch and the learner: a restarted learner is forked from it in
-    milliseconds, where a spawned one imports torch again (1 s here, more under load). Returns the context (None
-    where there is no forkserver) and the thread that starts the server (join it: then the imports are done)."""
+    """A forkserver context whose server imports torch and the learner before it forks the first learner (None
+    where there is no forkserver)."""
     try:
         from multiprocessing import forkserver
 
@@ -328,22 +332,6 @@ def _preloaded_context():
         # torch._dynamo: the first optimizer a process builds imports it (1.9 s here), so the server does once.
         forkserver.set_forkserver_preload(["tf_node.core._forkserver_quiet", "torch", "torch._dynamo",
                                           "tf_node.core.learner"])
+        return context
     except (ValueError, ImportError, OSError):
-        return None, None
-
-    def warm() -> None:
-        # Fork one child that does nothing: the server has then finished its imports.
-        try:
-            child = context.Process(target=_nothing, daemon=True)
-            child.start()
-            child.join(120.0)
-        except Exception:  # noqa: BLE001 - a restart falls back to spawn then
-            pass
-
-    thread = threading.Thread(target=warm, name="tf_node-forkserver", daemon=True)
-    thread.start()
-    return context, thread
-
-
-def _nothing() -> None:
-    """The forkserver's warm-up child."""
+        return None
