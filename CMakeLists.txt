@@ -12,6 +12,7 @@ add_message_files(FILES
   EpisodeStart.msg
   Evaluation.msg
   Experience.msg
+  LearnerProgress.msg
   LearnerStats.msg
   NodeStatus.msg
   Parameters.msg

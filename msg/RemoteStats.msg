@@ -15,6 +15,11 @@ uint64 batches_sent
 uint64 parameters_received
 uint64 parameters_refused
 string last_refusal
+uint64 learner_updates        # RL: the learner host's updates, as last reported (tf_node/LearnerProgress)
+uint64 learner_inserted       # RL: the transitions its replay memory took, as last reported
+float32 update_lag            # RL: the updates its ratio allowed by then minus those done (the actors wait on it)
+uint64 rate_waits             # RL: actor steps that waited for the learners ...
+uint64 rate_timeouts          # ... and those that gave up after learners.max_wait_s
 # learner host
 string[] senders              # actor hosts heard from
 uint64[] rows_received        # rows accepted from each sender

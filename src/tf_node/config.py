@@ -347,6 +347,17 @@ class RemoteConfig:
     of a group (``learners.group``) accept experience acted on rank 0's broadcasts."""
     version_topic: str = "/tf_node/parameter_version"
     """The learner host's ``~parameter_version`` (std_msgs/UInt64): actor hosts read their version lag off it."""
+    progress_topic: str = "/tf_node_remote/progress"
+    """RL: the learner host's pace (tf_node/LearnerProgress: updates, transitions taken, learning on or off),
+    which an actor host's rate limiter and random-action warm-up read. Each member of a learner group sends
+    its own (name one per member, as ``experience_topic``): its replay is its own actor hosts' shard."""
+    progress_period_s: float = 0.1
+    """RL: the learner host sends its pace this often. An actor host sees the learners fall behind this much
+    (plus ``batch_period_s`` and the link) late, so the ratio holds within that many transitions beyond
+    ``learners.max_update_lag`` (docs/distributed.md)."""
+    progress_timeout_s: float = 1.0
+    """RL, actor host: with no pace heard for this long (link down, learner host restarting) the actors stop
+    waiting for the learners; own rows sent longer ago than this and not yet counted there are taken as lost."""
     batch_rows: int = 50
     """An actor host sends its experience in batches of this many rows ..."""
     batch_period_s: float = 0.1
@@ -494,18 +505,18 @@ def check_remote(config: NodeConfig) -> None:
         raise ConfigError(f"remote.role: one of {', '.join(REMOTE_ROLES)}, got {remote.role!r}")
     if remote.role == "local":
         return
-    if config.algorithm.name != "supervised":
-        raise ConfigError(f"remote.role: {remote.role}: only algorithm.name: supervised runs across hosts so far "
-                          f"(got {config.algorithm.name!r}; an RL actor's rate limiter reads the local replay)")
     for key in ("batch_rows", "publish_every_versions", "queue_size"):
         if getattr(remote, key) < 1:
             raise ConfigError(f"remote.{key}: must be >= 1, got {getattr(remote, key)}")
-    for key in ("batch_period_s", "publish_period_s", "poll_period_s"):
+    for key in ("batch_period_s", "publish_period_s", "poll_period_s", "progress_period_s", "progress_timeout_s"):
         if getattr(remote, key) <= 0:
             raise ConfigError(f"remote.{key}: must be > 0, got {getattr(remote, key)}")
     if remote.role == "actor" and config.learners.count != 0:
         raise ConfigError(f"learners.count: an actor host (remote.role: actor) runs no learners, got "
                           f"{config.learners.count}")
+    if config.algorithm.name != "supervised" and remote.progress_timeout_s <= remote.progress_period_s:
+        raise ConfigError(f"remote.progress_timeout_s: must be longer than remote.progress_period_s "
+                          f"({remote.progress_period_s}), got {remote.progress_timeout_s}: every report would be stale")
     if remote.role == "learner" and not config.actors.namespaces and config.learners.mode == "serial":
         raise ConfigError("learners.mode: serial learners are stepped by local actors; a learner host without "
                           "them needs process or thread")

@@ -223,9 +223,19 @@ class System:
             self.episode_log = EpisodeLog(config.resolve(episodes.log_csv), config.resolve(episodes.eval_csv),
                                           config.resolve(episodes.tensorboard_dir))
             low, high = action_bounds(config)
-            self.rate_limiter = RateLimiter(
-                self.replay, lambda: int(self.learners.stats[:, UPDATES].sum()), lambda: self.learners.learning,
-                config.learners.updates_per_sample, config.learners.max_update_lag, config.learners.max_wait_s)
+            random_phase = None
+            if self.remote is not None:
+                # An actor host: the learners, their count of transitions and their pace are on the learner
+                # host, as last reported (tf_node/LearnerProgress); the ratio is the learner host's.
+                from tf_node.remote.actor_host import RemoteRateLimiter
+                pace = self.remote.pace
+                self.rate_limiter = self.remote.rate_limiter = RemoteRateLimiter(
+                    pace, config.learners.max_update_lag, config.learners.max_wait_s)
+                random_phase = (lambda: pace.warming_up(config.episodes.random_steps))
+            else:
+                self.rate_limiter = RateLimiter(
+                    self.replay, lambda: int(self.learners.stats[:, UPDATES].sum()), lambda: self.learners.learning,
+                    config.learners.updates_per_sample, config.learners.max_update_lag, config.learners.max_wait_s)
             scales = config.actors.exploration or [DEFAULT_EXPLORATION[config.algorithm.name]] * len(
                 config.actors.namespaces)
         for i, _ in enumerate(config.actors.namespaces):
@@ -243,7 +253,8 @@ class System:
                     i, functions, client, self.replay, self.rejects, self.algorithm.selector(), low, high,
                     scales[i], config.seed, self.schedule, self.episode_stats, config.episodes.max_steps,
                     random_steps, self._on_episode, self._on_evaluation,
-                    self.rate_limiter if not serial else None, self._on_episode_start, **options))
+                    self.rate_limiter if not serial or self.remote is not None else None, self._on_episode_start,
+                    random_phase=random_phase, **options))
             else:
                 self.actors.append(Actor(i, functions, client, self.replay, self.rejects,
                                          Pairer(config.actors.pairing_slop_s, config.actors.pairing_window_s),
@@ -490,8 +501,14 @@ class System:
         for sink in self.episode_start_sinks:
             sink(record)
 
+    def learner_updates(self) -> int:
+        """The learners' updates: this host's, or on an actor host the learner host's as last reported."""
+        if getattr(self, "remote", None) is not None and self.algorithm.reinforcement:
+            return self.remote.pace.updates
+        return sum(s["updates"] for s in self.learner_stats())
+
     def _on_evaluation(self, result: EvaluationResult) -> None:
-        updates = sum(s["updates"] for s in self.learner_stats())
+        updates = self.learner_updates()
         self.episode_log.evaluation(result, updates)
         self.log(f"evaluation at {result.env_steps} env steps: success {result.success_rate:.0%}, "
                  f"return {result.mean_return:.2f} +- {result.std_return:.2f} over {result.episodes} episodes")

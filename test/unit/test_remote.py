@@ -1,6 +1,9 @@
 """tf_node.remote without ROS: the message codec, the outbox and inbox of an actor host, the learner host's
 ingest and broadcast rule, and two Systems (an actor host and a learner host) joined through the codec the
-way the ROS link joins them."""
+way the ROS link joins them; with an RL rule, its transitions, the learner host's pace and the actor host's
+rate limiter and warm-up read off it."""
+import os
+import threading
 import time
 import types
 
@@ -13,8 +16,9 @@ from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
 from tf_node.core.replay import ReplayMemory
 from tf_node.models.mlp import MLP
 from tf_node.remote import codec
-from tf_node.remote.actor_host import ExperienceOutbox, LagClock, ParameterInbox, TimedParameterClient
-from tf_node.remote.learner_host import Broadcaster, ExperienceIngest
+from tf_node.remote.actor_host import (ExperienceOutbox, LagClock, LearnerPace, ParameterInbox, RemoteRateLimiter,
+                                      TimedParameterClient)
+from tf_node.remote.learner_host import Broadcaster, ExperienceIngest, Progress
 from tf_node.system import System
 from tf_node.testing.fakes import FakeAdapter
 
@@ -219,6 +223,134 @@ def test_ingest_counts_rows_by_host_and_drops_by_host_and_reason():
     assert len(warnings) == 4 and any("b" in w and "old-run" in w for w in warnings)
 
 
+# -- RL transitions ----------------------------------------------------------------------------------------------
+RL_FIELDS = [("obs_0", (5,)), ("action", (2,)), ("reward", (1,)), ("next_obs_0", (5,)), ("terminal", (1,))]
+
+
+def rl_rows(count, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return [(torch.randn(5, generator=g), torch.rand(2, generator=g) * 2 - 1, torch.randn(1, generator=g),
+             torch.randn(5, generator=g), torch.tensor([float(i % 7 == 0)])) for i in range(count)]
+
+
+def test_rl_transitions_arrive_as_they_left_and_bad_ones_are_dropped_by_host_and_reason():
+    from tf_node.algorithms import build_algorithm, policy_model_config
+
+    config = load_config({"algorithm": {"name": "td3", "critic_hidden": [8]},
+                          "model": {"input_shapes": [[5]], "output_shape": [2], "hidden": [8]}})
+    fields = build_algorithm(config, MLP([[5]], [2], [8])).replay_fields()
+    assert [(name, tuple(shape)) for name, shape in fields] == RL_FIELDS  # the columns the rule lays out
+    net = model()
+    store = ParameterStore(net)
+    store.publish(net)
+    replay = ReplayMemory.with_fields(RL_FIELDS, 100)
+    warnings = []
+    ingest = ExperienceIngest(replay, store, "run", warn=warnings.append)
+    layout = codec.RowLayout.of(RL_FIELDS)
+
+    def batch(rows, host="h1", version=1, fields=RL_FIELDS):
+        return codec.pack_rows(codec.RowLayout.of(fields), rows, msg(host=host, run_id="run", parameter_version=version))
+
+    rows = rl_rows(12)
+    assert ingest.accept(batch(rows)) == 12
+    stored = replay.state_dict()
+    for i, (name, _) in enumerate(RL_FIELDS):
+        torch.testing.assert_close(stored[name][:12], torch.stack([row[i] for row in rows]), msg=name)
+    scaled = [(o, a * 1.5, r, n, t) for o, a, r, n, t in rl_rows(3)]  # bounds-scaled actions, not [-1, 1]
+    half = [(o, a, r, n, t * 0 + 0.5) for o, a, r, n, t in rl_rows(3)]
+    nan = batch(rl_rows(3))
+    nan.data[7] = np.nan
+    wide = [("obs_0", (6,))] + RL_FIELDS[1:]
+    bad = {"scaled": batch(scaled, "h2"), "half": batch(half, "h3"), "nan": nan, "version": batch(rl_rows(2), version=9),
+           "shape": batch([(torch.zeros(6),) + row[1:] for row in rl_rows(2)], fields=wide),
+           "fields": batch(rl_rows(2), fields=[(n.replace("terminal", "done"), s) for n, s in RL_FIELDS])}
+    for name, message in bad.items():
+        assert ingest.accept(message) == 0, name
+    assert ingest.totals()["dropped"] == {"h1 not_finite": 1, "h1 unknown_version": 1, "h1 wrong_fields": 1,
+                                          "h1 wrong_shape": 1, "h2 out_of_range": 1, "h3 out_of_range": 1}
+    assert len(replay) == 12 and any("action spans" in w for w in warnings)
+    assert any("terminal holds" in w for w in warnings)
+
+
+def report(updates, inserted, rows=(), min_size=10, ratio=1.0, learning=True, run_id="run"):
+    return msg(run_id=run_id, updates=updates, inserted=inserted, min_size=min_size, updates_per_sample=ratio,
+               learning=learning, senders=[h for h, _ in rows], rows_received=[n for _, n in rows])
+
+
+def test_learner_host_reports_its_pace_every_period_whether_or_not_the_version_moved():
+    clock, net = Clock(), model()
+    store = ParameterStore(net)
+    replay = ReplayMemory.with_fields(RL_FIELDS, 100, min_size=10)
+    ingest = ExperienceIngest(replay, store, "run-7")
+    updates = [0]
+    progress = Progress(RemoteConfig(progress_period_s=0.5), replay, store, ingest, lambda: updates[0],
+                        lambda: True, 1.0, clock=clock)
+    assert progress.due()
+    first = progress.make(msg())
+    assert (first.inserted, first.updates, first.min_size, first.senders, first.run_id) == (0, 0, 10, [], "run-7")
+    assert not progress.due()
+    ingest.accept(codec.pack_rows(codec.RowLayout.of(RL_FIELDS), rl_rows(6), msg(host="h1", run_id="",
+                                                                                 parameter_version=0)))
+    clock.now = 0.5
+    assert progress.due()  # the version did not move; the pace goes out anyway
+    second = progress.make(msg())
+    assert (second.inserted, second.senders, second.rows_received, second.parameter_version) == (6, ["h1"], [6], 0)
+
+
+def test_actor_host_pace_counts_its_rows_in_flight_for_the_warm_up_and_the_learners_lag_as_reported():
+    clock, stored = Clock(), [0]
+    pace = LearnerPace("h1", lambda: stored[0], timeout_s=1.0, clock=clock)
+    assert pace.warming_up(-1) and pace.warming_up(0) and not pace.ready and not pace.learning()
+    stored[0] = 8
+    pace.report(report(0, 6, [("h1", 5), ("h2", 1)]))
+    assert pace.inserted == 6 + 3 and pace.warming_up(-1) and not pace.ready  # 3 of this host's rows in flight
+    stored[0] = 12
+    assert pace.inserted == 13 and not pace.warming_up(-1) and pace.warming_up(20)
+    assert pace.learning() and pace.lag() == (6 - 10) * 1.0 - 0
+    clock.now = 0.5
+    pace.report(report(3, 25, [("h1", 12), ("h2", 13)]))
+    assert pace.ready and pace.lag() == 12.0 and pace.in_flight() == 0
+    clock.now = 1.2  # no report for 0.7 s: still fresh
+    assert pace.learning()
+    clock.now = 1.6
+    assert not pace.learning(), "a stale pace must not hold the actors"
+    # Rows lost on the way (a link down, a restarted learner host) stop counting once they are older than
+    # timeout_s: only the rows stored within it are taken as in flight.
+    pace.report(report(3, 25, [("h1", 12)]))
+    stored[0] = 112
+    clock.now = 2.0
+    pace.report(report(3, 25, [("h1", 12)]))
+    assert pace.in_flight() == 100
+    clock.now = 3.1
+    pace.report(report(3, 25, [("h1", 12)]))
+    assert pace.in_flight() == 0
+    pace.report(report(20, 25, ratio=0.0))
+    assert not pace.learning()  # no ratio on the learner host: nothing to wait for
+
+
+def test_remote_rate_limiter_waits_until_a_report_shows_the_learners_caught_up():
+    pace = LearnerPace("h1", lambda: 0, timeout_s=5.0)
+    limiter = RemoteRateLimiter(pace, max_lag=4, max_wait_s=2.0)
+    limiter.wait()  # nothing heard yet: no wait
+    pace.report(report(10, 20, min_size=10))  # lag 0
+    limiter.wait()
+    assert limiter.waits == 0
+    pace.report(report(10, 40, min_size=10))  # lag 20 > 4
+    later = threading.Timer(0.2, lambda: pace.report(report(28, 40, min_size=10)))  # lag 2
+    started = time.monotonic()
+    later.start()
+    limiter.wait()
+    waited = time.monotonic() - started
+    assert limiter.waits == 1 and limiter.timeouts == 0 and 0.15 < waited < 1.5
+    pace.report(report(10, 40, min_size=10))
+    short = RemoteRateLimiter(pace, max_lag=4, max_wait_s=0.1)
+    short.wait()
+    assert short.timeouts == 1  # a learner that does not catch up does not stop the actor
+    pace.report(report(10, 40, min_size=10, learning=False))
+    short.wait()
+    assert short.waits == 1  # learning stopped on the learner host: no wait
+
+
 # -- two Systems through the codec --------------------------------------------------------------------------------
 def node_config(tmp_path, role, **overrides):
     values = {
@@ -284,7 +416,8 @@ def test_an_actor_host_and_a_learner_host_joined_through_the_messages(tmp_path):
 @pytest.mark.parametrize("role, overrides, key", [
     ("sideways", {}, "remote.role"),
     ("actor", {"learners": {"count": 1}}, "learners.count"),
-    ("actor", {"algorithm": {"name": "td3"}}, "remote.role"),
+    ("actor", {"algorithm": {"name": "td3"}, "learners": {"count": 0}, "actors": {"namespaces": [""]},
+               "remote": {"role": "actor", "progress_timeout_s": 0.1}}, "remote.progress_timeout_s"),
     ("learner", {"learners": {"count": 1, "mode": "serial"}}, "learners.mode"),
 ])
 def test_remote_config_errors_name_the_key(tmp_path, role, overrides, key):
@@ -298,3 +431,90 @@ def test_without_local_actors_only_a_learner_host_may_run():
     with pytest.raises(ConfigError, match="actors.namespaces"):
         load_config({"actors": {"namespaces": []}})
     load_config({"actors": {"namespaces": []}, "remote": {"role": "learner"}, "learners": {"mode": "process"}})
+
+
+def test_rl_across_hosts_an_actor_host_and_a_learner_host_keep_the_ratio_and_the_warm_up(tmp_path):
+    """TD3 on the point task (test_rl_system's) with its world on an actor host and a thread learner on the
+    learner host, joined through the codec and the pace reports as the ROS link joins them: the warm-up ends
+    at the learner host's min_size, the ratio holds within max_lag plus what a report period lets through,
+    the actor host runs its evaluations and counts the learner host's updates in them."""
+    from test_rl_system import POINT_TF, PointWorlds
+
+    common = {"seed": 3, "algorithm": {"name": "td3", "critic_hidden": [32, 32]},
+              "model": {"input_shapes": [[1]], "output_shape": [1], "hidden": [32, 32]},
+              "replay": {"capacity": 5000, "min_size": 100}, "checkpoint_every_s": 0}
+    remote = {"batch_rows": 10, "batch_period_s": 0.02, "publish_every_versions": 5, "publish_period_s": 0.02,
+              "progress_period_s": 0.02}
+    learner = System(load_config(dict(common, learners={"mode": "thread", "batch_size": 32, "learning_rate": 3e-3,
+                                                        "updates_per_sample": 1.0},
+                                      actors={"namespaces": []}, transfer={"files": []},
+                                      remote=dict(remote, role="learner"), checkpoint_path=str(tmp_path / "l.pt"))),
+                     FakeAdapter(), log=lambda line: None)
+    actor = System(load_config(dict(common, learners={"count": 0, "mode": "thread", "max_update_lag": 4,
+                                                      "max_wait_s": 2.0},
+                                    actors={"namespaces": ["p0"], "exploration": [0.1]},
+                                    episodes={"max_steps": 25, "eval_every_steps": 700, "eval_episodes": 2},
+                                    transfer={"files": [POINT_TF], "watch": False},
+                                    remote=dict(remote, role="actor", host="h1"),
+                                    checkpoint_path=str(tmp_path / "a.pt"))),
+                   FakeAdapter(), log=lambda line: None)
+    learner.start()
+    actor.start()
+    stop, lags = threading.Event(), []
+    try:
+        ingest = ExperienceIngest(learner.replay, learner.store, "run-1")
+        broadcaster = Broadcaster(learner.config.remote, learner.store, learner.model, "run-1")
+        progress = Progress(learner.config.remote, learner.replay, learner.store, ingest,
+                            lambda: sum(s["updates"] for s in learner.learner_stats()),
+                            lambda: learner.learners.learning, 1.0)
+        outbox, inbox, pace = actor.remote.outbox, actor.remote.inbox, actor.remote.pace
+        outbox.send = lambda rows, run_id, version: ingest.accept(codec.pack_rows(
+            outbox.layout, rows, msg(host="h1", run_id=run_id, parameter_version=version)))
+
+        def link():  # the ROS link's timer, broadcast thread and subscribers
+            while not stop.is_set():
+                outbox.flush(False)
+                if broadcaster.due():
+                    inbox.apply(broadcaster.make(msg()))
+                if progress.due():
+                    pace.report(progress.make(msg()))
+                    inserted = learner.replay.inserted
+                    lags.append(inserted - 100 - sum(s["updates"] for s in learner.learner_stats()))
+                time.sleep(0.002)
+        pump = threading.Thread(target=link, daemon=True)
+        pump.start()
+        deadline = time.monotonic() + 10
+        while not pace.reports and time.monotonic() < deadline:  # the actor host has heard the learner host
+            time.sleep(0.01)
+        worker = actor.actors[0]
+        decided = []
+        random_phase = worker.random_phase
+        worker.random_phase = lambda: decided.append(random_phase()) or decided[-1]
+        started = time.monotonic()
+        PointWorlds(actor, ["p0"]).run(1500)
+        seconds = time.monotonic() - started
+        updates = sum(s["updates"] for s in learner.learner_stats())
+        inserted = learner.replay.inserted
+        print(f"rl across hosts: {actor.schedule.env_steps} env steps in {seconds:.1f} s, {inserted} transitions "
+              f"in, {updates} updates, lag max {max(lags)}, waits {actor.rate_limiter.waits}, "
+              f"evaluations {[(e.env_steps, e.success_rate, round(e.mean_return, 2)) for e in actor.episode_stats.evaluations]}")
+        # The warm-up: random actions until the learner host's replay holds min_size transitions, as on one host.
+        assert 100 <= sum(decided) <= 102 and not any(decided[sum(decided) + 1:])
+        # The ratio from both sides: the learner never runs ahead of the transitions; the actor host holds back
+        # when the reported lag passes max_lag, seen a report and a batch period late.
+        assert updates <= inserted - 100 + 1
+        # Unheld, the actor makes ~3 steps per update here (a lag of ~700 by the end); held, the lag stays within
+        # max_lag (4) plus the steps of a report and a batch period (0.02 s each) and a batch (10 rows).
+        assert max(lags) <= 100, max(lags)
+        assert actor.rate_limiter.waits > 0 and actor.rate_limiter.timeouts == 0
+        assert ingest.totals()["dropped"] == {} and inserted == outbox.rows_sent
+        assert all(np.isfinite(s["loss"]) for s in learner.learner_stats())
+        evaluations = actor.episode_stats.evaluations
+        assert evaluations and actor.learner_updates() > 0
+        # Loose but failable: untrained (or unheld: ~70 updates by then) the held-out return is about -5.
+        assert evaluations[-1].mean_return > -3.0, evaluations
+        assert actor.status()["episodes"]["actor_waits"] == actor.rate_limiter.waits
+    finally:
+        stop.set()
+        actor.shutdown()
+        learner.shutdown()

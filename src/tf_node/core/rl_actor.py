@@ -160,7 +160,8 @@ class RlActor(Actor):
                  on_episode: Optional[Callable[[EpisodeRecord], None]] = None,
                  on_evaluation: Optional[Callable[[EvaluationResult], None]] = None,
                  rate_limiter: Optional[RateLimiter] = None,
-                 on_episode_start: Optional[Callable[[EpisodeStartRecord], None]] = None, **actor_options):
+                 on_episode_start: Optional[Callable[[EpisodeStartRecord], None]] = None,
+                 random_phase: Optional[Callable[[], bool]] = None, **actor_options):
         super().__init__(index, functions, parameters, replay, rejects, **actor_options)
         self.selector = selector
         self.low = torch.tensor(low, dtype=torch.float32)
@@ -172,6 +173,8 @@ class RlActor(Actor):
         self.episode_stats = episode_stats
         self.max_steps = int(max_steps)
         self.random_steps = int(random_steps)
+        self.random_phase = random_phase or (lambda: self.replay.inserted < self.random_steps)
+        """() -> act at random (the warm-up); an actor host asks the learner host's count instead of its outbox's."""
         self.on_episode = on_episode
         self.on_evaluation = on_evaluation
         self.on_episode_start = on_episode_start
@@ -240,7 +243,7 @@ class RlActor(Actor):
 
     # -- one step's pieces (the caller holds self._lock) -------------------------------------------------
     def _act(self, observation: Sequence[torch.Tensor]) -> torch.Tensor:
-        if not self.episode.evaluation and self.replay.inserted < self.random_steps:
+        if not self.episode.evaluation and self.random_phase():
             shape = (len(self.low),)
             return torch.rand(shape, generator=self.generator) * 2.0 - 1.0
         if not self.episode.evaluation:

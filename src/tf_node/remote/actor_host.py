@@ -9,6 +9,10 @@
   learner. A message that does not fit is refused (naming the tensor) and the snapshot stays.
 * :class:`LagClock` and :class:`TimedParameterClient`: the time from a learner host's publish of a version to
   this host's first use of it (the first actor step on it).
+* RL rules: :class:`LearnerPace` keeps what the learner host last reported of its pace (tf_node/LearnerProgress:
+  updates, transitions taken, learning on or off); :class:`RemoteRateLimiter` holds the actors back while
+  the learners lag by more than ``learners.max_update_lag`` updates as reported, and the random-action
+  warm-up ends when the learner host's replay (with this host's rows in flight) holds ``random_steps``.
 """
 from __future__ import annotations
 
@@ -26,6 +30,7 @@ from torch import nn
 
 from tf_node.config import RemoteConfig
 from tf_node.core.parameters import ParameterClient, ParameterStore
+from tf_node.core.rl_actor import RateLimiter
 from tf_node.remote.codec import ParametersRefused, RowLayout, tensor_layout, unpack_parameters
 
 Row = Sequence[torch.Tensor]
@@ -245,6 +250,124 @@ class ParameterInbox:
         return max(0, self.learner_version - self.store.version)
 
 
+class LearnerPace:
+    """The learner host's pace as this actor host last heard it (its tf_node/LearnerProgress reports).
+
+    The rate limiter reads the learners' lag *as reported*: ``(inserted - min_size) * ratio - updates`` of one
+    report, all of it counted on the learner host, so a learner that keeps up never reads as lagging however
+    late its report comes. This host's rows in flight (stored here, not yet counted there) are added only to
+    the transition count of the warm-up, capped at the rows of the last ``timeout_s``: rows lost on the way (a
+    link down, a restarted learner host) do not count for ever."""
+
+    def __init__(self, host: str, stored: Callable[[], int], timeout_s: float,
+                 clock: Callable[[], float] = time.monotonic):
+        self.host = host
+        self.stored = stored
+        """() -> rows this host's actors have stored (the outbox's ``inserted``)."""
+        self.timeout_s = float(timeout_s)
+        self.clock = clock
+        self.heard_at: Optional[float] = None
+        self.run_id = ""
+        self.updates = 0
+        self.inserted_there = 0
+        self.min_size: Optional[int] = None
+        """The learner host's ``replay.min_size``; None until its first report."""
+        self.ratio = 0.0
+        self.learner_learning = False
+        self.reports = 0
+        self._own_counted = 0
+        self._stored_history: Deque[Tuple[float, int]] = collections.deque()
+        self._lock = threading.Lock()
+        self.changed = threading.Condition(self._lock)
+        """Notified at each report: a waiting actor looks again then, not in a poll loop beside rospy's thread."""
+
+    def report(self, msg: Any) -> None:
+        now = self.clock()
+        own = dict(zip(msg.senders, msg.rows_received)).get(self.host, 0)
+        with self.changed:
+            self.heard_at = now
+            self.run_id = msg.run_id
+            self.updates = int(msg.updates)
+            self.inserted_there = int(msg.inserted)
+            self.min_size = int(msg.min_size)
+            self.ratio = float(msg.updates_per_sample)
+            self.learner_learning = bool(msg.learning)
+            self._own_counted = int(own)
+            self._stored_history.append((now, self.stored()))
+            while len(self._stored_history) > 1 and self._stored_history[1][0] <= now - self.timeout_s:
+                self._stored_history.popleft()
+            self.reports += 1
+            self.changed.notify_all()
+
+    def fresh(self) -> bool:
+        return self.heard_at is not None and self.clock() - self.heard_at <= self.timeout_s
+
+    def learning(self) -> bool:
+        """The actors may wait for the learners: heard lately, learning on, paced by a ratio."""
+        return self.fresh() and self.learner_learning and self.ratio > 0
+
+    def in_flight(self) -> int:
+        """This host's rows not yet counted by the learner host, at most those stored within ``timeout_s``."""
+        stored = self.stored()
+        with self._lock:
+            recent = stored
+            now = self.clock()
+            for when, count in self._stored_history:  # the newest count from before the window
+                if when <= now - self.timeout_s:
+                    recent = stored - count
+            return max(0, min(stored - self._own_counted, recent))
+
+    @property
+    def inserted(self) -> int:
+        """Transitions of the learner host's replay by now, as far as this host can tell."""
+        return self.inserted_there + self.in_flight()
+
+    @property
+    def ready(self) -> bool:
+        """The learner host's replay holds ``replay.min_size`` transitions (as reported): learning has started."""
+        return self.min_size is not None and self.inserted_there >= max(1, self.min_size)
+
+    def lag(self) -> float:
+        """Updates the learner host's ratio allowed at its last report, minus the updates it had done."""
+        if self.min_size is None:
+            return 0.0
+        return (self.inserted_there - self.min_size) * self.ratio - self.updates
+
+    def warming_up(self, random_steps: int) -> bool:
+        """Random actions while the learner host's replay holds fewer than ``random_steps`` transitions (-1: its
+        ``replay.min_size``, as ``episodes.random_steps: -1`` means on one host); before its first report too."""
+        if self.min_size is None:
+            return True
+        threshold = random_steps if random_steps >= 0 else self.min_size
+        return self.inserted < threshold
+
+
+class RemoteRateLimiter(RateLimiter):
+    """The one-host rate limiter on an actor host: the lag is the learner host's as last reported, and a waiting
+    actor wakes at the next report (or after ``max_wait_s``, counted in ``timeouts``)."""
+
+    def __init__(self, pace: LearnerPace, max_lag: int, max_wait_s: float = 1.0):
+        super().__init__(pace, lambda: pace.updates, pace.learning, pace.ratio, max_lag, max_wait_s)
+        self.pace = pace
+
+    def lag(self) -> float:
+        return self.pace.lag()
+
+    def wait(self) -> None:
+        pace = self.pace
+        if not self.max_lag or not pace.learning() or not pace.ready or pace.lag() <= self.max_lag:
+            return
+        self.waits += 1
+        deadline = time.monotonic() + self.max_wait_s
+        with pace.changed:
+            while pace.lag() > self.max_lag and pace.learning():
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    self.timeouts += 1
+                    return
+                pace.changed.wait(left)
+
+
 class ActorHost:
     """What System builds on an actor host: the outbox the actors store into, the inbox, the lag clock."""
 
@@ -255,6 +378,9 @@ class ActorHost:
         self.lag = LagClock()
         self.inbox = ParameterInbox(store, model, self.lag)
         self.outbox = ExperienceOutbox(fields, remote.batch_rows, remote.batch_period_s, self.inbox.tag)
+        self.pace = LearnerPace(self.host, lambda: self.outbox.inserted, remote.progress_timeout_s)
+        """RL rules: the learner host's pace, for the rate limiter and the warm-up (unused by supervised ones)."""
+        self.rate_limiter: Optional[RemoteRateLimiter] = None
 
     def client(self, store: ParameterStore, model: nn.Module, update_period_steps: int,
                update_period_s: float) -> TimedParameterClient:
@@ -267,4 +393,8 @@ class ActorHost:
                 "lag_ms_median": self.lag.median_ms(), "lag_ms_last": self.lag.last_ms(),
                 "rows_sent": outbox.rows_sent, "batches_sent": outbox.batches_sent,
                 "parameters_received": inbox.received, "parameters_refused": inbox.refused,
-                "last_refusal": inbox.last_refusal, "run_id": inbox.run_id}
+                "last_refusal": inbox.last_refusal, "run_id": inbox.run_id,
+                "learner_updates": self.pace.updates, "learner_inserted": self.pace.inserted_there,
+                "update_lag": self.pace.lag(),
+                "rate_waits": self.rate_limiter.waits if self.rate_limiter else 0,
+                "rate_timeouts": self.rate_limiter.timeouts if self.rate_limiter else 0}

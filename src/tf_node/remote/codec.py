@@ -17,7 +17,13 @@ from tf_node.core.learner import all_finite
 
 # Why an experience batch was dropped (the learner host counts them by reason and host).
 WRONG_FIELDS, WRONG_SHAPE, NOT_FINITE, UNKNOWN_VERSION = "wrong_fields", "wrong_shape", "not_finite", "unknown_version"
-DROP_REASONS = (WRONG_FIELDS, WRONG_SHAPE, NOT_FINITE, UNKNOWN_VERSION)
+OUT_OF_RANGE = "out_of_range"
+DROP_REASONS = (WRONG_FIELDS, WRONG_SHAPE, NOT_FINITE, UNKNOWN_VERSION, OUT_OF_RANGE)
+
+RL_RANGES = {"action": (-1.0, 1.0), "terminal": (0.0, 1.0)}
+"""An RL rule's replay columns with a fixed range: the actors store the action in [-1, 1] (before the
+scaling to the bounds) and ``terminal`` as 0 or 1. A batch outside them comes from a sender that scales
+differently (another version of the code): learning on it would be silently wrong."""
 
 
 class BatchRejected(Exception):
@@ -92,6 +98,20 @@ def unpack_rows(layout: RowLayout, msg: Any) -> List[np.ndarray]:
         columns.append(block[:, offset:offset + numel])
         offset += numel
     return columns
+
+
+def check_ranges(layout: RowLayout, columns: Sequence[np.ndarray]) -> None:
+    """Raise :class:`BatchRejected` (``out_of_range``) when a column of :data:`RL_RANGES` leaves its range, or
+    ``terminal`` holds anything but 0 and 1. Columns of other names (a supervised replay's) are not checked."""
+    for name, column in zip(layout.names, columns):
+        if name not in RL_RANGES:
+            continue
+        low, high = RL_RANGES[name]
+        if column.size and (column.min() < low - 1e-6 or column.max() > high + 1e-6):
+            raise BatchRejected(OUT_OF_RANGE, f"{name} spans [{column.min():.4g}, {column.max():.4g}], outside "
+                                              f"[{low:g}, {high:g}] (scaled actions sent instead of [-1, 1] ones?)")
+        if name == "terminal" and not np.all((column == 0.0) | (column == 1.0)):
+            raise BatchRejected(OUT_OF_RANGE, "terminal holds values other than 0 and 1")
 
 
 # -- parameters ---------------------------------------------------------------------------------------------

@@ -3,6 +3,8 @@
 * :class:`ExperienceIngest` takes experience batches from actor hosts into this host's replay memory (one
   block copy per batch), and drops a batch with other fields or shapes, NaN or inf, or a parameter version
   this run never published, counting each drop by reason and sending host.
+* :class:`Progress` fills the learner host's pace for RL actor hosts (tf_node/LearnerProgress): updates done,
+  transitions taken (the count the learners pace themselves by), rows by sending host, learning on or off.
 * :class:`Broadcaster` decides when a new parameter version goes out (every ``remote.publish_every_versions``
   versions, or ``remote.publish_period_s`` after the last broadcast if the version moved) and packs it.
 """
@@ -20,8 +22,8 @@ from torch import nn
 from tf_node.config import RemoteConfig
 from tf_node.core.parameters import ParameterStore
 from tf_node.core.replay import ReplayMemory
-from tf_node.remote.codec import (UNKNOWN_VERSION, BatchRejected, RowLayout, pack_parameters, tensor_layout,
-                                  unpack_rows)
+from tf_node.remote.codec import (RL_RANGES, UNKNOWN_VERSION, BatchRejected, RowLayout, check_ranges,
+                                  pack_parameters, tensor_layout, unpack_rows)
 
 
 class ExperienceIngest:
@@ -35,6 +37,8 @@ class ExperienceIngest:
         """How far an actor's version may be ahead of this store's: 0 where this host broadcasts; on another
         member of a learner group, whose versions follow rank 0's a step or a publish behind, a little more."""
         self.layout = RowLayout.of(replay.fields)
+        self.ranged = any(name in RL_RANGES for name in self.layout.names)
+        """An RL rule's replay: its action and terminal columns are range-checked too."""
         self.warn = warn
         self.rows: Dict[str, int] = collections.Counter()
         """Rows accepted, by sending host."""
@@ -51,6 +55,8 @@ class ExperienceIngest:
         try:
             self._check_version(msg)
             columns = unpack_rows(self.layout, msg)
+            if self.ranged:
+                check_ranges(self.layout, columns)
         except BatchRejected as error:
             with self._lock:
                 self.dropped[(host, error.reason)] += 1
@@ -117,3 +123,41 @@ class Broadcaster:
         self._sent_at = self.clock()
         self.broadcasts += 1
         return pack_parameters(self.layout, flat.numpy(), version, self.run_id, self.wall(), msg)
+
+
+class Progress:
+    """The learner host's pace, sent every ``remote.progress_period_s`` (RL actor hosts' rate limiter and
+    warm-up read it; :class:`tf_node.remote.actor_host.LearnerPace`). Unlike a parameter broadcast it goes
+    out when nothing moved too: before learning starts no version moves, and a stale report must be told
+    from a learner that is not updating."""
+
+    def __init__(self, remote: RemoteConfig, replay: ReplayMemory, store: ParameterStore, ingest: ExperienceIngest,
+                 updates: Callable[[], int], learning: Callable[[], bool], updates_per_sample: float,
+                 clock: Callable[[], float] = time.monotonic):
+        self.period_s = remote.progress_period_s
+        self.replay, self.store, self.ingest = replay, store, ingest
+        self.updates, self.learning = updates, learning
+        self.updates_per_sample = float(updates_per_sample)
+        self.clock = clock
+        self._sent_at: Optional[float] = None
+        self.sent = 0
+
+    def due(self) -> bool:
+        return self._sent_at is None or self.clock() - self._sent_at >= self.period_s
+
+    def make(self, msg: Any) -> Any:
+        # The transitions first: read before the updates, the reported lag errs toward "caught up" (an update
+        # landing between the two reads), so it never holds an actor back that should not wait.
+        msg.inserted = int(self.replay.inserted)
+        msg.updates = int(self.updates())
+        msg.run_id = self.ingest.run_id
+        msg.parameter_version = int(self.store.version)
+        msg.min_size = int(self.replay.min_size)
+        msg.updates_per_sample = self.updates_per_sample
+        msg.learning = bool(self.learning())
+        rows = self.ingest.totals()["rows"]
+        msg.senders = sorted(rows)
+        msg.rows_received = [int(rows[host]) for host in msg.senders]
+        self._sent_at = self.clock()
+        self.sent += 1
+        return msg

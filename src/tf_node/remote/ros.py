@@ -3,10 +3,12 @@
 * an actor host (:class:`ActorHostLink`) publishes its experience batches (tf_node/Experience, a queued
   publisher: a stalled link drops the oldest batches, the actor's thread never waits on a socket), takes
   parameter versions from the latched ``remote.parameters_topic`` and the learner's ``~parameter_version``,
-  and publishes ``~remote_stats`` (tf_node/RemoteStats: version lag, publish-to-use lag, rows sent);
+  and publishes ``~remote_stats`` (tf_node/RemoteStats: version lag, publish-to-use lag, rows sent); with an
+  RL rule it also takes the learner host's pace (tf_node/LearnerProgress) for its rate limiter and warm-up;
 * the learner host (:class:`LearnerHostLink`) takes experience into its replay memory, broadcasts parameter
-  versions from a thread that watches the version counter, and publishes ``~remote_stats`` (rows by host,
-  drops by host and reason, ingest rate).
+  versions from a thread that watches the version counter, sends its pace (tf_node/LearnerProgress) every
+  ``remote.progress_period_s`` from the same thread, and publishes ``~remote_stats`` (rows by host, drops by
+  host and reason, ingest rate).
 
 Both use ``rospy.numpy_msg``: the float32[] fields travel as numpy buffers, not lists of Python floats.
 """
@@ -22,10 +24,10 @@ import rospy
 from rospy.numpy_msg import numpy_msg
 from std_msgs.msg import String, UInt64
 
-from tf_node.msg import Experience, Parameters, RemoteStats
+from tf_node.msg import Experience, LearnerProgress, Parameters, RemoteStats
 from tf_node.remote.actor_host import host_name
 from tf_node.remote.codec import ParametersRefused, pack_rows
-from tf_node.remote.learner_host import Broadcaster, ExperienceIngest
+from tf_node.remote.learner_host import Broadcaster, ExperienceIngest, Progress
 
 ExperienceMsg = numpy_msg(Experience)
 ParametersMsg = numpy_msg(Parameters)
@@ -57,6 +59,10 @@ class ActorHostLink:
         self.parameters_sub = rospy.Subscriber(remote.parameters_topic, ParametersMsg, self._on_parameters,
                                                queue_size=1, buff_size=BIG_BUFFER, tcp_nodelay=True)
         self.version_sub = rospy.Subscriber(remote.version_topic, UInt64, self._on_version, queue_size=1)
+        self.progress_sub = None
+        if system.algorithm.reinforcement:  # the rate limiter's and the warm-up's view of the learner host
+            self.progress_sub = rospy.Subscriber(remote.progress_topic, LearnerProgress,
+                                                 self.remote_host.pace.report, queue_size=1, tcp_nodelay=True)
         self.outbox.send = self._send
         # Rows of a slow world leave after batch_period_s even when no new row arrives to trigger it.
         self._timer = rospy.Timer(rospy.Duration(remote.batch_period_s), lambda _event: self.outbox.flush(False))
@@ -88,7 +94,10 @@ class ActorHostLink:
                           lag_ms_median=stats["lag_ms_median"], lag_ms_last=stats["lag_ms_last"],
                           rows_sent=stats["rows_sent"], batches_sent=stats["batches_sent"],
                           parameters_received=stats["parameters_received"],
-                          parameters_refused=stats["parameters_refused"], last_refusal=stats["last_refusal"])
+                          parameters_refused=stats["parameters_refused"], last_refusal=stats["last_refusal"],
+                          learner_updates=stats["learner_updates"], learner_inserted=stats["learner_inserted"],
+                          update_lag=stats["update_lag"], rate_waits=stats["rate_waits"],
+                          rate_timeouts=stats["rate_timeouts"])
         msg.header.stamp = rospy.Time.from_sec(time.time())
         self.stats_pub.publish(msg)
 
@@ -113,6 +122,12 @@ class LearnerHostLink:
                                        warn=rospy.logwarn,
                                        version_slack=0 if self.leader else 2 * max(1, config.learners.publish_every))
         self.broadcaster = Broadcaster(remote, system.store, system.model, self.run_id)
+        # Every member of a learner group sends its own pace: its replay is its own actor hosts' shard.
+        self.progress = Progress(remote, system.replay, system.store, self.ingest,
+                                 lambda: sum(s["updates"] for s in system.learner_stats()),
+                                 lambda: system.learners.learning, config.learners.updates_per_sample)
+        self.progress_pub = (rospy.Publisher(remote.progress_topic, LearnerProgress, queue_size=1, tcp_nodelay=True)
+                             if system.algorithm.reinforcement else None)
         self.poll_period_s = remote.poll_period_s
         if self.leader:
             self.parameters_pub = rospy.Publisher(remote.parameters_topic, ParametersMsg, queue_size=1, latch=True,
@@ -127,7 +142,7 @@ class LearnerHostLink:
                                                tcp_nodelay=True)
         self._last_rows, self._last_time = 0, time.monotonic()
         self._stop = threading.Event()
-        if self.leader:
+        if self.leader or self.progress_pub is not None:
             self._thread = threading.Thread(target=self._broadcast_loop, name="tf_node-remote-broadcast",
                                             daemon=True)
             self._thread.start()
@@ -143,10 +158,14 @@ class LearnerHostLink:
         # A shared-memory load of the version counter every poll_period_s: the learners run in other
         # processes and cannot call rospy, so this thread publishes for them.
         while not self._stop.is_set() and not rospy.is_shutdown():
-            if self.broadcaster.due():
+            if self.leader and self.broadcaster.due():
                 msg = self.broadcaster.make(ParametersMsg())
                 msg.header.stamp = rospy.Time.from_sec(msg.published_wall)
                 self.parameters_pub.publish(msg)
+            if self.progress_pub is not None and self.progress.due():
+                progress = self.progress.make(LearnerProgress())
+                progress.header.stamp = rospy.Time.from_sec(time.time())
+                self.progress_pub.publish(progress)
             self._stop.wait(self.poll_period_s)
 
     def publish_stats(self) -> None:

@@ -98,7 +98,7 @@ class TfNode:
 
     def publish_evaluation(self, result) -> None:
         msg = Evaluation(env_steps=result.env_steps,
-                         learner_updates=sum(s["updates"] for s in self.system.learner_stats()),
+                         learner_updates=self.system.learner_updates(),
                          episodes=result.episodes, success_rate=result.success_rate,
                          mean_return=result.mean_return, std_return=result.std_return, mean_steps=result.mean_steps)
         msg.header.stamp = rospy.Time.now()
