@@ -10,6 +10,7 @@
   <arg name="every_steps" default="10"/>
   <arg name="lockstep_timeout" default="0.5" doc="the world advances after this long without an answer"/>
   <arg name="machine" default="" doc="a machine declared by the including file (remote_machines.launch); empty = here"/>
+  <arg name="relay" default="true" doc="the VDP relay between tf_node and the world; false for RL TFs, which drive the world themselves (config:=remote_rl_actor.yaml world_config:=rl_husky_world.yaml)"/>
 
   <!-- several worlds share one master: none publishes /clock, every node runs on wall time -->
   <param name="/use_sim_time" value="false"/>
@@ -18,7 +19,7 @@
          the relay sits between tf_node (cmd_vel) and the world (cmd_vel_applied), as in vdp_online.launch -->
     <node ns="husky" name="bullet_sim" pkg="tf_node" type="bullet_sim" output="screen" required="true"
           machine="$(arg machine)">
-      <remap from="cmd_vel" to="cmd_vel_applied"/>
+      <remap if="$(arg relay)" from="cmd_vel" to="cmd_vel_applied"/>
       <rosparam command="load" file="$(arg world_config)"/>
       <param name="gui" value="false"/>
       <param name="mode" value="lockstep"/>
@@ -29,8 +30,8 @@
       <param name="paused" value="false"/>
       <param name="frame_prefix" value="$(arg host)/" type="str"/>
     </node>
-    <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true"
-          machine="$(arg machine)">
+    <node if="$(arg relay)" ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen"
+          required="true" machine="$(arg machine)">
       <param if="$(arg explore)" name="mode" value="random"/>
       <param unless="$(arg explore)" name="mode" value="none"/>
       <param name="every_steps" value="$(arg every_steps)"/>

@@ -81,6 +81,11 @@ class Cluster:
         self.watch(f"/host{host}/tf_node/remote_stats")
         return self.actor_hosts[host]
 
+    def stop_actor_host(self, host: int) -> None:
+        process = self.actor_hosts.pop(host, None)
+        if process is not None:
+            NetnsHosts.stop(process)
+
     # -- watching -------------------------------------------------------------------------------------------
     def watch(self, topic: str) -> None:
         """Keep the latest tf_node/RemoteStats of ``topic`` (:meth:`stats`)."""
