@@ -52,10 +52,12 @@ bench: setup
 bench-web: setup
 	flock /tmp/tf_node_ros.lock $(RUN) python -m tf_node.bench.web --out results/web
 
-# The browser test again, keeping its screenshots (results/web/page.png, page_error_marker.png), and the page
-# of the reaching closed loop with the UR10's camera (results/web/page_reach.png)
+# The browser tests again, keeping their screenshots (results/web/page.png, page_error_marker.png, and the RL
+# plots of rl_small.test: page_rl.png), and the page of the reaching closed loop with the UR10's camera
+# (results/web/page_reach.png)
 web-screenshots: setup
 	flock /tmp/tf_node_ros.lock $(RUN) rostest tf_node web_page.test screenshot_dir:=$(CURDIR)/results/web
+	flock /tmp/tf_node_ros.lock $(RUN) rostest tf_node rl_small.test screenshot_dir:=$(CURDIR)/results/web
 	flock /tmp/tf_node_ros.lock $(RUN) python -m tf_node.web.screenshot --out results/web
 
 # rviz under Xvfb (software GL) with each study running: results/rviz/vdp.png, reach.png (~2 min)

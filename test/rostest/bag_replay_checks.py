@@ -19,20 +19,12 @@ from nav_msgs.msg import Odometry
 
 from tf_node.msg import NodeStatus
 from tf_node.srv import GetStatus
+from tf_node.testing.waiting import wait_for
 
 MESSAGES = 250
 RATE_HZ = 50.0
 RECORDED = "/tmp/tf_node_bag_replay_test/recorded.bag"
 CHECKPOINT = "/tmp/tf_node_bag_replay_test/replay.pt"
-
-
-def wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout  # wall time: the sim clock stands still between the plays
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def write_recording(path, start, seed):

@@ -15,16 +15,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from tf_node.sim.ur10 import JOINT_NAMES
 from tf_node.studies.vdp.oscillator import distance_to_polyline, field, limit_cycle
-
-
-def wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not rospy.is_shutdown():
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+from tf_node.testing.waiting import wait_for
 
 
 def by_ns(array):

@@ -20,21 +20,13 @@ import torch
 from tf_node.config import load_config_file
 from tf_node.data import bags
 from tf_node.system import resolve_transfer_file
+from tf_node.testing.waiting import wait_for
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FOLDER = "/tmp/tf_node_rl_bag_test"
 BAG = os.path.join(FOLDER, "run.bag")
 CHECKPOINT = os.path.join(FOLDER, "rl_bag.pt")
 LAST_AFTER_CHECKPOINT = 5
-
-
-def wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.2)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def rows(columns):

@@ -12,18 +12,10 @@ from std_msgs.msg import Float32
 
 from tf_node.msg import NodeStatus, TFError
 from tf_node.srv import Checkpoint, GetStatus
+from tf_node.testing.waiting import wait_for
 
 TF_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "closed_loop_echo.py")
 BROKEN_LINE = 11
-
-
-def wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not rospy.is_shutdown():
-        if predicate():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 class ClosedLoop(unittest.TestCase):

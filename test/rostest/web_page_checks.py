@@ -14,19 +14,9 @@ from nav_msgs.msg import Odometry
 
 from tf_node.msg import NodeStatus
 from tf_node.web.browser import headless_chromium
+from tf_node.testing.waiting import wait_for
 
 BROKEN = "def broken(:"
-
-
-def wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    last = None
-    while time.monotonic() < deadline and not rospy.is_shutdown():
-        last = predicate()
-        if last:
-            return last
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what} (last: {last!r})")
 
 
 def port_open(url):

@@ -188,6 +188,8 @@ def main(argv=None) -> None:
                                            ws="websockets", lifespan="off"))
     try:
         server.run()
+    except KeyboardInterrupt:  # roslaunch's SIGINT: uvicorn has closed its connections; no traceback to print
+        pass
     finally:
         rospy.signal_shutdown("tf_node_web stopped")
     if not server.started:

@@ -267,6 +267,7 @@ window.tfPage = {
       .map((el) => view.state.doc.lineAt(view.posAtDOM(el)).number);
   },
   points(series) { return (state.series[series] || [[]])[0].length; },
+  lastValue(series) { const values = (state.series[series] || [[], []])[1]; return values[values.length - 1]; },
   plottedPoints(chart) { return state.charts[chart].plot.data[0].length; },
   status() { return state.status; },
   connected() { return state.connected; },
