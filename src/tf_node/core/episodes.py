@@ -12,9 +12,12 @@ import collections
 import dataclasses
 import math
 import threading
-from typing import Any, Deque, Dict, List, Optional
+from typing import TYPE_CHECKING, Any, Deque, Dict, List, Optional
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import torch
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,6 +75,16 @@ class Episode:
     """Sum of the rewards so far."""
     data: Dict[str, Any] = dataclasses.field(default_factory=dict)
     """The transfer functions' own state for this episode (the goal, say); emptied at each reset."""
+
+
+def to_bounds(unit: torch.Tensor, low: torch.Tensor, high: torch.Tensor) -> torch.Tensor:
+    """An action in [-1, 1] (as a policy gives it and the replay keeps it) -> the declared bounds."""
+    return low + (unit + 1.0) * 0.5 * (high - low)
+
+
+def from_bounds(action: torch.Tensor, low: torch.Tensor, high: torch.Tensor) -> torch.Tensor:
+    """The inverse of :func:`to_bounds`: an action in the declared bounds (a recorded command) -> [-1, 1]."""
+    return (action - low) / (high - low) * 2.0 - 1.0
 
 
 def episode_rng(seed: int, actor: int) -> np.random.Generator:

@@ -29,7 +29,7 @@ import torch
 
 from tf_node.core.actor import Actor, SampleRejected, StepFunctions, forward_sample, stamp_of
 from tf_node.core.episodes import (Episode, EpisodeEnd, EpisodeRecord, EpisodeStartRecord, EpisodeStats,
-                                   EvaluationResult, episode_rng, evaluation_result, time_limit)
+                                   EvaluationResult, episode_rng, evaluation_result, time_limit, to_bounds)
 
 
 class RlStepFunctions(StepFunctions, Protocol):
@@ -190,7 +190,7 @@ class RlActor(Actor):
 
     def scale(self, action: torch.Tensor) -> torch.Tensor:
         """[-1, 1] -> the declared bounds."""
-        return self.low + (action + 1.0) * 0.5 * (self.high - self.low)
+        return to_bounds(action, self.low, self.high)
 
     def on_world_state(self, msg: Any, received: Optional[float] = None) -> Optional[torch.Tensor]:
         with self._lock:

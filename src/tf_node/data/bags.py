@@ -70,6 +70,7 @@ import numpy as np
 import torch
 
 from tf_node.core.actor import RejectCounter, SampleRejected, stamp_of
+from tf_node.core.episodes import from_bounds, to_bounds
 from tf_node.core.pairing import Pairer
 from tf_node.testing.fakes import resolve_name
 from tf_node.transfer.errors import FlawedRecord
@@ -447,11 +448,11 @@ class _RlCollector:
         if action is None:
             self.skipped += 1
             return
-        unit = (action - self.low) / (self.high - self.low) * 2.0 - 1.0
+        unit = from_bounds(action, self.low, self.high)
         clipped = unit.clamp(-1.0, 1.0)
         if not torch.allclose(clipped, unit, atol=1e-6, rtol=0.0):
             self.actions_clipped += 1
-        entry = (clipped, self.low + (clipped + 1.0) * 0.5 * (self.high - self.low), self.clock.now)
+        entry = (clipped, to_bounds(clipped, self.low, self.high), self.clock.now)
         stamp = stamp_of(msg)
         if stamp:
             # A stamped command carries the stamp of the state it answers (tf_node's action TFs copy the
@@ -575,7 +576,8 @@ class _RlCollector:
         # The reward TF runs on every state, as online, known action or not: a TF may keep state between
         # calls (the Husky's progress reward keeps the last distance).
         try:
-            reward = functions.to_reward(msg, action[1] if action is not None else 0.5 * (self.low + self.high))
+            reward = functions.to_reward(msg, action[1] if action is not None
+                                         else to_bounds(torch.zeros_like(self.low), self.low, self.high))
         except SampleRejected as error:
             self.rejects.add(error.reason)
             reward = None

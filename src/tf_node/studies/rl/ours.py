@@ -16,6 +16,7 @@ import torch
 
 from tf_node.algorithms import build_algorithm, policy_model_config
 from tf_node.config import action_bounds, load_config_file
+from tf_node.core.episodes import to_bounds
 from tf_node.models import build_model
 from tf_node.ros.master import PrivateMaster
 from tf_node.studies.rl.evaluate import evaluate, make_env
@@ -70,7 +71,7 @@ def policy_actor(node_config_path: str, checkpoint: str) -> Callable[[np.ndarray
     def act(observation: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             action = selector.select(policy(torch.as_tensor(observation).unsqueeze(0))[0], 0.0, generator)
-        return (low + (action.clamp(-1, 1) + 1.0) * 0.5 * (high - low)).numpy()
+        return to_bounds(action.clamp(-1, 1), low, high).numpy()
 
     return act
 
