@@ -308,8 +308,12 @@ class System:
         now = time.monotonic()
         if transfer.watch and now - self._last_watch >= transfer.watch_period_s:
             self._last_watch = now
-            for record in self.transfer.check_for_changes():
-                self.log(f"transfer functions: {record}")
+            # A flawed file is reported by the loader itself (~tf_errors and the log, once); a good reload is
+            # said here, so the user who saved a file sees it taken.
+            for path in self.transfer.changed_files():
+                if not self.transfer.reload(path):
+                    self.log(f"transfer functions: reloaded {os.path.basename(path)}: "
+                             f"{', '.join(self.transfer.labels_of(path)) or 'no functions'}")
 
     def set_learning(self, on: bool) -> None:
         self.learners.set_learning(on)

@@ -390,3 +390,35 @@ def test_a_checkpoint_holds_the_samples_an_actor_kept_back(tmp_path):
     state = torch.load(path, weights_only=True)
     assert state["replay"]["input_0"].tolist() == [pytest.approx([0.1, 0.2, 0.3])]
     system.shutdown()
+
+
+def test_a_watched_edit_is_logged_once_when_broken_and_once_when_reloaded(tmp_path):
+    # The flawed file goes to the report (~tf_errors and the node's error log line) and to no other log line;
+    # the fixed file's reload is said in the log, with the functions now running.
+    import shutil
+
+    from tf_node.system import resolve_transfer_file
+    from tf_node.testing.fakes import FakeAdapter
+
+    tf_file = tmp_path / "demo_linear.py"
+    config = make_config(tmp_path, files=(str(tf_file),))
+    shutil.copy(resolve_transfer_file("demo_linear.py", config), tf_file)
+    config.transfer.watch, config.transfer.watch_period_s = True, 0.0
+    lines, reports = [], []
+    system = System(config, FakeAdapter(), report=reports.append, log=lines.append)
+    system.start()
+    try:
+        good = tf_file.read_text()
+        before = len(lines)
+        tf_file.write_text(good + "\ndef broken(:\n")
+        os.utime(tf_file, (1, 1))
+        system.poll()
+        assert len(reports) == 1 and "SyntaxError" in reports[0].message, reports
+        assert lines[before:] == [], "a flawed file is reported, not logged again"
+        tf_file.write_text(good)
+        os.utime(tf_file, (2, 2))
+        system.poll()
+        (line,) = lines[before:]
+        assert line.startswith("transfer functions: reloaded demo_linear.py: demo_linear.py:")
+    finally:
+        system.shutdown()

@@ -369,14 +369,22 @@ class TransferManager:
             found += self._rewire()
             return found
 
+    def changed_files(self) -> List[str]:
+        """The files whose modification time differs from the one last loaded."""
+        return [path for path in self.files if _mtime(path) != self._mtimes.get(path)]
+
     def check_for_changes(self) -> List[FlawedRecord]:
         """Reload the files whose modification time changed (called periodically by the node)."""
         found = []
-        for path in self.files:
-            mtime = _mtime(path)
-            if mtime != self._mtimes.get(path):
-                found += self.reload(path)
+        for path in self.changed_files():
+            found += self.reload(path)
         return found
+
+    def labels_of(self, path: str) -> List[str]:
+        """The loaded functions of one file (``file.py:name``), the ones running now."""
+        with self._lock:
+            return sorted(self._slots[f.name].current.label for f in self._by_file.get(os.path.abspath(path), [])
+                          if f.name in self._slots)
 
     def functions(self, actor: int) -> ActorFunctions:
         active = self._active[actor]
