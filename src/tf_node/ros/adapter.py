@@ -20,7 +20,16 @@ class RosAdapter:
         return rospy.names.ns_join(rospy.resolve_name(namespace), topic)
 
     def subscribe(self, topic: str, msg_type: type, callback: Callable[[Any], None]) -> rospy.Subscriber:
-        return rospy.Subscriber(topic, msg_type, callback, queue_size=self.queue_size, tcp_nodelay=self.tcp_nodelay)
+        def guarded(msg: Any) -> None:
+            try:
+                callback(msg)
+            except rospy.ROSException:
+                # A step in flight while the node shuts down publishes to a topic rospy has just closed: not an
+                # error of the TFs or the node, and no traceback to print. Any other time it is raised.
+                if not rospy.is_shutdown():
+                    raise
+
+        return rospy.Subscriber(topic, msg_type, guarded, queue_size=self.queue_size, tcp_nodelay=self.tcp_nodelay)
 
     def unsubscribe(self, handle: rospy.Subscriber) -> None:
         handle.unregister()
