@@ -41,6 +41,10 @@
     <param name="robot_description" textfile="$(find tf_node)/src/tf_node/sim/urdf/ur10.urdf"/>
     <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers">
       <param name="study" value="reach"/>
+      <!-- closed loop: the net's goal estimate too (the open-loop net's output, reach/net_target, is its estimate) -->
+      <param if="$(eval arg('loop') == 'closed')" name="node_config" value="$(find tf_node)/config/reach_node.yaml"/>
+      <param if="$(eval arg('loop') == 'closed')" name="checkpoint" value="$(arg checkpoint)"/>
+      <param name="goal_step" value="$(arg goal_step)"/>
     </node>
     <node pkg="rviz" type="rviz" name="rviz" args="-d $(find tf_node)/config/rviz/reach.rviz"/>
   </group>

@@ -122,6 +122,15 @@ class Markers(unittest.TestCase):
         points = xyz(path.points)
         self.assertGreater(len(points), 10, "the end effector's path while it moved")
         self.assertLess(float(np.linalg.norm(points[-1] - ee)), 0.01)
+        # the closed-loop net's goal estimate from this view: where it would send the arm in the end, near the
+        # sphere it sees (the net reaches within 5 cm in reach_closed_loop.test), not where the arm is
+        estimate, = markers["reach/net_goal_estimate"]
+        estimate = np.array([estimate.pose.position.x, estimate.pose.position.y, estimate.pose.position.z])
+        at = np.array([sphere.x, sphere.y, sphere.z])
+        rospy.loginfo(f"markers: goal estimate {np.linalg.norm(estimate - at):.3f} m from the sphere, "
+                      f"{np.linalg.norm(estimate - ee):.3f} m from the end effector")
+        self.assertLess(float(np.linalg.norm(estimate - at)), 0.15)
+        self.assertGreater(float(np.linalg.norm(estimate - ee)), 0.05)
 
 
 if __name__ == "__main__":

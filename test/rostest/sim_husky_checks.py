@@ -152,11 +152,20 @@ class HuskyChecks(unittest.TestCase):
 
 
 class LockstepRun:
-    """Answer every observation of a lockstep world with the next command; record the states."""
+    """Answer every observation of a lockstep world with the next command; record the states.
+
+    The run starts at the observation of its ``step_world(1)``, known by the stamp the service returns. Until
+    then a world nobody has answered repeats its first observation every ``lockstep_timeout``: such a repeat
+    arriving after the run armed would be answered as if it were the step's, and shift one run's commands by a
+    step against the other's. Observations before the step's stamp, and repeats of an answered one, are not
+    answered."""
 
     def __init__(self, ns, commands):
         self.ns, self.commands, self.states = ns, commands, []
         self.done = threading.Event()
+        self.lock = threading.Lock()
+        self.first_stamp = None
+        self.early = []
         self.pub = rospy.Publisher(f"/{ns}/cmd_vel", Twist, queue_size=10)
         self.sub = rospy.Subscriber(f"/{ns}/odom", Odometry, self.on_odom, queue_size=10)
         self.step = rospy.ServiceProxy(f"/{ns}/step_world", StepWorld)
@@ -167,14 +176,28 @@ class LockstepRun:
         while (self.pub.get_num_connections() == 0 or self.sub.get_num_connections() == 0) \
                 and time.monotonic() < deadline:
             time.sleep(0.05)
-        self.started = True
-        self.step(1)  # publishes an observation now that we listen (same for both worlds)
+        with self.lock:
+            self.early = []  # armed: observations from now on may be the step's
+        stamp = self.step(1).sim_time  # publishes an observation now that we listen (same for both worlds)
+        with self.lock:
+            self.first_stamp = stamp
+            early, self.early = self.early, None
+            for msg in early:
+                self._take(msg)
 
     def on_odom(self, msg):
-        if not getattr(self, "started", False) or self.done.is_set():
+        with self.lock:
+            if self.early is not None:  # the step's stamp is not known yet: kept until it is
+                self.early.append(msg)
+                return
+            self._take(msg)
+
+    def _take(self, msg):  # with the lock held
+        stamp = msg.header.stamp.to_sec()
+        if self.done.is_set() or stamp < self.first_stamp - 1e-9 or (self.states and stamp <= self.states[-1][-1]):
             return
         p, o, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-        self.states.append((p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.linear.x, v.angular.z, msg.header.stamp.to_sec()))
+        self.states.append((p.x, p.y, p.z, o.x, o.y, o.z, o.w, v.linear.x, v.angular.z, stamp))
         k = len(self.states) - 1
         if k < len(self.commands):
             self.pub.publish(twist(*self.commands[k]))

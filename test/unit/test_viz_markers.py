@@ -72,3 +72,5 @@ def test_markers_config_names_the_culprit_and_resolves_the_frame():
         markers.load_markers_config({"perod_s": 1.0})
     with pytest.raises(ConfigError, match="period_s"):
         markers.load_markers_config({"period_s": 0.0})
+    with pytest.raises(ConfigError, match="node_config and checkpoint"):
+        markers.load_markers_config({"study": "reach", "node_config": "config/reach_node.yaml"})

@@ -37,6 +37,14 @@ class MarkersConfig:
     """vdp: the Husky's nav_msgs/Odometry."""
     sphere_diameter: float = 0.08
     """reach: the sphere's diameter (src/tf_node/sim/urdf/sphere.urdf: radius 0.04 m)."""
+    node_config: str = ""
+    """reach, closed loop: tf_node's config file (config/reach_node.yaml) and ``checkpoint`` its net: the node then
+    runs that net's head on the images it sees and draws its goal estimate (``reach/net_goal_estimate``), which
+    the closed-loop net only steps toward (the commanded waypoint is ``reach/net_target``). Empty = not drawn."""
+    checkpoint: str = ""
+    """reach: the checkpoint whose net's goal estimate is drawn (with ``node_config``)."""
+    goal_step: float = -1.0
+    """reach: the net's ``model.kwargs.goal_step`` if the launch overrides the config's (< 0: the config's)."""
 
     def resolved_frame(self) -> str:
         return self.frame or self.frame_prefix + ("odom" if self.study == "vdp" else "world")
@@ -48,6 +56,9 @@ def load_markers_config(values) -> MarkersConfig:
         raise ConfigError(f"study: vdp or reach, got {config.study!r}")
     if config.period_s <= 0:
         raise ConfigError(f"period_s: must be > 0, got {config.period_s}")
+    if bool(config.node_config) != bool(config.checkpoint):
+        raise ConfigError("node_config and checkpoint: both or neither (the goal estimate needs the net and its "
+                          f"config), got node_config={config.node_config!r}, checkpoint={config.checkpoint!r}")
     return config
 
 
@@ -57,6 +68,7 @@ FIELD_RGBA: RGBA = (0.35, 0.45, 0.75, 0.8)
 PATH_RGBA: RGBA = (0.95, 0.95, 0.95, 1.0)
 SPHERE_RGBA: RGBA = (0.9, 0.1, 0.1, 0.9)
 TARGET_RGBA: RGBA = (1.0, 0.8, 0.0, 0.9)
+GOAL_ESTIMATE_RGBA: RGBA = (0.7, 0.2, 0.9, 0.8)
 EE_PATH_RGBA: RGBA = (0.2, 0.8, 1.0, 1.0)
 JUMP_M = 0.3
 """A path step longer than this is a respawn or a teleport: the path breaks there instead of drawing it."""
