@@ -5,7 +5,7 @@ reach left it; tf_node's TFs turn camera images + joint states into one-point Jo
 end effector (world -> ee_link over tf2) must come within 5 cm of the sphere within 12 s for at least two of
 the three (the ROS-free evaluation of the same net: 98 % of held-out spheres, docs/reach.md). Two more tests
 run the first episodes of the ROS evaluation (tf_node.studies.reach.ros_eval): three static spheres, and two
-moving ones."""
+moving ones; the last opens the web page's camera panel in headless chromium (web_views.py)."""
 import sys
 import time
 import unittest
@@ -19,6 +19,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from tf_node.srv import SetModelState
+from web_views import check_camera
 
 PKG = "tf_node"
 SPHERES = ((0.6, 0.25, 0.45), (0.8, -0.2, 0.35), (0.7, 0.1, 0.6))
@@ -92,6 +93,9 @@ class ReachClosedLoopChecks(unittest.TestCase):
         self.assertTrue(summary["moving"])
         self.assertEqual(len(summary["episode_results"]), 2)
         self.assertGreaterEqual(summary["success_rate"], 1 / 2, summary["episode_results"])
+
+    def test_the_web_page_shows_the_camera(self):  # last (unittest sorts by name): the world and node are up
+        check_camera(self)
 
 
 if __name__ == "__main__":

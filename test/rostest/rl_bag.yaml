@@ -24,7 +24,7 @@ episodes:
   max_steps: 25
   eval_every_steps: 120     # evaluation episodes among the training ones: the recorded starts tell which
   eval_episodes: 1
-  max_env_steps: 400        # 40 s at 10 Hz; the node then exits with its checkpoint
+  max_env_steps: 300        # 30 s at 10 Hz; the node then exits with its checkpoint
 transfer:
   files: [rl_husky_goal.py]
   watch: false

@@ -13,14 +13,18 @@ import rostest
 
 from tf_node.msg import Episode, Evaluation
 from tf_node.srv import GetStatus
+from web_views import check_rl_plots
 
 MAX_ENV_STEPS = 6000
 SUCCESS_BAR = 0.6
 
 
 class RlSmall(unittest.TestCase):
-    def test_learns_to_reach_within_bounded_steps(self):
+    @classmethod
+    def setUpClass(cls):
         rospy.init_node("rl_small_checks")
+
+    def test_learns_to_reach_within_bounded_steps(self):
         lock, evaluations, episodes = threading.Lock(), [], []
 
         def keep(into):
@@ -56,6 +60,9 @@ class RlSmall(unittest.TestCase):
         status = rospy.ServiceProxy("/tf_node/get_status", GetStatus)().status
         self.assertGreater(status.learner_updates, 1000)
         self.assertEqual(status.samples_rejected, 0, status.rejected_reasons)
+
+    def test_the_web_page_plots_the_evaluations(self):  # after the one above (unittest sorts by name)
+        check_rl_plots(self)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,23 @@ def test_percentiles_in_ms():
     assert p["median"] == pytest.approx(2.0) and p["max"] == pytest.approx(3.0)
 
 
+def test_repeat_checks_take_the_median_of_each_figure_and_the_largest_max():
+    # The key configuration's verdict over its measurements (make bench: the sweep's and 4 repeats).
+    from tf_node.bench.run import repeat_checks
+
+    def entry(median, p99, maximum, fraction):
+        return {"actor_loop_ms": {"median": median, "p99": p99, "max": maximum}, "roundtrip_ratio": 1.1,
+                "roundtrip_ratio_placed": 1.2, "roundtrip_ratio_forward_echo": 1.3,
+                "learner_updates_per_s": fraction * 1000.0, "bare_learner_updates_per_s": 1000.0}
+
+    checks = repeat_checks([entry(0.1, 0.2, 3.0, 0.5), entry(0.3, 0.4, 9.0, 0.7), entry(0.2, 0.3, 1.0, 0.9)])
+    assert checks["measurements"] == 3
+    assert checks["actor_loop_median_ms"][0] == pytest.approx(0.2)
+    assert checks["actor_loop_p99_ms"][0] == pytest.approx(0.3)
+    assert checks["actor_loop_max_ms"][0] == pytest.approx(9.0)  # the largest, not the median
+    assert checks["learner_fraction"][0] == pytest.approx(0.7)
+
+
 @pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
 def test_tiny_sweep_writes_the_json(tmp_path):
     out = tmp_path / "bench"
@@ -58,16 +75,13 @@ def test_tiny_sweep_writes_the_json(tmp_path):
     for row in result["scaling"]:
         assert set(row) >= {"actors", "learners", "actor_steps_per_s", "learner_updates_per_s"}
         assert row["actor_steps_per_s"] > 0
-    # the key configuration's verdict is over the sweep's measurement and its repeat
-    assert len(result["key_repeats"]) == 1 and "key_repeat1" in result["key_repeats"][0]["sweeps"]
+    # the tiny plan measures the key configuration once (make bench: 4 repeats more; test_repeat_checks below)
+    assert result["key_repeats"] == []
     checks = result["key_config"]["checks"]
-    assert checks["measurements"] == 2 and len(result["key_config"]["checks_of_each"]) == 2
+    assert checks["measurements"] == 1 and len(result["key_config"]["checks_of_each"]) == 1
     assert set(checks) >= {"roundtrip_ratio", "roundtrip_ratio_placed", "roundtrip_ratio_forward_echo"}
     assert np.isfinite(result["key_config"]["forward_echo_ratio_placed"])
-    loops = [c["actor_loop_median_ms"][0] for c in result["key_config"]["checks_of_each"]]
-    assert checks["actor_loop_median_ms"][0] == pytest.approx(float(np.median(loops)))
-    assert checks["actor_loop_max_ms"][0] == max(c["actor_loop_max_ms"][0] for c in result["key_config"]["checks_of_each"])
-    for config in result["configs"] + result["key_repeats"]:
+    for config in result["configs"]:
         assert len(config["floor_rospy_before_after_median_ms"]) == 2
     assert "Key configuration" in (out / "table.md").read_text()
     for png in ("fig7_width.png", "fig8_depth.png", "scaling.png"):

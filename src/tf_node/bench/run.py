@@ -182,7 +182,7 @@ def plan(tiny: bool) -> Dict[str, Any]:
     if tiny:
         return {"configs": [([50] * 3, "process", 1, ["width", "depth"]),
                             ([50] * 3, "process", 1, ["scheduling"], "timing_detail")], "scaling": [(2, 1)],
-                "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "key_repeats": 1}
+                "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "key_repeats": 0}
     configs = [([w] * 3, "process", 1, ["width"] + (["depth"] if w == 50 else [])) for w in (25, 50, 100, 200, 500)]
     configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20) if d != 3]
     configs += [([500] * 20, "process", 1, ["largest"])]
