@@ -93,23 +93,16 @@ class LearnerPool:
             # A member of a learner group across hosts (learners.group) cannot rejoin a running group alone: its
             # death is for the group to handle, not restarted here.
             supervised = self.config.max_restarts > 0 and self.config.group.world_size == 1
-            context = self.context
             if self.mode == "process" and supervised:
                 # Learners fork from a server that has imported torch and the learner once: a restart then takes
                 # milliseconds, where a spawned learner imports torch again (seconds). The first learners come
                 # from it too, so the start-up imports torch once, not once per learner plus once for the server.
                 self._restart_context = _preloaded_context()
-                context = self._restart_context or self.context
             for i in range(self.count):
                 self._args.append((i, self.algorithm, self.replay, self.store, self.config, self.seed, self.stats,
                                    self.control, None, self.evaluation if i == 0 else None, self.threads,
                                    self.mode == "process", update_lock, self.count))
-                try:
-                    worker, mine = self._launch(i, context)
-                except Exception:  # noqa: BLE001 - no forkserver after all: the plain way, restarts too
-                    context = self.context
-                    self._restart_context = None
-                    worker, mine = self._launch(i, context)
+                worker, mine = self._start_worker(i)
                 self._workers.append(worker)
                 self._connections.append(mine)
             # A learner imports torch first (seconds), or its server does: wait, so "running" means learning can
@@ -123,6 +116,15 @@ class LearnerPool:
                                                     daemon=True)
                 self._supervisor.start()
         self.started = True
+
+    def _start_worker(self, i: int):
+        """Learner ``i`` from the preloaded forkserver where there is one, else the plain way (from then on)."""
+        if self._restart_context is not None:
+            try:
+                return self._launch(i, self._restart_context)
+            except Exception:  # noqa: BLE001 - no forkserver after all, or its server is gone
+                self._restart_context = None
+        return self._launch(i, self.context)
 
     def _launch(self, i: int, context):
         mine, theirs = context.Pipe() if self.mode == "process" else self.context.Pipe()
@@ -162,12 +164,7 @@ class LearnerPool:
             return
         self._free_locks(i)
         with self._lock:  # no command exchange meanwhile: the pool's connection i is replaced
-            context = self._restart_context or self.context
-            try:
-                worker, mine = self._launch(i, context)
-            except Exception:  # noqa: BLE001 - the preloaded server is gone: the plain way
-                context = self._restart_context = None
-                worker, mine = self._launch(i, self.context)
+            worker, mine = self._start_worker(i)
             if not mine.poll(120.0):
                 raise TimeoutError(f"learner {i} did not start again within 120 s")
             mine.recv()
@@ -266,30 +263,24 @@ class LearnerPool:
     def get_packed_states(self) -> List[Any]:
         """Snapshots of the learners' states, each packed into one shared tensor (:func:`pack_state`): what
         the automatic checkpoints pass on to their writer process."""
-        from tf_node.core.checkpoints import pack_state, unpack_state
+        from tf_node.core.checkpoints import pack_state
 
         if self.mode == "serial":
             return [pack_state(learner.state_dict()) for learner in self._serial]
-        states = self._command("get_packed_state")
-        for i, state in enumerate(states):
-            if state is None:
-                saved = self.checkpoint_states[i] if self.checkpoint_states else None
-                if not saved:
-                    raise RuntimeError(f"learner {i} is stopped and no checkpoint holds its optimizer state")
-                states[i] = pack_state(saved)
-        return states
+        return [pack_state(self._saved_state(i)) if state is None else state
+                for i, state in enumerate(self._command("get_packed_state"))]
 
     def get_states(self) -> List[Dict[str, Any]]:
         if self.mode == "serial":
             return [learner.state_dict() for learner in self._serial]
-        states = self._command("get_state")
-        for i, state in enumerate(states):
-            if state is None:  # a learner left stopped: its state of the last checkpoint, if any
-                saved = self.checkpoint_states[i] if self.checkpoint_states else None
-                if not saved:
-                    raise RuntimeError(f"learner {i} is stopped and no checkpoint holds its optimizer state")
-                states[i] = saved
-        return states
+        return [self._saved_state(i) if state is None else state for i, state in enumerate(self._command("get_state"))]
+
+    def _saved_state(self, i: int) -> Dict[str, Any]:
+        """A learner left stopped answers no command: its state of the last checkpoint, if any."""
+        saved = self.checkpoint_states[i] if self.checkpoint_states else None
+        if not saved:
+            raise RuntimeError(f"learner {i} is stopped and no checkpoint holds its optimizer state")
+        return saved
 
     def set_states(self, states: List[Dict[str, Any]]) -> None:
         if len(states) != self.count:
