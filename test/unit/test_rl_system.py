@@ -228,9 +228,37 @@ def test_rate_limiter_holds_one_update_per_transition_from_both_sides(tmp_path):
         PointWorlds(system, ["p0"]).run(400)
         inserted = system.replay.counts()["inserted"]
         updates = sum(s["updates"] for s in system.learner_stats())
+        assert system.status()["episodes"]["actor_wait_timeouts"] == 0
         assert inserted > 200
         assert inserted - 50 - 4 - 1 <= updates <= inserted - 50 + 1
+    finally:
+        system.shutdown()
+
+
+def test_rate_limiter_counts_the_rows_a_busy_replay_held_back(tmp_path):
+    """Every other store finds the replay's lock taken (a learner sampling), so rows reach it two at a time:
+    the lag right after any store still stays within max_update_lag + 1 for the one actor."""
+    config = point_config(tmp_path, learners={"mode": "thread", "updates_per_sample": 1.0, "max_update_lag": 4,
+                                               "max_wait_s": 5.0}, replay={"min_size": 50})
+    system = System(config, FakeAdapter(), log=lambda line: None)
+    system.start()
+    replay, lags, tries = system.replay, [], [0]
+    try_add_many, insert = replay.try_add_many, replay._insert
+
+    def busy_every_other(rows):
+        tries[0] += 1
+        return False if tries[0] % 2 else try_add_many(rows)
+
+    def insert_and_measure(row):
+        insert(row)
+        if replay.ready:
+            lags.append(replay.inserted - 50 - sum(s["updates"] for s in system.learner_stats()))
+
+    replay.try_add_many, replay._insert = busy_every_other, insert_and_measure
+    try:
+        PointWorlds(system, ["p0"]).run(300)
         assert system.status()["episodes"]["actor_wait_timeouts"] == 0
+        assert len(lags) > 150 and max(lags) <= 4 + 1, f"lag after a store reached {max(lags)}"
     finally:
         system.shutdown()
 

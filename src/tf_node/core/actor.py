@@ -216,20 +216,22 @@ class Actor:
         if not self._backlog:
             return
         if len(self._backlog) >= self.MAX_BACKLOG:
-            for row in self._backlog:
-                self.replay.add_row(row)
-            self._backlog.clear()
+            self._store_backlog_now()
         elif self.replay.try_add_many(self._backlog):
             self._backlog.clear()
+
+    def _store_backlog_now(self) -> int:
+        """Store the backlog, waiting for the replay's lock if need be (caller holds ``self._lock``)."""
+        held = len(self._backlog)
+        for row in self._backlog:
+            self.replay.add_row(row)
+        self._backlog.clear()
+        return held
 
     def flush_backlog(self) -> int:
         """Store the samples still waiting for the replay lock (before a checkpoint, at shutdown)."""
         with self._lock:
-            held = len(self._backlog)
-            for row in self._backlog:
-                self.replay.add_row(row)
-            self._backlog.clear()
-            return held
+            return self._store_backlog_now()
 
     def on_supervisor(self, msg: Any) -> None:
         """A supervising signal on its own topic: pair it with its world state, store the pair (through the

@@ -67,7 +67,11 @@ class Schedule:
 class RateLimiter:
     """Keeps the learners' updates near ``ratio`` per inserted transition from the actors' side (Acme's
     SampleToInsertRatio): :meth:`wait` returns at once unless the learners lag by more than ``max_lag``
-    updates, and gives up after ``max_wait_s`` (counted in ``timeouts``)."""
+    updates, and gives up after ``max_wait_s`` (counted in ``timeouts``).
+
+    An actor's rows that the replay's lock held back (its backlog) go in at a later step all at once, so they
+    count as inserted here: without them one actor's lag after a step could pass ``max_lag + 1`` by the
+    backlog's length. With them, each actor adds at most one row beyond ``max_lag`` (m actors: ``max_lag + m``)."""
 
     def __init__(self, replay, updates: Callable[[], int], learning: Callable[[], bool], ratio: float,
                  max_lag: int, max_wait_s: float = 1.0):
@@ -76,14 +80,21 @@ class RateLimiter:
         self.waits = 0
         self.timeouts = 0
 
-    def lag(self) -> float:
+    def lag(self, pending: int = 0) -> float:
         """Updates the ratio allows by now (counted from the ``min_size``-th transition on, as SB3 counts from
-        ``learning_starts``) minus the updates done."""
-        return (self.replay.inserted - self.replay.min_size) * self.ratio - self.updates()
+        ``learning_starts``), ``pending`` rows not yet in the replay included, minus the updates done."""
+        return (self.replay.inserted + pending - self.replay.min_size) * self.ratio - self.updates()
 
-    def wait(self) -> None:
-        if not self.max_lag or not self.learning() or not self.replay.ready or self.lag() <= self.max_lag:
+    def wait(self, pending: int = 0, store_pending: Optional[Callable[[], None]] = None) -> None:
+        """Hold the calling actor while the learners lag by more than ``max_lag``, counting its ``pending``
+        held-back rows; before it waits, ``store_pending()`` puts them in (waiting for the replay's lock is
+        free then), so the learners can take them into account."""
+        if not self.max_lag or not self.learning() or not self.replay.ready or self.lag(pending) <= self.max_lag:
             return
+        if pending and store_pending is not None:
+            store_pending()
+            if self.lag() <= self.max_lag:
+                return
         self.waits += 1
         deadline = time.monotonic() + self.max_wait_s
         while self.lag() > self.max_lag:
@@ -221,7 +232,8 @@ class RlActor(Actor):
                 self._last_end = time.perf_counter()
                 return None
             if self.rate_limiter is not None and not self.episode.evaluation:
-                self.rate_limiter.wait()  # inside "save": the time this step waited for the learners
+                # inside "save": the time this step waited for the learners
+                self.rate_limiter.wait(len(self._backlog), self._store_backlog_now)
             t_saved = time.perf_counter()
             action = self._act(observation)
             t_computed = time.perf_counter()

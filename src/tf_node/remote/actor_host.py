@@ -350,10 +350,11 @@ class RemoteRateLimiter(RateLimiter):
         super().__init__(pace, lambda: pace.updates, pace.learning, pace.ratio, max_lag, max_wait_s)
         self.pace = pace
 
-    def lag(self) -> float:
+    def lag(self, pending: int = 0) -> float:
         return self.pace.lag()
 
-    def wait(self) -> None:
+    def wait(self, pending: int = 0, store_pending: Optional[Callable[[], None]] = None) -> None:
+        # An actor host's replay is its outbox, which never holds a row back: nothing is pending.
         pace = self.pace
         if not self.max_lag or not pace.learning() or not pace.ready or pace.lag() <= self.max_lag:
             return
