@@ -2,6 +2,7 @@
 run a few hundred steps of the UR10 task, and the summary has the keys the issue names. No learning or
 speed assertions: rl_small.test checks learning over ROS, test_rl_system the rules through the system."""
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -29,8 +30,11 @@ def test_tiny_study_writes_the_summary(tmp_path):
     study["work_dir"], study["results_dir"] = str(tmp_path / "work"), str(tmp_path / "results")
     config = tmp_path / "rl_test.yaml"
     config.write_text(yaml.safe_dump(study))
+    scratch = tmp_path / "tmp"  # the run's temporary folder: SB3's logger must leave nothing there
+    scratch.mkdir()
     subprocess.run([sys.executable, "-m", "tf_node.studies.rl.run_all", "--config", str(config)], check=True,
-                   timeout=600)
+                   timeout=600, env=dict(os.environ, TMPDIR=str(scratch)))
+    assert not list(scratch.glob("SB3-*"))
     summary = json.loads((tmp_path / "results" / "summary.json").read_text())
     task = summary["tasks"]["ur10_reach"]
     for framework in ("ours", "sb3"):
