@@ -10,14 +10,12 @@
 #   params.loop == "closed": the next waypoint, reached after params.step_seconds (re-planned every image);
 #   params.loop == "open":   the goal in joint space, reached after params.goal_seconds.
 # ---------------------------------------------------------------------------------------------------------
-import numpy as np
 import rospy
 import torch
 from sensor_msgs.msg import Image, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from tf_node.studies.reach.dataset import (depth_from_msg, joints_from_msg, preprocess_depth, preprocess_image,
-                                           rgb_from_msg)
+from tf_node.studies.reach.dataset import inputs_from_msgs
 from tf_node.transfer import action, latest, world_state
 
 JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
@@ -33,11 +31,8 @@ def image_to_input(msg, joints, depth, params):
     use_depth = bool(params.get("depth", False))
     if joints is None or (use_depth and depth is None):
         return None
-    size = int(params.get("image_size", 64))
-    image = preprocess_image(rgb_from_msg(msg), size)
-    if use_depth:
-        image = np.concatenate([image, preprocess_depth(depth_from_msg(depth), size)])
-    return torch.from_numpy(image), torch.from_numpy(joints_from_msg(joints, JOINT_NAMES))
+    image, positions = inputs_from_msgs(msg, joints, depth, int(params.get("image_size", 64)), use_depth, JOINT_NAMES)
+    return torch.from_numpy(image), torch.from_numpy(positions)
 
 
 @action("arm_controller/command", JointTrajectory)

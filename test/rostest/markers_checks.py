@@ -100,6 +100,9 @@ class Markers(unittest.TestCase):
 
     def test_reach_sphere_target_and_ee_path(self):
         sphere = rospy.wait_for_message("/arm/sphere_pose", PoseStamped, 20).pose.position
+        # The markers node loads torch and the net's checkpoint before its loop samples the end effector: an arm
+        # commanded before its first markers would move unseen.
+        self.fresh("reach")
         goal = [0.3, -1.2, 1.4, -1.8, -1.57, 0.0]
         for _ in range(3):  # a subscriber may connect late: the last one counts
             self.arm.publish(JointTrajectory(joint_names=list(JOINT_NAMES), points=[

@@ -5,8 +5,8 @@ import os
 import numpy as np
 import pytest
 
-from tf_node.studies.reach.dataset import (FIELDS, RecorderConfig, export_offline, net_input, preprocess_depth,
-                                           preprocess_image, read, record, split_trajectories)
+from tf_node.studies.reach.dataset import (FIELDS, RecorderConfig, export_offline, inputs_from_msgs, net_input,
+                                           preprocess_depth, preprocess_image, read, record, split_trajectories)
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +82,25 @@ def test_depth_input_and_missing_depth(tmp_path):
     assert net_input(rgb, None, 64, False).shape == (3, 64, 64)
     with pytest.raises(ValueError, match="no depth images"):
         net_input(rgb, None, 64, True)
+
+
+def test_inputs_from_live_messages():
+    """The live path (the study's TF, the rviz goal estimate): a bgr8 frame, 16UC1 depth in mm, joints in
+    another order than the arm's."""
+    from types import SimpleNamespace
+
+    rgb = np.random.default_rng(0).integers(0, 255, (8, 8, 3), dtype=np.uint8)
+    image = SimpleNamespace(encoding="bgr8", height=8, width=8, step=24, data=rgb[:, :, ::-1].tobytes())
+    depth_mm = np.full((8, 8), 2000, np.uint16)
+    depth = SimpleNamespace(encoding="16UC1", height=8, width=8, step=16, is_bigendian=0, data=depth_mm.tobytes())
+    joints = SimpleNamespace(name=["b", "a"], position=[2.0, 1.0])
+    x, positions = inputs_from_msgs(image, joints, depth, 4, True, ("a", "b"))
+    assert x.shape == (4, 4, 4)
+    np.testing.assert_array_equal(x[:3], preprocess_image(rgb, 4))
+    np.testing.assert_allclose(x[3], 1.0)  # 2 m: (2 - 1.5) / 0.5
+    np.testing.assert_array_equal(positions, [1.0, 2.0])
+    x, _ = inputs_from_msgs(image, joints, None, 4, False, ("a", "b"))
+    assert x.shape == (3, 4, 4)
 
 
 def test_preprocess_and_export(tmp_path, world):

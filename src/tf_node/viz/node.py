@@ -82,20 +82,16 @@ class NetGoalEstimate:
         self.depth_msg = msg
 
     def _on_image(self, msg) -> None:
-        import numpy as np
-
         from tf_node.sim.ur10 import JOINT_NAMES
-        from tf_node.studies.reach.dataset import (depth_from_msg, joints_from_msg, preprocess_depth,
-                                                   preprocess_image, rgb_from_msg)
+        from tf_node.studies.reach.dataset import inputs_from_msgs
+
         joints, depth = self.joints, self.depth_msg
         if joints is None or (self.depth and depth is None):
             return
-        image = preprocess_image(rgb_from_msg(msg), self.size)
-        if self.depth:
-            image = np.concatenate([image, preprocess_depth(depth_from_msg(depth), self.size)])
+        image, positions = inputs_from_msgs(msg, joints, depth, self.size, self.depth, JOINT_NAMES)
         with self.torch.no_grad():
             goal = self.model.supervised(self.torch.from_numpy(image)[None],
-                                         self.torch.from_numpy(joints_from_msg(joints, JOINT_NAMES))[None])[0]
+                                         self.torch.from_numpy(positions)[None])[0]
         self.on_goal([float(v) for v in goal])
 
 

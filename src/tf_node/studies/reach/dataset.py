@@ -30,7 +30,7 @@ import glob
 import json
 import os
 import time
-from typing import Dict, Iterator, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -98,6 +98,17 @@ def joints_from_msg(msg, names: Sequence[str]) -> np.ndarray:
     """sensor_msgs/JointState -> float32 positions in the order of ``names``."""
     index = {name: i for i, name in enumerate(msg.name)}
     return np.array([msg.position[index[name]] for name in names], dtype=np.float32)
+
+
+def inputs_from_msgs(image, joints, depth, size: int, use_depth: bool,
+                     names: Sequence[str]) -> Tuple[np.ndarray, np.ndarray]:
+    """The net's two inputs from live messages (camera Image, JointState, depth Image or None without
+    ``use_depth``): the study's ``@world_state`` TF and the rviz markers' goal estimate both prepare them here,
+    so what rviz shows is what the net in the loop sees."""
+    x = preprocess_image(rgb_from_msg(image), size)
+    if use_depth:
+        x = np.concatenate([x, preprocess_depth(depth_from_msg(depth), size)])
+    return x, joints_from_msg(joints, names)
 
 
 def net_input(rgb: np.ndarray, depth_mm: Optional[np.ndarray], size: int, use_depth: bool) -> np.ndarray:
