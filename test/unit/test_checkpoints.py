@@ -164,6 +164,8 @@ def test_a_killed_learner_process_is_restarted_with_the_checkpoint_optimizer(tmp
         system.shutdown()
 
 
+# The thread learner's death is the point: its traceback is expected, not a warning about the test.
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnhandledThreadExceptionWarning")
 def test_a_learner_that_keeps_dying_is_left_stopped(tmp_path, monkeypatch):
     def broken_step(self):
         raise RuntimeError("a bug outside the update")
