@@ -27,6 +27,8 @@ def test_a_short_soak_runs_every_fault_and_writes_the_summary(tmp_path):
     # (the verdicts are figures of this machine, not asserted here).
     assert len(summary["reference_runs"]) == 1 and summary["reference_runs"][0]["steps"] > 100
     assert len(summary["windows_p99_over_reference_max"]) == len(summary["actor_loop_windows"])
+    # the class the actor ran at: SCHED_FIFO 10 as make bench's, or why the machine refused it
+    assert all(w["scheduling"] for w in summary["actor_loop_windows"] + summary["reference_runs"])
     assert {"fds_flat", "threads_flat", "actor_loop_p99_within_reference_spread"} <= set(summary["targets"])
     assert final["learner_updates"] > 0 and final["actor_steps"] > 500
     assert (out / "soak.png").stat().st_size > 10000

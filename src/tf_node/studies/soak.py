@@ -12,7 +12,8 @@ checkpoints every ``--checkpoint_every_s``, the TF file watched), launched by ro
   children's: learner, checkpoint writer, forkserver) and its ``~status``.
 
 At the end tf_node writes every actor step's timing (``timing_log``); the actor loop's p99 is computed per
-``--window_s`` window. Written: ``<out>/summary.json`` and ``<out>/soak.png``.
+``--window_s`` window and judged against ``--reference_runs`` fault-free runs of the same loop. In every run the
+actor runs at SCHED_FIFO ``--realtime_priority`` (10), as make bench's does; 0 measures the normal class. Written: ``<out>/summary.json`` and ``<out>/soak.png``.
 
 python -m tf_node.studies.soak --out results/reliability --minutes 30          # make soak
 python -m tf_node.studies.soak --out /tmp/soak --minutes 1 --kill_every_s 20 --window_s 20   # a short run
@@ -79,6 +80,10 @@ def node_config(work: str, args, checkpoint_every_s: Optional[float] = None) -> 
                                                else checkpoint_every_s), "checkpoint_keep": 3,
                    "load_checkpoint": "", "timing_log": os.path.join(work, "timing.npz"), "stats_rate_hz": 1.0})
     config["actors"]["timing_log_size"] = int(60 * args.minutes * 60 + 10000)  # 50 Hz with room to spare
+    # The actor at the scheduling class make bench measures it at (config/bench.yaml): on two cores the faults'
+    # work (the checkpoint writer, the learner's restart, this process's fuzzing) otherwise takes the actor's
+    # core mid-step, and the soak would measure the machine's scheduler rather than tf_node. 0: normal class.
+    config["actors"]["realtime_priority"] = int(args.realtime_priority)
     path = os.path.join(work, "tf_node.yaml")
     with open(path, "w") as stream:
         yaml.safe_dump(config, stream)
@@ -168,6 +173,7 @@ def loop_windows(timing: str, window_s: float) -> List[Dict[str, Any]]:
         return windows
     with np.load(timing) as data:
         rows = data["actor_0"]
+        scheduling = str(data["scheduling"][0]) if "scheduling" in data else ""
     loop = rows[:, :4].sum(axis=1) * 1000.0
     clock = np.cumsum(rows[:, :5].sum(axis=1))
     for start in np.arange(0.0, clock[-1] if len(clock) else 0.0, window_s):
@@ -176,7 +182,7 @@ def loop_windows(timing: str, window_s: float) -> List[Dict[str, Any]]:
             windows.append({"start_s": float(start), "steps": int(inside.sum()),
                             "loop_ms_median": float(np.median(loop[inside])),
                             "loop_ms_p99": float(np.percentile(loop[inside], 99)),
-                            "loop_ms_max": float(loop[inside].max())})
+                            "loop_ms_max": float(loop[inside].max()), "scheduling": scheduling})
     return windows
 
 
@@ -320,7 +326,7 @@ def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
             ratio <= 1.0 for ratio, window in zip(result["windows_p99_over_reference_max"], windows)
             if not window["partial"])
     keys = ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s", "checkpoint_every_s", "sample_s", "window_s",
-            "reference_runs", "reference_minutes")
+            "reference_runs", "reference_minutes", "realtime_priority")
     result["command"] = f"python -m tf_node.studies.soak --out {args.out} " + " ".join(
         f"--{k} {getattr(args, k)}" for k in keys)
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "load_average": os.getloadavg()}
@@ -379,6 +385,8 @@ def main(argv=None) -> None:
     parser.add_argument("--reference_runs", type=int, default=3,
                         help="fault-free runs of the same loop first: the spread each window's p99 is judged against")
     parser.add_argument("--reference_minutes", type=float, default=2.0)
+    parser.add_argument("--realtime_priority", type=int, default=10,
+                        help="the actor's SCHED_FIFO priority in every run (as make bench's); 0: the normal class")
     args = parser.parse_args(argv)
     summary = run(args.out, args)
     print(json.dumps({k: summary.get(k) for k in ("seconds", "kills", "tf_edits", "fuzzed_messages", "crashes",
