@@ -354,8 +354,10 @@ def plot(summary: Dict[str, Any], path: str, window_s: float) -> None:
     axis = axes.flat[5]
     windows = summary.get("actor_loop_windows", [])
     if windows:
-        axis.step([w["start_s"] / 60.0 for w in windows], [w["loop_ms_p99"] for w in windows], where="post",
-                  label="soak")
+        # each window's p99 drawn across its whole span (a step plot alone ends at the last window's start)
+        edges = [w["start_s"] / 60.0 for w in windows] + [(windows[-1]["start_s"] + window_s) / 60.0]
+        values = [w["loop_ms_p99"] for w in windows]
+        axis.step(edges, values + values[-1:], where="post", label="soak")
     spread = summary.get("reference_p99_ms_min_max")
     if spread:
         axis.axhspan(spread[0], spread[1], color="tab:green", alpha=0.3,
