@@ -63,9 +63,10 @@ def comparison(task: Dict[str, Any]) -> Dict[str, Any]:
             "wall_per_1k_ratio_ours_over_sb3": ours_["wall_s_per_1k_env_steps"] / sb3["wall_s_per_1k_env_steps"]}
 
 
-def run(study: StudyConfig) -> Dict[str, Any]:
+def run(study: StudyConfig, command: str = "") -> Dict[str, Any]:
     results_dir, work_dir = study.path(study.results_dir), study.path(study.work_dir)
-    summary: Dict[str, Any] = {"tasks": {}, "seeds": study.seeds, "command": "", "started": time.strftime("%F %T")}
+    summary: Dict[str, Any] = {"tasks": {}, "seeds": study.seeds, "command": command,
+                               "started": time.strftime("%F %T")}
     started = time.monotonic()
     for name, config in study.tasks.items():
         runs: Dict[str, List[Dict[str, Any]]] = {f: [] for f in study.frameworks}
@@ -100,7 +101,7 @@ def main(argv=None) -> None:
     parser.add_argument("--config", default="config/rl_full.yaml")
     args = parser.parse_args(argv)
     study = load_study(args.config)
-    summary = run(study)
+    summary = run(study, f"python -m tf_node.studies.rl.run_all --config {args.config}")
     for name, task in summary["tasks"].items():
         for framework in study.frameworks:
             t = task[framework]
