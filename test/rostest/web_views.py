@@ -55,6 +55,10 @@ def opened_page():
         driver.quit()
 
 
+SHOWN = "return getComputedStyle(document.getElementById('%s')).display !== 'none'"
+"""What the page shows, not what the element's ``hidden`` says: a display rule in the CSS can override it."""
+
+
 def check_camera(test):
     images = []
     rospy.Subscriber("camera/image_raw", Image, images.append, queue_size=2)
@@ -67,7 +71,7 @@ def check_camera(test):
         test.assertGreater(spread, 20, "a blank frame: the world is not rendered in it")
         # The page asks for the newest frame 200 ms after each one loads: at least a few more within 3 s.
         wait_for(lambda: js("return window.cameraFrames") >= 3, 3.0, "the camera panel to refresh")
-        test.assertFalse(js("return document.getElementById('world-panel').hidden"))
+        test.assertEqual(js(SHOWN % "world-panel"), True, "the World panel is not shown")
         shot("page_camera.png")
 
 
@@ -93,5 +97,8 @@ def check_rl_plots(test):
         test.assertTrue(any(abs(last_return - m.data) < 1e-3 for m in returns),
                         f"the page's last return {last_return} was not published")
         for chart in ("episode_return", "success_rate"):
-            test.assertFalse(js(f"return document.getElementById('plot-{chart}').hidden"), f"{chart} hidden")
+            test.assertEqual(js(SHOWN % f"plot-{chart}"), True, f"{chart} hidden")
+        # rl_small's page has no camera and no odometry: no empty "World" panel (a CSS display rule once
+        # overrode the hidden attribute, so the element said hidden while the page showed it)
+        test.assertEqual(js(SHOWN % "world-panel"), False, "an empty World panel is shown")
         shot("page_rl.png")

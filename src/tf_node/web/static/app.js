@@ -156,14 +156,18 @@ function drawTopView() {
 }
 
 function setupWorld(world) {
-  $("camera").hidden = !world.camera;
   $("top-view").hidden = !world.top_view;
   state.cycle = world.cycle || [];
-  if (!world.camera && !world.top_view) $("world-panel").hidden = true;
+  // The camera (and the panel, without a top view) shows from its first frame on: a world that renders no
+  // camera (the RL UR10 world) leaves no empty "World" panel behind.
+  $("world-panel").hidden = !world.top_view;
   if (world.camera) {
     const img = $("camera");
     const next = () => { img.src = `/api/camera.jpg?t=${Date.now()}`; };
-    img.onload = () => setTimeout(next, 200);
+    img.onload = () => {
+      img.hidden = false; $("world-panel").hidden = false;
+      setTimeout(next, 200);
+    };
     img.onerror = () => setTimeout(next, 1000);  // no frame yet (204)
     next();
   }
