@@ -135,6 +135,8 @@ def test_a_killed_learner_process_is_restarted_with_the_checkpoint_optimizer(tmp
         system.checkpointer.checkpoint_once()
         saved = _adam_state(system.learners.checkpoint_states[0])
         system.set_learning(False)  # nothing changes the optimizer between the kill and the check
+        with system.learners.held():
+            pass  # an update already under way when learning stopped has published its version by now
         version = system.store.version
         pid = system.learners._workers[0].pid
         os.kill(pid, signal.SIGKILL)
