@@ -16,33 +16,29 @@ from tf_node.studies.rl.study import TaskConfig
 
 
 def build_agent(task: str, config: TaskConfig, seed: int, env):
+    from stable_baselines3 import SAC, TD3
+    from stable_baselines3.common.logger import Logger
+    from stable_baselines3.common.noise import NormalActionNoise
+
     h = config.hyper
     common = dict(learning_rate=h.learning_rate, buffer_size=h.buffer_size, learning_starts=h.learning_starts,
                   batch_size=h.batch_size, tau=h.tau, gamma=h.gamma, train_freq=1,
                   gradient_steps=int(round(h.updates_per_step)), policy_kwargs=dict(net_arch=list(h.hidden)),
                   seed=seed, verbose=0, device="cpu")
-    agent = _build(h, env, common)
-    # SB3's default logger makes an empty /tmp/SB3-<time> folder at every learn() call (one per evaluation
-    # chunk); a logger with no outputs keeps its records in memory only.
-    from stable_baselines3.common.logger import Logger
-
-    agent.set_logger(Logger(folder=None, output_formats=[]))
-    return agent
-
-
-def _build(h, env, common):
-    from stable_baselines3 import SAC, TD3
-    from stable_baselines3.common.noise import NormalActionNoise
-
     if h.algorithm == "td3":
         dim = env.action_space.shape[0]
         # SB3 adds the noise to the action scaled to [-1, 1], as tf_node's actors do.
         noise = NormalActionNoise(np.zeros(dim), h.exploration * np.ones(dim))
-        return TD3("MlpPolicy", env, action_noise=noise, policy_delay=h.policy_delay,
-                   target_policy_noise=h.target_noise, target_noise_clip=h.target_noise_clip, **common)
-    if h.algorithm == "sac":
-        return SAC("MlpPolicy", env, ent_coef="auto", **common)
-    raise ValueError(f"hyper.algorithm: td3 or sac, got {h.algorithm!r}")
+        agent = TD3("MlpPolicy", env, action_noise=noise, policy_delay=h.policy_delay,
+                    target_policy_noise=h.target_noise, target_noise_clip=h.target_noise_clip, **common)
+    elif h.algorithm == "sac":
+        agent = SAC("MlpPolicy", env, ent_coef="auto", **common)
+    else:
+        raise ValueError(f"hyper.algorithm: td3 or sac, got {h.algorithm!r}")
+    # SB3's default logger makes an empty /tmp/SB3-<time> folder at every learn() call (one per evaluation
+    # chunk); a logger with no outputs keeps its records in memory only.
+    agent.set_logger(Logger(folder=None, output_formats=[]))
+    return agent
 
 
 def run_seed(task: str, config: TaskConfig, seed: int,
