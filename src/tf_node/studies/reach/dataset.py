@@ -105,20 +105,23 @@ def inputs_from_msgs(image, joints, depth, size: int, use_depth: bool,
     """The net's two inputs from live messages (camera Image, JointState, depth Image or None without
     ``use_depth``): the study's ``@world_state`` TF and the rviz markers' goal estimate both prepare them here,
     so what rviz shows is what the net in the loop sees."""
-    x = preprocess_image(rgb_from_msg(image), size)
-    if use_depth:
-        x = np.concatenate([x, preprocess_depth(depth_from_msg(depth), size)])
-    return x, joints_from_msg(joints, names)
+    depth_m = depth_from_msg(depth) if use_depth else None
+    return _image_input(rgb_from_msg(image), depth_m, size), joints_from_msg(joints, names)
+
+
+def _image_input(rgb: np.ndarray, depth_m: Optional[np.ndarray], size: int) -> np.ndarray:
+    """(3, S, S) colour, or (4, S, S) colour + depth in metres: the one stacking of both paths' images."""
+    x = preprocess_image(rgb, size)
+    return x if depth_m is None else np.concatenate([x, preprocess_depth(depth_m, size)])
 
 
 def net_input(rgb: np.ndarray, depth_mm: Optional[np.ndarray], size: int, use_depth: bool) -> np.ndarray:
     """The image input of the net: (3, S, S) colour, or (4, S, S) colour + depth (``use_depth``)."""
-    x = preprocess_image(rgb, size)
     if not use_depth:
-        return x
+        return _image_input(rgb, None, size)
     if depth_mm is None:
         raise ValueError("the net takes depth (inputs: rgbd) but the data set has no depth images: record it again")
-    return np.concatenate([x, preprocess_depth(depth_mm.astype(np.float32) / 1000.0, size)])
+    return _image_input(rgb, depth_mm.astype(np.float32) / 1000.0, size)
 
 
 @dataclasses.dataclass
