@@ -13,7 +13,8 @@ checkpoints every ``--checkpoint_every_s``, the TF file watched), launched by ro
 
 At the end tf_node writes every actor step's timing (``timing_log``); the actor loop's p99 is computed per
 ``--window_s`` window and judged against ``--reference_runs`` fault-free runs of the same loop. In every run the
-actor runs at SCHED_FIFO ``--realtime_priority`` (10), as make bench's does; 0 measures the normal class. Written: ``<out>/summary.json`` and ``<out>/soak.png``.
+actor runs at SCHED_FIFO ``--realtime_priority`` (10), as make bench's does; 0 measures the normal class.
+Written: ``<out>/summary.json`` and ``<out>/soak.png``.
 
 python -m tf_node.studies.soak --out results/reliability --minutes 30          # make soak
 python -m tf_node.studies.soak --out /tmp/soak --minutes 1 --kill_every_s 20 --window_s 20   # a short run
@@ -187,8 +188,6 @@ def loop_windows(timing: str, window_s: float) -> List[Dict[str, Any]]:
 
 
 def drive(work: str, args) -> Dict[str, Any]:
-    import rospy
-
     from tf_node.ros import faults
 
     _wait_running()
@@ -269,7 +268,6 @@ def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
     from tf_node.core import checkpoints
 
     samples = summary["samples"]
-    t = np.array([s["t"] for s in samples])
     after5 = [s for s in samples if s["t"] >= min(300.0, args.window_s)] or samples
     rss = np.array([s["rss_mb"] + s.get("rss_mb_children", 0.0) for s in after5])
     threads = np.array([s["threads"] for s in after5])
