@@ -3,6 +3,7 @@ order, terminal versus time-limit ends, resets through the world's services, eva
 rewards, failing resets, and a TD3 and a SAC run that learn the point task, serial and seeded."""
 import csv
 import os
+import time
 
 import numpy as np
 import pytest
@@ -93,6 +94,79 @@ def test_transitions_are_one_actors_steps_in_order(tmp_path, systems):
     assert torch.allclose(rewards, -next_obs.abs())
     assert system.status()["episodes"]["episodes"] >= 1
     assert all(call[0] == "/p0/reset_point" for call in system.adapter.calls)
+
+
+class RealTimePointWorld:
+    """One point world in real time: a state every ``period`` s stamped with the clock, the newest command
+    applied at the next one, and a reset service that takes ``reset_s`` while the world steps on: the state it
+    publishes meanwhile (the old episode's) reaches the actor after the reset returns, as a rospy subscriber
+    queues a message that came during a callback."""
+
+    def __init__(self, system, ns="p0", period=0.02, reset_s=0.03):
+        self.system, self.adapter, self.ns = system, system.adapter, ns
+        self.period, self.reset_s = period, reset_s
+        self.x, self.command, self.seq = 0.0, 0.0, 0
+        self.queued = []
+        self.stale_stamps = []
+        """Stamps of the states published during a reset, from before its teleport."""
+        self.adapter.services[f"/{ns}/reset_point"] = self._reset
+        self.adapter.listeners[f"/{ns}/point/cmd"].append(lambda msg: setattr(self, "command", msg.vector.x))
+
+    def _state(self):
+        self.seq += 1
+        msg = Vector3Stamped(vector=Vector3(self.x, 0.0, 0.0))
+        msg.header.seq = self.seq
+        msg.header.stamp = rospy_time(time.perf_counter())
+        return msg
+
+    def _step(self):
+        self.x = max(-1.5, min(1.5, self.x + 0.2 * self.command))
+
+    def _reset(self):
+        time.sleep(self.reset_s)  # the service call's round trip; the world goes on meanwhile
+        self._step()
+        stale = self._state()
+        self.stale_stamps.append(stale.header.stamp.to_sec())
+        self.queued.append(stale)
+        self.x, self.command = 0.0, 0.0
+
+    def run(self, steps):
+        topic = f"/{self.ns}/point/state"
+        for _ in range(steps):
+            self._step()
+            assert self.adapter.deliver(topic, self._state()) == 1
+            while self.queued:
+                self.adapter.deliver(topic, self.queued.pop(0))
+            time.sleep(self.period)
+
+
+def rospy_time(seconds):
+    import rospy
+
+    return rospy.Time.from_sec(seconds)
+
+
+def test_a_state_a_real_time_world_published_during_a_reset_does_not_start_the_episode(tmp_path, systems):
+    # Seen in rl_bag.test: the Husky's set_model_state call took 90 ms on a busy machine, the world published
+    # the old episode's next state meanwhile, and that state (stamped after the reset's) became the new
+    # episode's first: a transition across the teleport.
+    system = systems(point_config(tmp_path, episodes={"max_steps": 12}, learners={"start_learning": False},
+                                  replay={"min_size": 10000, "capacity": 10000}))
+    starts = []
+    system.episode_start_sinks.append(starts.append)
+    world = RealTimePointWorld(system)
+    world.run(150)
+    state = system.replay.state_dict()
+    obs, next_obs = state["obs_0"][:, 0], state["next_obs_0"][:, 0]
+    assert len(world.stale_stamps) >= 6 and len(obs) > 100
+    # Within an episode the goal is fixed and a step moves the point by 0.2 at most; across a teleport it
+    # jumps back to 0 (the stale states of this run were up to 1.5 away).
+    jumps = (next_obs - obs).abs()
+    assert float(jumps.max()) <= 0.2 + 1e-5, f"{int((jumps > 0.2 + 1e-5).sum())} transitions across a reset"
+    # The recorded starts say so too: a bag conversion skips the states stamped up to a start. (The first
+    # reset runs at the first state, before the actor has seen the world's clock: it keeps that stamp.)
+    for stale in world.stale_stamps[1:]:
+        assert any(record.stamp >= stale for record in starts), f"no episode start stamped after {stale}"
 
 
 def test_time_limit_bootstraps_and_arrival_is_terminal(tmp_path, systems):

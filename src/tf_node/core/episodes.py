@@ -102,7 +102,8 @@ class EpisodeStartRecord:
     evaluation: bool
     eval_index: int
     stamp: Optional[float]
-    """Header stamp of the world state at which the reset ran (None for messages without a header)."""
+    """States stamped up to this came before the reset took effect: the stamp of the world state at which it ran,
+    or, from a real-time world, the world's time when it returned (None for messages without a header)."""
     attempts: int
     """Reset TF calls it took, the successful one included."""
 

@@ -30,6 +30,12 @@ import torch
 from tf_node.core.actor import Actor, SampleRejected, StepFunctions, forward_sample, stamp_of
 from tf_node.core.episodes import (Episode, EpisodeEnd, EpisodeRecord, EpisodeStartRecord, EpisodeStats,
                                    EvaluationResult, episode_rng, evaluation_result, time_limit, to_bounds)
+from tf_node.core.world_clock import WorldClock
+
+RESET_MARGIN_S = 0.005
+"""States a real-time world stamps up to this long after the moment a reset returned are skipped too: the
+world clock's offset is that of the quickest delivery, so a state published just before the reset took effect
+can carry a stamp a little after the estimated moment. It costs at most a fresh state, never a stale one."""
 
 
 class RlStepFunctions(StepFunctions, Protocol):
@@ -194,6 +200,8 @@ class RlActor(Actor):
         self._previous: Optional[Tuple[Tuple[torch.Tensor, ...], torch.Tensor, torch.Tensor]] = None
         self._needs_reset = True  # the first episode starts with a reset too: it sets up the goal
         self._last_stamp: Optional[float] = None
+        self.world_clock = WorldClock()
+        """The world's stamps on this process's clock: where a reset falls in a real-time world's time."""
         self._evaluation_left = 0
         self._evaluation_started_at = 0
         self._evaluation_records: List[EpisodeRecord] = []
@@ -208,6 +216,7 @@ class RlActor(Actor):
             start = received if received is not None else time.perf_counter()
             others = start - self._last_end if self._last_end is not None else 0.0
             stamp = stamp_of(msg)
+            self.world_clock.observe(start, stamp)
             if stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp:
                 return None  # a state from before the last reset (real-time worlds), or a repeat
             functions = self.functions()
@@ -341,10 +350,14 @@ class RlActor(Actor):
         episode.data.clear()
         self._previous = None
         self._reset_attempts += 1
+        refused: Optional[SampleRejected] = None
         try:
             functions.reset()
         except SampleRejected as error:
-            self._reject(error)
+            refused = error
+        stamp = self._reset_stamp(stamp)
+        if refused is not None:
+            self._reject(refused)
             with self.episode_stats._lock:
                 self.episode_stats.resets_failed += 1
             self._needs_reset = True  # tried again with the next state
@@ -360,6 +373,17 @@ class RlActor(Actor):
         # States stamped up to now were taken before the reset took effect.
         self._last_stamp = stamp
         self._publish_neutral(functions)
+
+    def _reset_stamp(self, stamp: Optional[float]) -> Optional[float]:
+        """The stamp up to which states came before the reset that just returned: that of the state it ran at,
+        or, in a real-time world, the world's time when it returned. Such a world goes on stepping while the
+        reset TF's service calls run, so a state published meanwhile (queued behind this call, stamped after
+        ``stamp``) still shows the old episode: taken as the new one's first state, it would give a transition
+        across the teleport."""
+        now = self.world_clock.stamp_at(time.perf_counter())
+        if stamp is None or now is None:
+            return stamp  # a lockstep world stepped only for a command; unstamped states cannot be told apart
+        return max(stamp, now + RESET_MARGIN_S)
 
     def _publish_neutral(self, functions: RlStepFunctions) -> None:
         """The middle of the bounds, so a lockstep world advances. It answers no state: the action TFs get

@@ -72,11 +72,13 @@ import torch
 from tf_node.core.actor import RejectCounter, SampleRejected, stamp_of
 from tf_node.core.episodes import from_bounds, to_bounds
 from tf_node.core.pairing import Pairer
+from tf_node.core.world_clock import WorldClock
 from tf_node.testing.fakes import resolve_name
 from tf_node.transfer.errors import FlawedRecord
 from tf_node.transfer.loader import TransferManager
 
-CACHE_FORMAT = 3  # 3: states recorded late are placed at their stamps (real-time worlds)
+CACHE_FORMAT = 4  # 3: states recorded late are placed at their stamps (real-time worlds); 4: real time judged
+#                  by the quickest states of each half of the window (core/world_clock.py)
 """Bumped when the conversion's rules or the cache's layout change: old entries are then never read."""
 READERS = ("auto", "rosbags", "rosbag")
 STAMP_SLACK_S = 1e-6
@@ -392,8 +394,6 @@ class _RlCollector:
     """States kept while waiting for a recorded episode start (more are counted as skipped)."""
     TIMELINE = 50
     """Stamped states over which a real-time world's recording delay is judged (5 s at 10 Hz)."""
-    REALTIME_TOLERANCE = 0.05
-    """Stamps that advance within 5 % of the record clock are a real-time world's (sim time follows wall time)."""
 
     def __init__(self, index: int, manager: TransferManager, rejects: RejectCounter, conversion: Conversion,
                  clock: "_BagClock"):
@@ -431,8 +431,8 @@ class _RlCollector:
         self._held: List[Tuple[Any, float]] = []
         """States of a running episode waiting for the stamped command of the state before them (recorded
         after them), with their record times: the TFs see them in order once it comes, or the window passes."""
-        self._timeline: Deque[Tuple[float, float]] = collections.deque(maxlen=self.TIMELINE)
-        """(record time, stamp) of the latest stamped states: how late each was recorded (:meth:`_state_time`)."""
+        self._world_clock = WorldClock(self.TIMELINE)
+        """A real-time world's stamps on the record clock: how late each state was recorded (:meth:`_state_time`)."""
 
     def wired(self) -> None:
         recorded = self.manager.functions(self.index).recorded_action
@@ -509,21 +509,13 @@ class _RlCollector:
         can take a state tens of ms late, after the node's answer to it; judged by its record time, that answer
         would look like the command in effect before it (the rule of ``bags.reorder_s``). A lockstep world's
         stamps do not follow the record clock: its record times are used as they are."""
-        timeline = self._timeline
-        if stamp is None or len(timeline) < 5:
-            return recorded
-        (first_recorded, first_stamp), (last_recorded, last_stamp) = timeline[0], timeline[-1]
-        span = last_recorded - first_recorded
-        if span <= 0.0 or abs((last_stamp - first_stamp) / span - 1.0) > self.REALTIME_TOLERANCE:
-            return recorded
-        delay = min(r - s for r, s in timeline)
-        return min(recorded, stamp + delay)
+        published = self._world_clock.published(stamp) if stamp is not None else None
+        return recorded if published is None else min(recorded, published)
 
     def _process(self, msg: Any, recorded: float) -> None:
         """One state, recorded at ``recorded``: as :meth:`RlActor.on_world_state` takes it."""
         stamp = stamp_of(msg)
-        if stamp is not None and (not self._timeline or stamp > self._timeline[-1][1]):
-            self._timeline.append((recorded, stamp))
+        self._world_clock.observe(recorded, stamp)
         if stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp + STAMP_SLACK_S:
             self.skipped += 1  # taken before the reset took effect
             return
