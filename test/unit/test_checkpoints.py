@@ -166,6 +166,29 @@ def test_a_killed_learner_process_is_restarted_with_the_checkpoint_optimizer(tmp
         system.shutdown()
 
 
+def test_a_checkpoint_asked_while_a_killed_learner_restarts_waits_for_it(tmp_path):
+    # fault_learner_kill.test logged "automatic checkpoint failed: BrokenPipeError": the checkpoint held the
+    # learners while one was dead and not yet restarted, and the save waited a whole period for its next try.
+    # A slow supervisor (1 s) keeps the learner dead long enough for the request to come first.
+    config = _auto_config(tmp_path, learners=dict(mode="process", count=1, max_updates_per_s=1000.0,
+                                                  supervise_period_s=1.0))
+    system = start(config)
+    try:
+        World(system).run(50)
+        system.checkpointer.checkpoint_once()
+        pid = system.learners._workers[0].pid
+        os.kill(pid, signal.SIGKILL)
+        deadline = time.monotonic() + 5
+        while system.learners.alive() != [False] and time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert system.learners.alive() == [False] and system.learners.restarts[0] == 0
+        path = system.checkpointer.checkpoint_once()
+        assert system.learners.restarts[0] == 1 and system.learners._workers[0].pid != pid
+        assert os.path.isfile(path) and system.checkpointer.written == 2
+    finally:
+        system.shutdown()
+
+
 # The thread learner's death is the point: its traceback is expected, not a warning about the test.
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnhandledThreadExceptionWarning")
 def test_a_learner_that_keeps_dying_is_left_stopped(tmp_path, monkeypatch):

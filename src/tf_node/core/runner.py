@@ -25,6 +25,9 @@ from tf_node.core.replay import ReplayMemory
 LOCK_PROBE_S = 0.5
 """After a learner died: a shared lock not free within this time was held by the dead process (a live holder
 keeps one for microseconds), so it is released for the others."""
+RESTART_WAIT_S = 10.0
+"""How long a command (a checkpoint's hold, ``~status``' states) waits for a dead learner's restart before it
+fails: a restart takes well under a second forked, a few seconds spawned."""
 
 
 class LearnerPool:
@@ -218,6 +221,7 @@ class LearnerPool:
 
     def _command(self, command: str, arguments: Optional[List[Any]] = None, timeout: float = 30.0) -> List[Any]:
         """Send ``command`` to every learner (``arguments[i]`` to learner i) and collect the replies."""
+        self._await_restarts()
         replies = []
         with self._lock:
             self._sequence += 1
@@ -244,6 +248,17 @@ class LearnerPool:
                     raise RuntimeError(f"learner {i}: {value}")
                 replies.append(value)
         return replies
+
+    def _await_restarts(self) -> None:
+        """A learner that died and is not yet restarted would fail the command (its pipe is broken): wait for
+        the supervisor to bring it back, as long as it will (not given up, no stop). Outside ``self._lock``,
+        which the restart takes. A learner that dies after this is the command's error, as before."""
+        if self._supervisor is None:
+            return
+        deadline = time.monotonic() + RESTART_WAIT_S
+        while (time.monotonic() < deadline and not int(self.control[STOP]) and self._supervisor.is_alive()
+               and any(not worker.is_alive() and i not in self.given_up for i, worker in enumerate(self._workers))):
+            time.sleep(0.02)
 
     @contextlib.contextmanager
     def held(self) -> Iterator[None]:
