@@ -7,6 +7,8 @@ them to topics, tf2, services and /clock, gazebo_ros-style; all names are relati
 from __future__ import annotations
 
 import collections
+import faulthandler
+import signal
 import sys
 import threading
 from typing import Deque, List, Tuple
@@ -389,6 +391,9 @@ class BulletSimNode:
 
 def main(argv=None) -> None:
     """Entry point of scripts/bullet_sim."""
+    # `kill -USR1 <pid>` writes every thread's Python stack to the node's stderr: a bullet_sim once hung in
+    # its shutdown after remote_three_hosts.test, where gdb could not get at the Python frames.
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rospy.init_node("bullet_sim")
     params = rospy.get_param("~", {})
     try:

@@ -75,6 +75,20 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _interrupt_when_orphaned() -> None:
+    """In the child before exec: SIGINT when this process dies, also by SIGKILL (rostest's time limit), where
+    :meth:`NetnsHosts.close` never runs. ``ip netns exec`` execs the command in place, so the signal reaches
+    roslaunch (or roscore), which shuts its nodes down; a worlds' bullet_sim left running would load every
+    test after it. The parent is the thread that started the child: start hosts' processes from the main
+    thread."""
+    import ctypes
+
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGINT)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def _free_subnet() -> int:
     """A third octet k of 10.231.k.0/24 that no interface here uses yet."""
     used = set(int(k) for k in re.findall(r"inet 10\.231\.(\d+)\.", _ip("-o", "addr", "show", check=False).stdout))
@@ -145,7 +159,8 @@ class NetnsHosts:
         log = open(os.path.join(self.work_dir, log_name), "w")
         self._logs.append(log)
         process = subprocess.Popen(["ip", "netns", "exec", self.names[host], *command], stdout=log,
-                                   stderr=subprocess.STDOUT, env=dict(env or self.env(host)), start_new_session=True)
+                                   stderr=subprocess.STDOUT, env=dict(env or self.env(host)), start_new_session=True,
+                                   preexec_fn=_interrupt_when_orphaned)
         self._processes.append(process)
         return process
 
@@ -188,7 +203,10 @@ class NetnsHosts:
             return
         self._closed = True
         for process in reversed(self._processes):
-            self.stop(process, timeout=10.0)
+            # More than roslaunch's own escalation (SIGINT, 15 s, SIGTERM, 2 s, SIGKILL): roslaunch starts each
+            # node in a session of its own, so a SIGKILL to roslaunch's session before it escalated left a node
+            # that hung in its shutdown running (a bullet_sim after remote_three_hosts.test, seen in CI).
+            self.stop(process, timeout=20.0)
         for log in self._logs:
             log.close()
         for name in self.names:
