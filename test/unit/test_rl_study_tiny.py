@@ -45,4 +45,9 @@ def test_tiny_study_writes_the_summary(tmp_path):
         # One update per step beyond learning_starts, never more; fewer only if a loaded machine made the
         # actors' rate limiter give up waiting (max_wait_s), so the lower bound is loose.
         assert 0.5 <= run["gradient_steps"] / max(1, run["env_steps"] - 200) <= 1.1
-    assert (tmp_path / "results" / "ur10_reach.png").stat().st_size > 10000
+    figure = tmp_path / "results" / "ur10_reach.png"
+    assert figure.stat().st_size > 10000
+    figure.unlink()  # the figures again from the summary alone (a committed run's, after a plot change)
+    subprocess.run([sys.executable, "-m", "tf_node.studies.rl.plots", str(tmp_path / "results" / "summary.json")],
+                   check=True, timeout=120)
+    assert figure.stat().st_size > 10000

@@ -1,7 +1,12 @@
 """Learning curves of the RL study: success rate and return against environment steps, tf_node's and
-SB3's, mean +- std over seeds."""
+SB3's, mean +- std over seeds, with each framework's final evaluation (100 held-out episodes) at its budget.
+
+python -m tf_node.studies.rl.plots results/rl/summary.json   # the figures again from a run's summary
+"""
 from __future__ import annotations
 
+import argparse
+import json
 import os
 from typing import Any, Dict, List
 
@@ -13,6 +18,9 @@ import numpy as np  # noqa: E402
 
 LABELS = {"ours": "tf_node over ROS (2 actors)", "sb3": "Stable-Baselines3 (gymnasium env)"}
 COLOURS = {"ours": "tab:blue", "sb3": "tab:orange"}
+SHORT = {"ours": "tf_node", "sb3": "SB3"}
+DODGE = {"ours": -0.01, "sb3": 0.01}
+"""The final markers sit 1 % of the budget either side of it, so that two equal results do not hide each other."""
 
 
 def _band(runs: List[Dict[str, Any]], key: str):
@@ -35,6 +43,16 @@ def learning_curves(task: str, runs: Dict[str, List[Dict[str, Any]]], path: str,
             grid, mean, std = band
             axis.plot(grid, mean, color=COLOURS[framework], label=f"{LABELS[framework]}, {len(framework_runs)} seeds")
             axis.fill_between(grid, mean - std, mean + std, color=COLOURS[framework], alpha=0.2)
+            # The curves are the in-loop evaluations (20 episodes); the final one is separate and larger. tf_node's
+            # last in-loop point is its last episode boundary before the budget, so without this marker its
+            # curve would seem to stop short of SB3's.
+            finals = [(r["env_steps"], r["final"][key]) for r in framework_runs if r.get("final")]
+            if finals:
+                steps, values = np.array(finals, dtype=float).T
+                axis.errorbar([steps.mean() * (1.0 + DODGE[framework])], [values.mean()], yerr=[values.std()],
+                              color=COLOURS[framework], marker="D", markersize=5, capsize=3, linestyle="none",
+                              label=f"{SHORT[framework]} final evaluation, "
+                                    f"{framework_runs[0]['final']['episodes']} episodes")
             axis.set_xlabel("environment steps")
             axis.set_ylabel(f"held-out {name}")
     axes[0].axhline(0.8, color="grey", linestyle=":", linewidth=1)
@@ -46,3 +64,21 @@ def learning_curves(task: str, runs: Dict[str, List[Dict[str, Any]]], path: str,
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return path
+
+
+def main(argv=None) -> None:
+    from tf_node.studies.rl.run_all import TITLES
+
+    parser = argparse.ArgumentParser(description="The RL study's figures again, from its summary.json.")
+    parser.add_argument("summary", nargs="?", default="results/rl/summary.json")
+    args = parser.parse_args(argv)
+    with open(args.summary) as stream:
+        summary = json.load(stream)
+    folder = os.path.dirname(os.path.abspath(args.summary))
+    for name, task in summary["tasks"].items():
+        runs = {f: task[f]["runs"] for f in LABELS if f in task}
+        print(learning_curves(name, runs, os.path.join(folder, task.get("figure", f"{name}.png")), TITLES[name]))
+
+
+if __name__ == "__main__":
+    main()
