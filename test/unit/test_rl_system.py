@@ -169,6 +169,21 @@ def test_a_state_a_real_time_world_published_during_a_reset_does_not_start_the_e
         assert any(record.stamp >= stale for record in starts), f"no episode start stamped after {stale}"
 
 
+def test_a_world_whose_time_went_back_is_a_new_world_and_gets_answers(tmp_path, systems):
+    # A respawned bullet_sim starts its clock at 0 again: each of its states looked older than the last reset
+    # and went unanswered, so a lockstep world waited for good (and a real-time one until its time caught up).
+    system = systems(point_config(tmp_path, learners={"start_learning": False},
+                                  replay={"min_size": 10000, "capacity": 10000}))
+    PointWorlds(system, ["p0"]).run(40)
+    stored, resets = len(system.replay), len(system.adapter.calls)
+    world = PointWorlds(system, ["p0"])  # stamps 1, 2, ... again; run() asserts one answer to every state
+    world.run(1)
+    assert len(system.adapter.calls) == resets + 1  # its first state starts an episode: no transition spans both
+    world.run(39)
+    assert system.status()["episodes"]["world_restarts"] == 1
+    assert len(system.replay) >= stored + 35
+
+
 def test_time_limit_bootstraps_and_arrival_is_terminal(tmp_path, systems):
     # A huge step cost-free world: with random actions the time limit ends most episodes, arrivals some.
     system = systems(point_config(tmp_path, episodes={"max_steps": 10}, learners={"start_learning": False},

@@ -140,6 +140,8 @@ class EpisodeStats:
         self.evaluations: List[EvaluationResult] = []
         self.resets_failed = 0
         self.actions_clipped = 0
+        self.world_restarts = 0
+        """Worlds whose time went back (a respawned bullet_sim): each ended its actor's episode."""
 
     def add(self, record: EpisodeRecord) -> None:
         with self._lock:
@@ -164,6 +166,7 @@ class EpisodeStats:
                 "eval_return": last.mean_return if last else math.nan,
                 "resets_failed": self.resets_failed,
                 "actions_clipped": self.actions_clipped,
+                "world_restarts": self.world_restarts,
             }
 
 

@@ -36,6 +36,9 @@ RESET_MARGIN_S = 0.005
 """States a real-time world stamps up to this long after the moment a reset returned are skipped too: the
 world clock's offset is that of the quickest delivery, so a state published just before the reset took effect
 can carry a stamp a little after the estimated moment. It costs at most a fresh state, never a stale one."""
+WORLD_RESTART_S = 5.0
+"""A state stamped this much before the last one is a new world's (a respawned bullet_sim starts at 0), not a
+state from before a reset (those are at most a reset's duration old, and a subscriber keeps one of them)."""
 
 
 class RlStepFunctions(StepFunctions, Protocol):
@@ -216,6 +219,8 @@ class RlActor(Actor):
             start = received if received is not None else time.perf_counter()
             others = start - self._last_end if self._last_end is not None else 0.0
             stamp = stamp_of(msg)
+            if stamp is not None and self._last_stamp is not None and stamp < self._last_stamp - WORLD_RESTART_S:
+                self._world_restarted()
             self.world_clock.observe(start, stamp)
             if stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp:
                 return None  # a state from before the last reset (real-time worlds), or a repeat
@@ -373,6 +378,17 @@ class RlActor(Actor):
         # States stamped up to now were taken before the reset took effect.
         self._last_stamp = stamp
         self._publish_neutral(functions)
+
+    def _world_restarted(self) -> None:
+        """The world's time went back: a new world. Its states would all look older than the last reset's and be
+        skipped (a lockstep world, never answered, would wait for good), and no transition may span the two
+        worlds: the episode ends without one, and this state starts the next with a reset."""
+        with self.episode_stats._lock:
+            self.episode_stats.world_restarts += 1
+        self._previous = None
+        self._last_stamp = None
+        self._needs_reset = True
+        self.world_clock = WorldClock()
 
     def _reset_stamp(self, stamp: Optional[float]) -> Optional[float]:
         """The stamp up to which states came before the reset that just returned: that of the state it ran at,
