@@ -11,10 +11,20 @@ import pytest
 from tf_node.testing import netns
 
 HOLDER = textwrap.dedent("""
-    import sys, time
+    import os, sys, time
     from tf_node.testing import netns
     hosts = netns.NetnsHosts(1, sys.argv[1])
-    child = hosts.popen(0, [sys.executable, "-c", "import time; time.sleep(600)"], "sleeper.log")
+    # As roslaunch and roscore do, the sleeper takes SIGINT itself: a shell's background job (CI) starts with it
+    # ignored, and an ignored disposition outlives exec. It says when its handler is in place.
+    sleeper = ("import signal, time; signal.signal(signal.SIGINT, signal.default_int_handler); "
+               "print('ready', flush=True); time.sleep(600)")
+    child = hosts.popen(0, [sys.executable, "-c", sleeper], "sleeper.log")
+    log = os.path.join(sys.argv[1], "sleeper.log")
+    deadline = time.monotonic() + 60
+    while "ready" not in open(log).read():
+        if time.monotonic() > deadline:
+            sys.exit("the sleeper did not start")
+        time.sleep(0.01)
     print(child.pid, flush=True)
     time.sleep(600)
 """)

@@ -80,7 +80,8 @@ def _interrupt_when_orphaned() -> None:
     :meth:`NetnsHosts.close` never runs. ``ip netns exec`` execs the command in place, so the signal reaches
     roslaunch (or roscore), which shuts its nodes down; a worlds' bullet_sim left running would load every
     test after it. The parent is the thread that started the child: start hosts' processes from the main
-    thread."""
+    thread. A process started with SIGINT ignored (a shell's background job passes that on through exec) is
+    only stopped once it installs a handler, as roslaunch and roscore do at their start."""
     import ctypes
 
     try:
