@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """fault_world_respawn.test: kill -9 a bullet world; roslaunch starts it again; tf_node's loop resumes within 2 s
-of the new world's first message, in real time and in lockstep."""
+of the new world's first message, in real time and in lockstep, and under the RL rule in lockstep."""
 import sys
 import time
 import unittest
@@ -45,9 +45,9 @@ class WorldRespawnChecks(unittest.TestCase):
 
     def test_world_killed_and_respawned_the_loop_resumes(self):
         rospy.init_node("fault_world_respawn_checks")
-        for node in ("/tf_node", "/tf_node_ls"):
+        for node in ("/tf_node", "/tf_node_ls", "/tf_node_rl"):
             faults.wait_status(node, lambda s: s.phase == "running", 60.0)
-        for ns in ("husky", "ls"):
+        for ns in ("husky", "ls", "rl"):
             resumed = self._kill_world_and_time_the_resume(ns)
             rospy.loginfo("%s: loop resumed %.3f s after the new world's first message", ns, resumed)
             self.assertLess(resumed, 2.0, f"{ns}: tf_node's loop resumed after {resumed:.2f} s")
