@@ -169,19 +169,25 @@ def test_a_state_a_real_time_world_published_during_a_reset_does_not_start_the_e
         assert any(record.stamp >= stale for record in starts), f"no episode start stamped after {stale}"
 
 
-def test_a_world_whose_time_went_back_is_a_new_world_and_gets_answers(tmp_path, systems):
+def test_a_world_whose_time_went_back_is_a_new_world_and_gets_answers(tmp_path):
     # A respawned bullet_sim starts its clock at 0 again: each of its states looked older than the last reset
     # and went unanswered, so a lockstep world waited for good (and a real-time one until its time caught up).
-    system = systems(point_config(tmp_path, learners={"start_learning": False},
-                                  replay={"min_size": 10000, "capacity": 10000}))
-    PointWorlds(system, ["p0"]).run(40)
-    stored, resets = len(system.replay), len(system.adapter.calls)
-    world = PointWorlds(system, ["p0"])  # stamps 1, 2, ... again; run() asserts one answer to every state
-    world.run(1)
-    assert len(system.adapter.calls) == resets + 1  # its first state starts an episode: no transition spans both
-    world.run(39)
-    assert system.status()["episodes"]["world_restarts"] == 1
-    assert len(system.replay) >= stored + 35
+    lines = []
+    config = point_config(tmp_path, learners={"start_learning": False}, replay={"min_size": 10000, "capacity": 10000})
+    system = System(config, FakeAdapter(), log=lambda line: None, warn=lines.append)
+    system.start()
+    try:
+        PointWorlds(system, ["p0"]).run(40)
+        stored, resets = len(system.replay), len(system.adapter.calls)
+        world = PointWorlds(system, ["p0"])  # stamps 1, 2, ... again; run() asserts one answer to every state
+        world.run(1)
+        assert len(system.adapter.calls) == resets + 1  # its first state starts an episode: none spans both
+        world.run(39)
+        assert system.status()["episodes"]["world_restarts"] == 1
+        assert len(system.replay) >= stored + 35
+        assert any("time went back from 40.000 s to 1.000 s" in line for line in lines), lines
+    finally:
+        system.shutdown()
 
 
 def test_time_limit_bootstraps_and_arrival_is_terminal(tmp_path, systems):

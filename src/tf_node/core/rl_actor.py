@@ -37,7 +37,7 @@ RESET_MARGIN_S = 0.005
 world clock's offset is that of the quickest delivery, so a state published just before the reset took effect
 can carry a stamp a little after the estimated moment. It costs at most a fresh state, never a stale one."""
 WORLD_RESTART_S = 5.0
-"""A state stamped this much before the last one is a new world's (a respawned bullet_sim starts at 0), not a
+"""A state stamped this much before the newest one is a new world's (a respawned bullet_sim starts at 0), not a
 state from before a reset (those are at most a reset's duration old, and a subscriber keeps one of them)."""
 
 
@@ -203,6 +203,7 @@ class RlActor(Actor):
         self._previous: Optional[Tuple[Tuple[torch.Tensor, ...], torch.Tensor, torch.Tensor]] = None
         self._needs_reset = True  # the first episode starts with a reset too: it sets up the goal
         self._last_stamp: Optional[float] = None
+        self._newest_stamp: Optional[float] = None
         self.world_clock = WorldClock()
         """The world's stamps on this process's clock: where a reset falls in a real-time world's time."""
         self._evaluation_left = 0
@@ -219,8 +220,10 @@ class RlActor(Actor):
             start = received if received is not None else time.perf_counter()
             others = start - self._last_end if self._last_end is not None else 0.0
             stamp = stamp_of(msg)
-            if stamp is not None and self._last_stamp is not None and stamp < self._last_stamp - WORLD_RESTART_S:
-                self._world_restarted()
+            if stamp is not None:
+                if self._newest_stamp is not None and stamp < self._newest_stamp - WORLD_RESTART_S:
+                    self._world_restarted(stamp)
+                self._newest_stamp = stamp if self._newest_stamp is None else max(self._newest_stamp, stamp)
             self.world_clock.observe(start, stamp)
             if stamp is not None and self._last_stamp is not None and stamp <= self._last_stamp:
                 return None  # a state from before the last reset (real-time worlds), or a repeat
@@ -379,14 +382,16 @@ class RlActor(Actor):
         self._last_stamp = stamp
         self._publish_neutral(functions)
 
-    def _world_restarted(self) -> None:
+    def _world_restarted(self, stamp: float) -> None:
         """The world's time went back: a new world. Its states would all look older than the last reset's and be
         skipped (a lockstep world, never answered, would wait for good), and no transition may span the two
         worlds: the episode ends without one, and this state starts the next with a reset."""
+        self.log(f"actor {self.index}: the world's time went back from {self._newest_stamp:.3f} s to {stamp:.3f} s "
+                 f"(a restarted world): episode {self.episode.number} ends here, the next starts with a reset")
         with self.episode_stats._lock:
             self.episode_stats.world_restarts += 1
         self._previous = None
-        self._last_stamp = None
+        self._last_stamp = self._newest_stamp = None
         self._needs_reset = True
         self.world_clock = WorldClock()
 
