@@ -32,3 +32,20 @@ def test_a_short_soak_runs_every_fault_and_writes_the_summary(tmp_path):
     assert {"fds_flat", "threads_flat", "actor_loop_p99_within_reference_spread"} <= set(summary["targets"])
     assert final["learner_updates"] > 0 and final["actor_steps"] > 500
     assert (out / "soak.png").stat().st_size > 10000
+
+
+def test_a_run_without_the_nodes_timing_log_fails_the_loop_target(tmp_path):
+    # Seen once in CI: tf_node left no timing log (it writes it at shutdown), the soak had no window to judge,
+    # and the loop target passed over none at all.
+    import argparse
+
+    from tf_node.studies import soak
+
+    args = argparse.Namespace(out=str(tmp_path), window_s=15.0, minutes=0.5, edit_every_s=4.0, fuzz_every_s=20.0,
+                              kill_every_s=10.0, checkpoint_every_s=10.0, sample_s=2.0, reference_runs=1,
+                              reference_minutes=0.1, realtime_priority=10)
+    summary = {"samples": [{"t": float(t), "rss_mb": 100.0, "threads": 12, "fds": 50} for t in range(0, 30, 2)],
+               "crashes": [], "final_status": {}, "reference_runs": [{"loop_ms_p99": 1.0}]}
+    result = soak.finish(str(tmp_path), args, summary)
+    assert result["actor_loop_windows"] == [] and result["timing_log_missing"]
+    assert result["targets"]["actor_loop_p99_within_reference_spread"] is False

@@ -163,6 +163,8 @@ def run(out: str, args) -> Dict[str, Any]:
     with open(path + ".tmp", "w") as stream:  # atomically: a soak stopped while writing keeps the last one
         json.dump(summary, stream, indent=2)
     os.replace(path + ".tmp", path)
+    if summary.get("timing_log_missing") and os.path.isfile(os.path.join(work, "roslaunch.log")):
+        shutil.copy(os.path.join(work, "roslaunch.log"), os.path.join(out, "roslaunch.log"))  # to find out why
     shutil.rmtree(work, ignore_errors=True)
     return summary
 
@@ -290,6 +292,10 @@ def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
     result["checkpoint_problems"] = problems
     windows = loop_windows(os.path.join(work, "timing.npz"), args.window_s)
     result["actor_loop_windows"] = windows
+    if not windows:
+        # tf_node writes its timing log when it shuts down: none means it did not get there (killed by roslaunch's
+        # escalation, or hung). Said here, and the loop target fails rather than pass over no window at all.
+        result["timing_log_missing"] = True
     runs = summary.get("reference_runs") or []
     if runs:
         p99 = [r["loop_ms_p99"] for r in runs]
@@ -320,7 +326,7 @@ def finish(work: str, args, summary: Dict[str, Any]) -> Dict[str, Any]:
         "fds_flat": bool(len(fds)) and int(fds.max() - fds.min()) <= FLAT_SPAN,
     }
     if runs:
-        result["targets"]["actor_loop_p99_within_reference_spread"] = all(
+        result["targets"]["actor_loop_p99_within_reference_spread"] = bool(windows) and all(
             ratio <= 1.0 for ratio, window in zip(result["windows_p99_over_reference_max"], windows)
             if not window["partial"])
     keys = ("minutes", "edit_every_s", "fuzz_every_s", "kill_every_s", "checkpoint_every_s", "sample_s", "window_s",
