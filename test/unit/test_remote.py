@@ -151,6 +151,32 @@ def test_outbox_sends_full_batches_and_after_the_period_and_holds_rows_until_it_
     assert len(outbox) == outbox.capacity and outbox.rows_dropped == 200 - outbox.capacity
 
 
+def test_outbox_counts_a_batch_while_another_thread_sends_it():
+    # test_rl_across_hosts... failed once in CI with 110 random steps for a warm-up of 100: while the ROS link's
+    # timer was sending a batch (slow on a loaded machine), its rows were neither pending nor sent, so the
+    # actor host's warm-up undercounted by a batch and acted at random for one batch too long.
+    outbox = ExperienceOutbox(FIELDS, batch_rows=10, batch_period_s=0.0, tag=lambda: ("run", 1), clock=Clock())
+    sending, release = threading.Event(), threading.Event()
+
+    def slow_send(part, run_id, version):
+        sending.set()
+        assert release.wait(10)
+
+    for row in random_rows(5):
+        outbox.try_add_many([row])
+    outbox.send = slow_send
+    link = threading.Thread(target=outbox.flush)
+    link.start()
+    try:
+        assert sending.wait(10)
+        assert len(outbox) == 0 and outbox.rows_sent == 0
+        assert outbox.inserted == 5  # on its way, still stored by this host's actors
+    finally:
+        release.set()
+        link.join(10)
+    assert outbox.rows_sent == 5 and outbox.inserted == 5
+
+
 def test_inbox_applies_new_versions_keeps_its_snapshot_on_a_refusal_and_restarts_with_a_new_run():
     learner, actor = model(seed=1), model(seed=2)
     learner_store, actor_store = ParameterStore(learner), ParameterStore(actor)

@@ -66,6 +66,9 @@ class ExperienceOutbox:
         self.rows_sent = 0
         self.batches_sent = 0
         self.rows_dropped = 0
+        self._accepted = 0
+        """Rows the actors have handed in: with the dropped ones, what ``inserted`` counts at any moment, rows on
+        their way through ``send`` included."""
 
     # -- what the actors call (ReplayMemory's interface) -----------------------------------------------
     def add_row(self, row: Row) -> None:
@@ -77,6 +80,7 @@ class ExperienceOutbox:
     def try_add_many(self, rows: Sequence[Row]) -> bool:
         with self._lock:
             self._pending.extend(rows)
+            self._accepted += len(rows)
             batch = self._take(force=False)
         if batch:
             self._send(batch)
@@ -122,7 +126,10 @@ class ExperienceOutbox:
 
     @property
     def inserted(self) -> int:
-        return self.rows_sent + len(self._pending)
+        # Not rows_sent + pending: a batch another thread is sending is in neither for as long as its send takes,
+        # and the warm-up (RemotePace.in_flight) then undercounted by a batch and ran a batch too long.
+        with self._lock:
+            return self._accepted - self.rows_dropped
 
     def counts(self) -> Dict[str, int]:
         return {"size": len(self._pending), "capacity": self.capacity, "inserted": self.inserted,
