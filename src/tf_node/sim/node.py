@@ -394,7 +394,12 @@ def main(argv=None) -> None:
     # `kill -USR1 <pid>` writes every thread's Python stack to the node's stderr: a bullet_sim once hung in
     # its shutdown after remote_three_hosts.test, where gdb could not get at the Python frames.
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    rospy.init_node("bullet_sim")
+    # rospy's own SIGINT handler shuts rospy down inside the handler, in the main thread, which is this loop's: if
+    # the signal came during a publish, that thread holds the queued connection's lock, and the shutdown's close
+    # of the same connection waits on it for good (a bullet_sim after remote_learner_group.test, its stack by the
+    # SIGUSR1 dump: _closed_connection_callback under write_data). Here the handler only stops the loop; rospy
+    # shuts down after it, outside any publish.
+    rospy.init_node("bullet_sim", disable_signals=True)
     params = rospy.get_param("~", {})
     try:
         config = WorldConfig.from_dict(params)
@@ -406,7 +411,13 @@ def main(argv=None) -> None:
     rospy.loginfo("bullet_sim: %s world, %s mode%s%s, models %s", config.world, config.mode,
                   " (fast)" if config.fast else "",
                   ", paused until unpause_physics" if config.paused else "", world.model_names())
+    def stop(signum, frame) -> None:
+        node.loop.request_stop()
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
     try:
         node.spin()
     finally:
         world.close()
+        rospy.signal_shutdown("bullet_sim stopped")
