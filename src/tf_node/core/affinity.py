@@ -14,6 +14,7 @@ its speed before they were found, issue 6):
 from __future__ import annotations
 
 import os
+import signal
 from typing import Sequence, Set
 
 
@@ -79,3 +80,15 @@ def set_realtime(priority: int) -> str:
     except (OSError, ValueError) as error:
         return f"SCHED_FIFO {priority} refused ({error}): needs CAP_SYS_NICE or an rtprio limit (ulimit -r)"
     return ""
+
+
+def die_with_parent(signum: int = signal.SIGKILL) -> None:
+    """The kernel sends this process ``signum`` when its parent dies, also by SIGKILL (PR_SET_PDEATHSIG): a
+    checkpoint writer or learner must not live on after its node; a test host's roslaunch (testing.netns, SIGINT)
+    stops its nodes then."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signum)
+    except (OSError, AttributeError):
+        pass

@@ -278,17 +278,6 @@ class WriterSpec:
     """The actors' cores (``actors.cpus``): the writer is a child of the pinned node and would inherit them."""
 
 
-def _die_with_parent() -> None:
-    """A writer (or learner) whose node was killed with SIGKILL must not live on: the kernel kills it then."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
 def writer_loop(spec: WriterSpec, algorithm, replay, connection) -> None:
     """Body of the checkpoint writer process.
 
@@ -297,9 +286,10 @@ def writer_loop(spec: WriterSpec, algorithm, replay, connection) -> None:
     disk thread, which answers ``("written", (path, seconds, bytes))`` or ``("failed", message)``.
     ``("stop", None)`` ends the process.
     """
-    _die_with_parent()
+    from tf_node.core.affinity import die_with_parent, online_cpus, pin_to_cpus
+
+    die_with_parent()  # a writer whose node was killed with SIGKILL must not live on
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the node stops us itself
-    from tf_node.core.affinity import online_cpus, pin_to_cpus
 
     # Off the actors' cores: preempted there while holding the replay memory's lock, the writer would make an
     # actor wait for it once its backlog is full.

@@ -213,9 +213,9 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
                  update_lock: Optional[Any] = None, learners: int = 1) -> None:
     """Body of a learner thread or process: update until STOP, serving commands on ``connection``."""
     if in_process:
-        from tf_node.core.checkpoints import _die_with_parent
+        from tf_node.core.affinity import die_with_parent
 
-        _die_with_parent()  # a node killed with SIGKILL takes its learners along (no orphan updating forever)
+        die_with_parent()  # a node killed with SIGKILL takes its learners along (no orphan updating forever)
         # Ctrl-C reaches the whole process group: the node stops its learners itself (STOP, then terminate).
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         torch.set_num_threads(max(1, threads))

@@ -23,6 +23,8 @@ import subprocess
 import time
 from typing import Dict, List, Mapping, Optional, Sequence
 
+from tf_node.core.affinity import die_with_parent
+
 PREFIX = "tfn"
 INSIDE_IFNAME = "eth0"
 
@@ -82,12 +84,7 @@ def _interrupt_when_orphaned() -> None:
     test after it. The parent is the thread that started the child: start hosts' processes from the main
     thread. A process started with SIGINT ignored (a shell's background job passes that on through exec) is
     only stopped once it installs a handler, as roslaunch and roscore do at their start."""
-    import ctypes
-
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGINT)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+    die_with_parent(signal.SIGINT)
 
 
 def _free_subnet() -> int:
