@@ -411,6 +411,7 @@ def main(argv=None) -> None:
     rospy.loginfo("bullet_sim: %s world, %s mode%s%s, models %s", config.world, config.mode,
                   " (fast)" if config.fast else "",
                   ", paused until unpause_physics" if config.paused else "", world.model_names())
+
     def stop(signum, frame) -> None:
         node.loop.request_stop()
 
