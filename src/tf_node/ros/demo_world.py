@@ -15,6 +15,8 @@ import rospy
 from geometry_msgs.msg import Vector3, Vector3Stamped
 from std_msgs.msg import Float32
 
+from tf_node.ros import signals
+
 CONTROLLER = np.array([[0.5, -1.0, 0.0], [0.0, 1.0, 0.3], [1.0, 0.0, -0.5]])
 
 
@@ -34,9 +36,10 @@ class DemoWorld:
         self._action = msg
         self._answer.set()
 
-    def run(self) -> None:
+    def run(self, stop: signals.StopRequest) -> None:
         step, answered, errors, window_start = 0, 0, [], time.monotonic()
-        while not rospy.is_shutdown():
+        stop.polled()
+        while stop.running():
             started = time.monotonic()
             state = self.random.uniform(-1.0, 1.0, 3)
             msg = Vector3Stamped(vector=Vector3(*state))
@@ -65,7 +68,8 @@ class DemoWorld:
 
 
 def main() -> None:
-    rospy.init_node("demo_world")
+    stop = signals.init_node("demo_world")  # the loop publishes in the main thread (tf_node.ros.signals)
     world = DemoWorld(rospy.get_param("~seed", 0), rospy.get_param("~timeout", 0.05), rospy.get_param("~rate", 200.0))
     rospy.sleep(0.5)  # let the subscribers connect before the first state
-    world.run()
+    world.run(stop)
+    rospy.signal_shutdown("demo world stopped")

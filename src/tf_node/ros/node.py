@@ -16,7 +16,7 @@ import math
 import os
 import sys
 import time
-from typing import Any, Dict
+from typing import Any, Dict, Optional
 
 import rospy
 from std_msgs.msg import Float32, UInt32, UInt64
@@ -25,6 +25,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 from tf_node.config import ConfigError, NodeConfig, load_config
 from tf_node.core.timing import window_figures
 from tf_node.msg import ActorTiming, Episode, EpisodeStart, Evaluation, LearnerStats, NodeStatus, TFError
+from tf_node.ros import signals
 from tf_node.ros.adapter import RosAdapter
 from tf_node.srv import Checkpoint, CheckpointResponse, GetStatus, GetStatusResponse
 from tf_node.system import System
@@ -233,9 +234,21 @@ class TfNode:
         rospy.set_param("~io_topics", {"read": read, "written": written, "stats": self.stats_topics})
 
     # -- main thread ----------------------------------------------------------------------------------------
-    def run(self) -> int:
-        """Thesis figure 4: build, offline stage, start actors and learners, serve until shutdown. Returns the
-        exit status: 0, or 2 for a data set that cannot be trained on."""
+    def run(self, stop: Optional[signals.StopRequest] = None) -> int:
+        """Thesis figure 4: build, offline stage, start actors and learners, serve until shutdown or until ``stop``
+        is requested (SIGINT, SIGTERM). Returns the exit status: 0, or 2 for a data set that cannot be trained on.
+        A signal before the serving loop (the offline stage, the learners' start) stops the node there."""
+        try:
+            return self._run(stop or signals.StopRequest())
+        except KeyboardInterrupt:
+            rospy.loginfo(f"tf_node: stopped ({stop.reason if stop and stop.reason else 'SIGINT'}) during the "
+                          f"{self.system.phase} stage")
+            if self.remote_link is not None:
+                self.remote_link.close()
+            self.system.shutdown()
+            return 0
+
+    def _run(self, stop: signals.StopRequest) -> int:
         self.status_pub.publish(self.status_message())
         if self.config.offline.enabled:
             self.system.phase = "offline"
@@ -264,8 +277,9 @@ class TfNode:
         poll_period = min(0.05, self.config.transfer.watch_period_s)
         stats_period = 1.0 / self.config.stats_rate_hz if self.config.stats_rate_hz > 0 else float("inf")
         next_stats = time.monotonic()
+        stop.polled()  # a signal from here on ends the loop below, and the finally runs
         try:
-            while not rospy.is_shutdown():
+            while stop.running():
                 self.system.poll()
                 reason = self.system.finished()
                 if reason:
@@ -286,6 +300,8 @@ class TfNode:
                                   f"{self.system.saved_version}); exiting")
                     break
                 time.sleep(poll_period)  # wall time: the commands must be served even while /clock is paused
+            if stop.requested:
+                rospy.loginfo(f"tf_node: stopping ({stop.reason})")
         finally:
             if self.config.timing_log:
                 self.system.write_timing_log(self.config.resolve(self.config.timing_log))
@@ -297,7 +313,9 @@ class TfNode:
 
 
 def main(argv=None) -> None:
-    rospy.init_node("tf_node")
+    # The main thread publishes the stats: rospy's own SIGINT handler would shut rospy down inside such a publish
+    # and hang there, past the timing log and the learners' stop (tf_node.ros.signals).
+    stop = signals.init_node("tf_node")
     params: Dict[str, Any] = rospy.get_param("~", {})
     config_file = params.pop("config_file", "")
     # What an earlier run of this node wrote there (publish_io_topics): a restarted node under the same master
@@ -309,6 +327,6 @@ def main(argv=None) -> None:
     except (ConfigError, FileNotFoundError, ValueError) as error:
         rospy.logfatal(f"tf_node: bad configuration: {error}")
         sys.exit(2)
-    status = node.run()
+    status = node.run(stop)
     rospy.signal_shutdown("tf_node done")
     sys.exit(status)

@@ -7,8 +7,6 @@ them to topics, tf2, services and /clock, gazebo_ros-style; all names are relati
 from __future__ import annotations
 
 import collections
-import faulthandler
-import signal
 import sys
 import threading
 from typing import Deque, List, Tuple
@@ -23,6 +21,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import Empty, EmptyResponse
 from trajectory_msgs.msg import JointTrajectory
 
+from tf_node.ros import signals
 from tf_node.srv import (DeleteModel, DeleteModelResponse, GetModelState, GetModelStateResponse,
                          SetModelConfiguration, SetModelConfigurationResponse, SetModelState,
                          SetModelStateResponse, SpawnModel, SpawnModelResponse, StepWorld, StepWorldResponse)
@@ -391,15 +390,9 @@ class BulletSimNode:
 
 def main(argv=None) -> None:
     """Entry point of scripts/bullet_sim."""
-    # `kill -USR1 <pid>` writes every thread's Python stack to the node's stderr: a bullet_sim once hung in
-    # its shutdown after remote_three_hosts.test, where gdb could not get at the Python frames.
-    faulthandler.register(signal.SIGUSR1, all_threads=True)
-    # rospy's own SIGINT handler shuts rospy down inside the handler, in the main thread, which is this loop's: if
-    # the signal came during a publish, that thread holds the queued connection's lock, and the shutdown's close
-    # of the same connection waits on it for good (a bullet_sim after remote_learner_group.test, its stack by the
-    # SIGUSR1 dump: _closed_connection_callback under write_data). Here the handler only stops the loop; rospy
-    # shuts down after it, outside any publish.
-    rospy.init_node("bullet_sim", disable_signals=True)
+    # The world's loop is the main thread and publishes all the time: rospy's own SIGINT handler would shut rospy
+    # down inside a publish and hang there (tf_node.ros.signals). Here a signal only stops the loop.
+    stop = signals.init_node("bullet_sim")
     params = rospy.get_param("~", {})
     try:
         config = WorldConfig.from_dict(params)
@@ -411,12 +404,8 @@ def main(argv=None) -> None:
     rospy.loginfo("bullet_sim: %s world, %s mode%s%s, models %s", config.world, config.mode,
                   " (fast)" if config.fast else "",
                   ", paused until unpause_physics" if config.paused else "", world.model_names())
-
-    def stop(signum, frame) -> None:
-        node.loop.request_stop()
-
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    stop.on_request(node.loop.request_stop)
+    stop.polled()
     try:
         node.spin()
     finally:

@@ -16,6 +16,7 @@ from nav_msgs.msg import Odometry
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from tf_node.ros import signals
 from tf_node.typed_config import ConfigError
 from tf_node.viz import markers
 
@@ -172,7 +173,7 @@ class ReachMarkers:
 
 
 def main(argv=None) -> None:
-    rospy.init_node("tf_node_markers")
+    stop = signals.init_node("tf_node_markers")  # the loop publishes in the main thread (tf_node.ros.signals)
     try:
         config = markers.load_markers_config(rospy.get_param("~", {}))
     except ConfigError as error:
@@ -192,7 +193,8 @@ def main(argv=None) -> None:
     publisher = rospy.Publisher("~markers", MarkerArray, queue_size=2)
     # wall-clock timer: the markers go on while a lockstep world (and so /clock) waits
     ee_period, next_publish = 0.05, 0.0
-    while not rospy.is_shutdown():
+    stop.polled()
+    while stop.running():
         now = time.monotonic()
         if isinstance(source, ReachMarkers):
             source.sample_ee()
@@ -204,3 +206,4 @@ def main(argv=None) -> None:
                 marker.header.stamp = stamp
             publisher.publish(array)
         time.sleep(ee_period)
+    rospy.signal_shutdown("markers stopped")
