@@ -24,8 +24,9 @@ unit: setup
 # One rostest at a time: each starts its own master on rostest's port.
 rostest: setup
 	@set -e; fails=0; for t in $(ROSTESTS); do \
-	  echo "== rostest $$t"; \
+	  echo "== rostest $$t"; start=$$SECONDS; \
 	  $(RUN) rostest tf_node $$(basename $$t) || fails=$$((fails+1)); \
+	  echo "== rostest $$t took $$((SECONDS - start)) s"; \
 	done; \
 	echo "rostest: $$(( $(words $(ROSTESTS)) - fails )) passed, $$fails failed"; test $$fails -eq 0
 
