@@ -38,6 +38,37 @@ def test_repeat_checks_take_the_median_of_each_figure_and_the_largest_max():
     assert checks["learner_fraction"][0] == pytest.approx(0.7)
 
 
+def test_closed_loop_config_turns_each_variant_flag_into_its_setting(tmp_path):
+    from tf_node.bench.run import closed_loop_config
+    from tf_node.config import load_config
+
+    timing = str(tmp_path / "timing.npz")
+    plain = closed_loop_config(3, [50] * 3, 2, 1, "process", 10, 20, "default", timing)
+    assert plain["actors"]["namespaces"] == ["/w3_0", "/w3_1"] and plain["model"]["hidden"] == [50, 50, 50]
+    assert plain["ros"]["synchronous_publish"] is True and not plain["actors"].get("timing_detail", False)
+    assert plain["actors"]["realtime_priority"] > 0 and plain["timing_log"] == timing
+    flagged = closed_loop_config(3, [50] * 3, 1, 0, "process", 10, 20, "queued_publish+normal_class+timing_detail",
+                                 timing)
+    assert flagged["ros"]["synchronous_publish"] is False
+    assert flagged["actors"]["realtime_priority"] == 0 and flagged["actors"]["timing_detail"] is True
+    for config in (plain, flagged):  # what tf_node is given, it accepts
+        load_config(config)
+
+
+def test_long_steps_says_what_the_long_steps_did():
+    from tf_node.bench.run import long_steps
+    from tf_node.core.timing import DETAIL
+
+    rows = np.zeros((4, len(STAGES) + len(DETAIL)))
+    rows[:, 1] = [0.0002, 0.002, 0.003, 0.0015]   # compute, in s: three steps over the 1 ms threshold
+    rows[:, 5] = [1, 1, 0, 0]                     # preempted
+    rows[:, 6] = [0, 0, 2, 0]                     # waited
+    out = long_steps(rows, list(STAGES + DETAIL))
+    assert (out["count"], out["preempted"], out["waited"], out["neither"]) == (3, 1, 1, 1)
+    assert out["longest"] == {"ms": pytest.approx(3.0), "preempted": 0, "waited": 2}
+    assert long_steps(rows[:, :5], list(STAGES)) == {"threshold_ms": 1.0, "count": 3}  # without the detail
+
+
 @pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
 def test_tiny_sweep_writes_the_json(tmp_path):
     out = tmp_path / "bench"
@@ -64,14 +95,10 @@ def test_tiny_sweep_writes_the_json(tmp_path):
         assert config["scheduling"].startswith("SCHED_FIFO 10"), config["scheduling"]
         long = config["long_steps"]
         assert 0 <= long["count"] <= config["steps_measured"]
-        if "timing_detail" in config["variant"]:  # what the long steps did
-            assert max(long["preempted"], long["waited"], long["neither"]) <= long["count"]
-            assert long["longest"]["ms"] == pytest.approx(config["actor_loop_ms"]["max"])
-        else:
-            assert set(long) == {"threshold_ms", "count"}
+        assert set(long) == {"threshold_ms", "count"}  # no timing_detail variant in the tiny plan
         loop = config["actor_loop_ms"]["median"]
         assert 0 < loop and config["roundtrip_ms"]["median"] > 0
-    assert [c["variant"] for c in result["configs"]] == ["default", "timing_detail"]
+    assert [c["variant"] for c in result["configs"]] == ["default"]
     for row in result["scaling"]:
         assert set(row) >= {"actors", "learners", "actor_steps_per_s", "learner_updates_per_s"}
         assert row["actor_steps_per_s"] > 0

@@ -50,6 +50,28 @@ def variant_flags(variant: str) -> set:
     return set(variant.split("+")) - {"", "default"}
 
 
+def closed_loop_config(index: int, hidden: List[int], actors: int, learners: int, mode: str, warmup: int,
+                       steps: int, variant: str, timing_path: str) -> Dict[str, Any]:
+    """tf_node's configuration for :func:`run_closed_loop`: config/bench.yaml with the model, the learners, the
+    world namespaces and the variant's flags."""
+    flags = variant_flags(variant)
+    with open(BASE_CONFIG) as stream:
+        config = yaml.safe_load(stream)
+    config = merge(config, {"model": {"hidden": list(hidden)},
+                             "learners": {"count": learners, "mode": mode},
+                             "actors": {"namespaces": [f"/w{index}_{i}" for i in range(actors)],
+                                        "timing_log_size": 4 * (warmup + steps) + 1000},
+                             "timing_log": timing_path,
+                             # The "queued_publish" variant is rospy's default publisher (queue + writer thread),
+                             # the design before ros.synchronous_publish; everything else publishes synchronously.
+                             "ros": {"synchronous_publish": "queued_publish" not in flags}})
+    if "normal_class" in flags:
+        config = merge(config, {"actors": {"realtime_priority": 0}})
+    if "timing_detail" in flags:
+        config = merge(config, {"actors": {"timing_detail": True}})
+    return config
+
+
 def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[int], actors: int, learners: int,
                     mode: str, warmup: int, steps: int, variant: str = "",
                     beside: Optional[Callable[[str], ContextManager[Any]]] = None) -> Dict[str, Any]:
@@ -67,24 +89,11 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
     import rosparam
 
     name = f"bench_node_{index}"
-    flags = variant_flags(variant)
-    beside_learner = "world_on_learner_core" in flags
-    namespaces = [f"/w{index}_{i}" for i in range(actors)]
+    beside_learner = "world_on_learner_core" in variant_flags(variant)
     timing_path = os.path.join(workdir, f"timing_{index}.npz")
-    with open(BASE_CONFIG) as stream:
-        config = yaml.safe_load(stream)
+    config = closed_loop_config(index, hidden, actors, learners, mode, warmup, steps, variant, timing_path)
+    namespaces = config["actors"]["namespaces"]
     world_cpus = config["learners" if beside_learner else "actors"].get("cpus", [])
-    config = merge(config, {"model": {"hidden": list(hidden)},
-                             "learners": {"count": learners, "mode": mode},
-                             "actors": {"namespaces": namespaces, "timing_log_size": 4 * (warmup + steps) + 1000},
-                             "timing_log": timing_path,
-                             # The "queued_publish" variant is rospy's default publisher (queue + writer thread),
-                             # the design before ros.synchronous_publish; everything else publishes synchronously.
-                             "ros": {"synchronous_publish": "queued_publish" not in flags}})
-    if "normal_class" in flags:
-        config = merge(config, {"actors": {"realtime_priority": 0}})
-    if "timing_detail" in flags:
-        config = merge(config, {"actors": {"timing_detail": True}})
     rosparam.upload_params(f"/{name}", config)
     log = open(os.path.join(workdir, f"{name}.log"), "w")
     node = subprocess.Popen([sys.executable, TF_NODE, f"__name:={name}"], env=core.env, stdout=log,
@@ -180,8 +189,9 @@ def long_steps(rows: np.ndarray, columns: List[str]) -> Dict[str, Any]:
 
 def plan(tiny: bool) -> Dict[str, Any]:
     if tiny:
-        return {"configs": [([50] * 3, "process", 1, ["width", "depth"]),
-                            ([50] * 3, "process", 1, ["scheduling"], "timing_detail")], "scaling": [(2, 1)],
+        # One configuration: a second one (the timing_detail variant) cost make test 24 s, and its parts are unit
+        # tested apart (closed_loop_config's flags, long_steps, the actor's timing_detail columns).
+        return {"configs": [([50] * 3, "process", 1, ["width", "depth"])], "scaling": [(2, 1)],
                 "warmup": 300, "steps": 300, "floor_steps": 300, "train_s": 0.5, "key_repeats": 0}
     configs = [([w] * 3, "process", 1, ["width"] + (["depth"] if w == 50 else [])) for w in (25, 50, 100, 200, 500)]
     configs += [([50] * d, "process", 1, ["depth"]) for d in (1, 2, 5, 10, 20) if d != 3]
