@@ -286,7 +286,8 @@ class TfNode:
                     path = self.system.save()
                     rospy.loginfo(f"tf_node: done ({reason}); checkpoint {path}")
                     self.publish_stats()
-                    rospy.signal_shutdown(reason)
+                    # rospy shuts down in main(), after the finally has stopped the actors: shut down here, it
+                    # closed the service connection of a reset in flight ("returned no response", a TF error)
                     break
                 if time.monotonic() >= next_stats:
                     next_stats += stats_period
