@@ -60,9 +60,7 @@ fi
 REQ_HASH=$(sha256sum requirements.txt | cut -d' ' -f1)
 if [ "$(cat "$VENV/.requirements.sha256" 2>/dev/null)" != "$REQ_HASH" ]; then
   echo "[setup] venv: installing requirements.txt"
-  # --no-compile: byte-compiling every module of the wheels (torch's thousands) took 17 of the install's 41 s
-  # here; Python compiles what is imported on first import instead (the check below does torch's).
-  "$VENV/bin/pip" install -q --disable-pip-version-check --no-compile -r requirements.txt 2>&1 | grep -v "is ignored: it is neither" || true
+  "$VENV/bin/pip" install -q --disable-pip-version-check -r requirements.txt 2>&1 | grep -v "is ignored: it is neither" || true
   "$VENV/bin/python" -c "import torch, pybullet, cv2, yaml, rospy, tf2_ros" \
     || { echo "[setup] venv: imports failed after install" >&2; exit 1; }
   echo "$REQ_HASH" > "$VENV/.requirements.sha256"
