@@ -108,6 +108,28 @@ def test_auto_checkpoints_resume_from_the_newest_valid_one(tmp_path):
         fallback.shutdown()
 
 
+def test_ctrl_c_to_the_nodes_group_while_the_writer_starts_does_not_kill_it(tmp_path):
+    # roslaunch stops a node with SIGINT to its whole process group. A writer spawned the plain way took it
+    # during its seconds of imports and died, with a traceback, and the checkpoint waited for its hello.
+    import threading
+
+    system = start(_auto_config(tmp_path))
+    try:
+        World(system).run(40)
+        checkpointer, result = system.checkpointer, {}
+        saver = threading.Thread(target=lambda: result.update(path=checkpointer.checkpoint_once()))
+        saver.start()
+        deadline = time.monotonic() + 30
+        while checkpointer._process is None and time.monotonic() < deadline:
+            time.sleep(0.001)
+        os.kill(checkpointer._process.pid, signal.SIGINT)  # at once, as the writer starts
+        saver.join(60)
+        assert not saver.is_alive() and os.path.isfile(result["path"])
+        assert checkpointer._process.is_alive()
+    finally:
+        system.shutdown()
+
+
 def test_auto_without_any_checkpoint_starts_fresh(tmp_path):
     system = start(_auto_config(tmp_path, load_checkpoint="auto"))
     try:

@@ -7,11 +7,12 @@ a truncated file but not a flipped byte in the middle (its zip reader does not c
 :func:`check_file` compares them, so ``load_checkpoint: auto`` can skip a corrupt newest file and use the
 one before (:func:`newest_first`).
 
-The automatic checkpoints are written off the actors' path by :func:`writer_loop`, a process of its own (spawn)
-that holds the shared networks and the shared replay memory: the node's process only asks it to snapshot
-(while the learners are held) and passes the learners' optimizer states; the copy, the pickling and the
-disk writes happen in the writer, so they never hold the interpreter lock the actors need. Its disk-writing
-thread runs at nice 10 on cores other than the actors', so a busy learner gives it about a tenth of its core.
+The automatic checkpoints are written off the actors' path by :func:`writer_loop`, a process of its own (forked
+by the learners' forkserver) that holds the shared networks and the shared replay memory: the node's process
+only asks it to snapshot (while the learners are held) and passes the learners' optimizer states; the copy,
+the pickling and the disk writes happen in the writer, so they never hold the interpreter lock the actors
+need. Its disk-writing thread runs at nice 10 on cores other than the actors', so a busy learner gives it
+about a tenth of its core.
 """
 from __future__ import annotations
 
@@ -398,12 +399,33 @@ class AutoCheckpointer:
         self._now.set()
 
     def _spawn(self) -> None:
-        mine, theirs = self.context.Pipe()
-        self._process = self.context.Process(target=writer_loop, args=(self.spec, self.algorithm, self.replay, theirs),
-                                             name="tf_node-checkpoint-writer", daemon=True)
-        self._process.start()
-        if not mine.poll(120.0):
-            raise TimeoutError("the checkpoint writer did not start within 120 s")
+        from tf_node.core.runner import preloaded_context
+
+        # From the learners' forkserver where there is one: its children ignore Ctrl-C from their first
+        # instruction (the server does) and import nothing again. A spawned writer took SIGINT for the seconds
+        # it imported torch, before writer_loop ignores it: roslaunch's SIGINT to the node's process group then
+        # killed it with a traceback, and the node's stop waited 10 s for the dead writer's hello.
+        for context in (preloaded_context(), self.context):
+            if context is None:
+                continue
+            mine, theirs = context.Pipe()
+            process = context.Process(target=writer_loop, args=(self.spec, self.algorithm, self.replay, theirs),
+                                      name="tf_node-checkpoint-writer", daemon=True)
+            try:
+                process.start()
+                break
+            except Exception:  # noqa: BLE001 - no forkserver after all, or its server is gone: spawn
+                if context is self.context:
+                    raise
+        self._process = process
+        deadline = time.monotonic() + 120.0
+        while not mine.poll(0.2):
+            if not process.is_alive():
+                raise RuntimeError(f"the checkpoint writer exited while starting (exit code {process.exitcode})")
+            if self._stop.is_set():
+                raise RuntimeError("stopped while the checkpoint writer was starting")
+            if time.monotonic() >= deadline:
+                raise TimeoutError("the checkpoint writer did not start within 120 s")
         mine.recv()
         self._connection = mine
 

@@ -100,7 +100,7 @@ class LearnerPool:
                 # Learners fork from a server that has imported torch and the learner once: a restart then takes
                 # milliseconds, where a spawned learner imports torch again (seconds). The first learners come
                 # from it too, so the start-up imports torch once, not once per learner plus once for the server.
-                self._restart_context = _preloaded_context()
+                self._restart_context = preloaded_context()
             for i in range(self.count):
                 self._args.append((i, self.algorithm, self.replay, self.store, self.config, self.seed, self.stats,
                                    self.control, None, self.evaluation if i == 0 else None, self.threads,
@@ -328,7 +328,7 @@ class LearnerPool:
         self._workers.clear()
 
 
-def _preloaded_context():
+def preloaded_context():
     """A forkserver context whose server imports torch and the learner before it forks the first learner (None
     where there is no forkserver)."""
     try:
