@@ -331,7 +331,10 @@ def writer_loop(spec: WriterSpec, algorithm, replay, connection) -> None:
     thread.start()
     send(("ready", None))
     while True:
-        command, meta = connection.recv()
+        try:
+            command, meta = connection.recv()
+        except EOFError:  # the node is gone (kill -9): stop quietly, a traceback read like a second fault
+            break
         if command == "stop":
             break
         if command != "snapshot":

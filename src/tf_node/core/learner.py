@@ -236,7 +236,12 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
         if connection.poll():
             # Each command carries a sequence number that the reply repeats, so the pool can tell a late
             # reply to an earlier, timed-out command from the answer it waits for.
-            command, argument, sequence = connection.recv()
+            try:
+                command, argument, sequence = connection.recv()
+            except EOFError:
+                # The node is gone (kill -9): nobody to learn for. Quietly, before the parent-death signal
+                # comes: a traceback here read like a second fault in the fault tests' output.
+                break
             try:
                 if command == "hold":
                     held, value = True, None
