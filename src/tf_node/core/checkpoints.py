@@ -420,27 +420,20 @@ class AutoCheckpointer:
             except Exception:  # noqa: BLE001 - no forkserver after all, or its server is gone: spawn
                 if context is self.context:
                     raise
-        self._process = process
-        deadline = time.monotonic() + 120.0
-        while not mine.poll(0.2):
-            if not process.is_alive():
-                raise RuntimeError(f"the checkpoint writer exited while starting (exit code {process.exitcode})")
-            if self._stop.is_set():
-                raise RuntimeError("stopped while the checkpoint writer was starting")
-            if time.monotonic() >= deadline:
-                raise TimeoutError("the checkpoint writer did not start within 120 s")
-        mine.recv()
-        self._connection = mine
+        self._process, self._connection = process, mine
+        self._receive(("ready",), 120.0)  # ends early if the writer exits while starting, or the node stops
 
     def _receive(self, expected: Tuple[str, ...], timeout: float):
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not self._stop.is_set():
             if not self._process.is_alive():
-                raise RuntimeError("the checkpoint writer process died")
+                raise RuntimeError(f"the checkpoint writer process died (exit code {self._process.exitcode})")
             if self._connection.poll(0.2):
                 kind, value = self._connection.recv()
                 if kind in expected or kind == "failed":
                     return kind, value
+        if self._stop.is_set():
+            raise RuntimeError(f"the node stopped while waiting for the checkpoint writer's {'/'.join(expected)}")
         raise TimeoutError(f"no {'/'.join(expected)} from the checkpoint writer within {timeout:.0f} s")
 
     def checkpoint_once(self) -> Optional[str]:
@@ -483,8 +476,7 @@ class AutoCheckpointer:
         self._thread.join(timeout)
         if self._process is not None:
             try:
-                if self._connection is not None:  # None: stopped while the writer was starting
-                    self._connection.send(("stop", None))
+                self._connection.send(("stop", None))  # a writer still starting reads it after its hello
             except (OSError, ValueError):
                 pass
             self._process.join(timeout)

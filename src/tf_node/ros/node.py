@@ -238,11 +238,11 @@ class TfNode:
         """Thesis figure 4: build, offline stage, start actors and learners, serve until shutdown or until ``stop``
         is requested (SIGINT, SIGTERM). Returns the exit status: 0, or 2 for a data set that cannot be trained on.
         A signal before the serving loop (the offline stage, the learners' start) stops the node there."""
+        stop = stop or signals.StopRequest()
         try:
-            return self._run(stop or signals.StopRequest())
+            return self._run(stop)
         except KeyboardInterrupt:
-            rospy.loginfo(f"tf_node: stopped ({stop.reason if stop and stop.reason else 'SIGINT'}) during the "
-                          f"{self.system.phase} stage")
+            rospy.loginfo(f"tf_node: stopped ({stop.reason or 'SIGINT'}) during the {self.system.phase} stage")
             if self.remote_link is not None:
                 self.remote_link.close()
             self.system.shutdown()
@@ -286,8 +286,8 @@ class TfNode:
                     path = self.system.save()
                     rospy.loginfo(f"tf_node: done ({reason}); checkpoint {path}")
                     self.publish_stats()
-                    # rospy shuts down in main(), after the finally has stopped the actors: shut down here, it
-                    # closed the service connection of a reset in flight ("returned no response", a TF error)
+                    # Not rospy.signal_shutdown here: before the finally has stopped the actors, it closed the
+                    # service connection of a reset in flight ("returned no response", a TF error). main() does.
                     break
                 if time.monotonic() >= next_stats:
                     next_stats += stats_period
