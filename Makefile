@@ -21,14 +21,9 @@ test: setup unit rostest
 unit: setup
 	$(RUN) python -m pytest -q test/unit
 
-# One rostest at a time: each starts its own master on rostest's port.
+# One rostest at a time: each starts its own master on rostest's port. The end names the failed files.
 rostest: setup
-	@set -e; fails=0; for t in $(ROSTESTS); do \
-	  echo "== rostest $$t"; start=$$SECONDS; \
-	  $(RUN) rostest tf_node $$(basename $$t) || fails=$$((fails+1)); \
-	  echo "== rostest $$t took $$((SECONDS - start)) s"; \
-	done; \
-	echo "rostest: $$(( $(words $(ROSTESTS)) - fails )) passed, $$fails failed"; test $$fails -eq 0
+	@tools/rostests.sh $(ROSTESTS)
 
 vdp: setup
 	$(RUN) python -m tf_node.studies.vdp.run_all --config config/vdp_full.yaml
