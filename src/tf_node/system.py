@@ -34,6 +34,7 @@ from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
 from tf_node.core.replay import ReplayMemory
 from tf_node.core.rl_actor import EpisodeLog, RateLimiter, RlActor, Schedule
 from tf_node.core.runner import LearnerPool
+from tf_node.core.socket_dir import ensure_short_socket_dir
 from tf_node.core.timing import STAGES, TimingLog
 from tf_node.models import build_model, count_parameters
 from tf_node.transfer import errors as tf_errors
@@ -193,6 +194,8 @@ class System:
         # An actor host (remote.role: actor) has no replay memory or learners of its own to checkpoint.
         automatic = config.checkpoint_every_s > 0 and config.remote.role != "actor"
         context = torch.multiprocessing.get_context("spawn") if (process or automatic) else None
+        if context is not None:
+            ensure_short_socket_dir()  # before the first learner, writer or forkserver: they inherit it
         if automatic and not process:
             # The checkpoint writer is a process of its own: it reads the networks and the replay memory from
             # shared memory (in process mode they are shared for the learners anyway).
