@@ -249,6 +249,39 @@ def test_ingest_counts_rows_by_host_and_drops_by_host_and_reason():
     assert len(warnings) == 4 and any("b" in w and "old-run" in w for w in warnings)
 
 
+def test_a_pace_report_never_reads_a_batch_in_the_replay_but_not_in_its_hosts_rows():
+    # Under load the tiny RL-across-hosts test ran 3-20 random steps past min_size: a report made while a batch
+    # was being inserted had it in the replay's count and not in the host's rows, or the other way round, and
+    # the actor host's rows in flight (its rows sent less those counted there) were off by the batch.
+    net = model()
+    store = ParameterStore(net)
+    replay = ReplayMemory.with_fields(FIELDS, 100)
+    ingest = ExperienceIngest(replay, store, "run")
+    inside, go_on = threading.Event(), threading.Event()
+    add_block = replay.add_block
+
+    def slow_add_block(columns):  # the batch is in the replay, its host's rows not yet counted
+        count = add_block(columns)
+        inside.set()
+        go_on.wait(10)
+        return count
+    replay.add_block = slow_add_block
+    packed = codec.pack_rows(codec.RowLayout.of(FIELDS), random_rows(5), msg(host="h1", run_id="", parameter_version=0))
+    accepting = threading.Thread(target=ingest.accept, args=(packed,))
+    accepting.start()
+    assert inside.wait(10)
+    reports = []
+    progress = Progress(RemoteConfig(), replay, store, ingest, lambda: 0, lambda: True, 1.0)
+    reporting = threading.Thread(target=lambda: reports.append(progress.make(msg())))
+    reporting.start()
+    reporting.join(0.3)
+    assert reporting.is_alive() and not reports  # it waits for the batch's count ...
+    go_on.set()
+    accepting.join(10)
+    reporting.join(10)
+    assert (reports[0].inserted, reports[0].senders, reports[0].rows_received) == (5, ["h1"], [5])  # ... then both
+
+
 # -- RL transitions ----------------------------------------------------------------------------------------------
 RL_FIELDS = [("obs_0", (5,)), ("action", (2,)), ("reward", (1,)), ("next_obs_0", (5,)), ("terminal", (1,))]
 

@@ -48,6 +48,9 @@ class ExperienceIngest:
         """Batches dropped, by (host, reason)."""
         self.rows_dropped = 0
         self._lock = threading.Lock()
+        self._insert_lock = threading.Lock()
+        """Held over a batch's insert and its count in ``rows``: a pace report reads both at one moment
+        (:meth:`inserted_and_rows`)."""
 
     def accept(self, msg: Any) -> int:
         """Insert one experience batch; returns its rows, or 0 when it was dropped (counted and warned about)."""
@@ -65,11 +68,19 @@ class ExperienceIngest:
             if count == 1 or count % 100 == 0:
                 self.warn(f"remote experience from {host} dropped ({count} so far for {error.reason}): {error.detail}")
             return 0
-        inserted = self.replay.add_block(columns)
-        with self._lock:
-            self.rows[host] += inserted
-            self.versions[host] = int(msg.parameter_version)
+        with self._insert_lock:
+            inserted = self.replay.add_block(columns)
+            with self._lock:
+                self.rows[host] += inserted
+                self.versions[host] = int(msg.parameter_version)
         return inserted
+
+    def inserted_and_rows(self) -> Tuple[int, Dict[str, int]]:
+        """The replay's transitions and the rows accepted by host, with no batch in one and not the other: an
+        actor host's warm-up counts its rows in flight as its rows sent less those counted here, so a batch in the
+        replay but not yet in ``rows`` is counted twice, and one the other way round not at all."""
+        with self._insert_lock, self._lock:
+            return int(self.replay.inserted), dict(self.rows)
 
     def _check_version(self, msg: Any) -> None:
         version = int(msg.parameter_version)
@@ -148,14 +159,13 @@ class Progress:
     def make(self, msg: Any) -> Any:
         # The transitions first: read before the updates, the reported lag errs toward "caught up" (an update
         # landing between the two reads), so it never holds an actor back that should not wait.
-        msg.inserted = int(self.replay.inserted)
+        msg.inserted, rows = self.ingest.inserted_and_rows()
         msg.updates = int(self.updates())
         msg.run_id = self.ingest.run_id
         msg.parameter_version = int(self.store.version)
         msg.min_size = int(self.replay.min_size)
         msg.updates_per_sample = self.updates_per_sample
         msg.learning = bool(self.learning())
-        rows = self.ingest.totals()["rows"]
         msg.senders = sorted(rows)
         msg.rows_received = [int(rows[host]) for host in msg.senders]
         self._sent_at = self.clock()
