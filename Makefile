@@ -18,8 +18,9 @@ demo-linear: setup
 
 test: setup unit rostest
 
+# Two workers (pytest-xdist): on one, the tier waits on the processes and nodes it starts a quarter of its time.
 unit: setup
-	$(RUN) python -m pytest -q test/unit
+	$(RUN) python -m pytest -q -n 2 test/unit
 
 # One rostest at a time: each starts its own master on rostest's port. The end names the failed files.
 rostest: setup
