@@ -20,5 +20,9 @@ transfer:
   files: [vdp_husky.py]
   watch: false
   params: {mu: 1.0}
+ros:
+  # Every played state stepped: with the default 1 (the newest state only, as a live world wants) a stall of the
+  # node longer than the play period (20 ms) drops a state; it did in 2 of the 42 runs in this machine's logs.
+  queue_size: 100
 checkpoint_path: /tmp/tf_node_bag_replay_test/replay.pt
 stats_rate_hz: 10.0
