@@ -249,6 +249,28 @@ def test_ingest_counts_rows_by_host_and_drops_by_host_and_reason():
     assert len(warnings) == 4 and any("b" in w and "old-run" in w for w in warnings)
 
 
+def test_a_group_member_that_has_not_heard_the_run_yet_waits_for_it_before_judging_a_batch():
+    # Seen in CI: rank 1 of a learner group dropped its actor host's first batch as "unknown_version" (run ''),
+    # because the actor host had heard rank 0's latched run id before rank 1 did.
+    net = model()
+    store = ParameterStore(net)
+    layout = codec.RowLayout.of(FIELDS)
+    batch = codec.pack_rows(layout, random_rows(5), msg(host="h3", run_id="rank0-run", parameter_version=0))
+    impatient = ExperienceIngest(ReplayMemory.with_fields(FIELDS, 100), store, "")
+    assert impatient.accept(batch) == 0 and impatient.totals()["dropped"] == {"h3 unknown_version": 1}
+    member = ExperienceIngest(ReplayMemory.with_fields(FIELDS, 100), store, "", run_wait_s=10.0)
+    accepted = []
+    waiting = threading.Thread(target=lambda: accepted.append(member.accept(batch)))
+    waiting.start()
+    waiting.join(0.3)
+    assert waiting.is_alive() and not accepted  # held for the run id ...
+    member.run_id = "rank0-run"
+    waiting.join(10)
+    assert accepted == [5] and member.totals()["dropped"] == {}  # ... then judged by it
+    stale = codec.pack_rows(layout, random_rows(2), msg(host="h3", run_id="old-run", parameter_version=3))
+    assert member.accept(stale) == 0  # known by now: another run's batch is dropped at once, as before
+
+
 def test_a_pace_report_never_reads_a_batch_in_the_replay_but_not_in_its_hosts_rows():
     # Under load the tiny RL-across-hosts test ran 3-20 random steps past min_size: a report made while a batch
     # was being inserted had it in the replay's count and not in the host's rows, or the other way round, and

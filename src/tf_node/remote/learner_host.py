@@ -28,11 +28,15 @@ from tf_node.remote.codec import (RL_RANGES, UNKNOWN_VERSION, BatchRejected, Row
 
 class ExperienceIngest:
     def __init__(self, replay: ReplayMemory, store: ParameterStore, run_id: str,
-                 warn: Callable[[str], None] = lambda text: None, version_slack: int = 0):
+                 warn: Callable[[str], None] = lambda text: None, version_slack: int = 0, run_wait_s: float = 0.0):
         self.replay = replay
         self.store = store
+        self._run_known = threading.Event()
         self.run_id = run_id
-        """The run whose versions the actors act on: this host's, or the group's rank 0's on the others."""
+        self.run_wait_s = run_wait_s
+        """While the run is unknown (""), how long a batch of some run waits for it before it is dropped as
+        unknown: another member of a learner group learns rank 0's run from a latched topic, and an actor host
+        that heard rank 0 first sends its first batch before the member has (seen in CI)."""
         self.version_slack = version_slack
         """How far an actor's version may be ahead of this store's: 0 where this host broadcasts; on another
         member of a learner group, whose versions follow rank 0's a step or a publish behind, a little more."""
@@ -82,10 +86,23 @@ class ExperienceIngest:
         with self._insert_lock, self._lock:
             return int(self.replay.inserted), dict(self.rows)
 
+    @property
+    def run_id(self) -> str:
+        """The run whose versions the actors act on: this host's, or the group's rank 0's on the others."""
+        return self._run_id
+
+    @run_id.setter
+    def run_id(self, run_id: str) -> None:
+        self._run_id = run_id
+        if run_id:
+            self._run_known.set()
+
     def _check_version(self, msg: Any) -> None:
         version = int(msg.parameter_version)
         if msg.run_id == "" and version == 0:
             return  # acted on the initial parameters, before the first broadcast reached the host
+        if msg.run_id != self.run_id and not self._run_known.is_set() and self.run_wait_s > 0:
+            self._run_known.wait(self.run_wait_s)  # the experience subscriber's queue holds what comes meanwhile
         if msg.run_id != self.run_id:
             raise BatchRejected(UNKNOWN_VERSION, f"acted on version {version} of run {msg.run_id!r}, this learner "
                                                  f"run is {self.run_id!r} (restarted?)")

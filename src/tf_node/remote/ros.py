@@ -33,6 +33,8 @@ ExperienceMsg = numpy_msg(Experience)
 ParametersMsg = numpy_msg(Parameters)
 BIG_BUFFER = 1 << 26
 """rospy's receive buffer for parameter messages: a 20 x 500 model is 19 MB (the default is 64 KB)."""
+RUN_WAIT_S = 10.0
+"""A learner group's other members: how long experience that comes before rank 0's run id waits for it."""
 
 
 def link(system, config) -> Any:
@@ -120,7 +122,8 @@ class LearnerHostLink:
         self.leader = group.world_size == 1 or group.rank == 0
         self.ingest = ExperienceIngest(system.replay, system.store, self.run_id if self.leader else "",
                                        warn=rospy.logwarn,
-                                       version_slack=0 if self.leader else 2 * max(1, config.learners.publish_every))
+                                       version_slack=0 if self.leader else 2 * max(1, config.learners.publish_every),
+                                       run_wait_s=0.0 if self.leader else RUN_WAIT_S)
         self.broadcaster = Broadcaster(remote, system.store, system.model, self.run_id)
         # Every member of a learner group sends its own pace: its replay is its own actor hosts' shard.
         self.progress = Progress(remote, system.replay, system.store, self.ingest,
