@@ -15,8 +15,14 @@ for t in "$@"; do
   [ "$rc" -eq 0 ] || failed+=("$name")
 done
 for name in "${failed[@]}"; do
-  echo "== $name failed; its failure lines (whole log: $logs/$name.log):"
-  grep -E "FAIL|Error|ERROR|assert|Traceback|timed out|\[failed\]" "$logs/$name.log" | tail -n 15
+  echo "== $name failed (whole log: $logs/$name.log):"
+  # rostest's report of each failed test case: its name, the assertion's message, the line of the check
+  if grep -q -E "\]\[(FAILURE|ERROR)\]" "$logs/$name.log"; then
+    grep -A 25 -E "\]\[(FAILURE|ERROR)\]" "$logs/$name.log" \
+      | awk '/File ".*\/unittest\// {skip = 2} skip > 0 {skip--; next} !/^[ \t]+\^+$/' | head -n 30
+  else
+    tail -n 15 "$logs/$name.log"
+  fi
 done
 echo "rostest: $(( $# - ${#failed[@]} )) passed, ${#failed[@]} failed${failed:+: ${failed[*]}}"
 [ "${#failed[@]}" -eq 0 ] && rm -rf "$logs"
