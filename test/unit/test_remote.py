@@ -269,6 +269,12 @@ def test_a_group_member_that_has_not_heard_the_run_yet_waits_for_it_before_judgi
     assert accepted == [5] and member.totals()["dropped"] == {}  # ... then judged by it
     stale = codec.pack_rows(layout, random_rows(2), msg(host="h3", run_id="old-run", parameter_version=3))
     assert member.accept(stale) == 0  # known by now: another run's batch is dropped at once, as before
+    # With no rank 0 at all, the wait is once: the batches after it are dropped and counted at once.
+    alone = ExperienceIngest(ReplayMemory.with_fields(FIELDS, 100), store, "", run_wait_s=0.5)
+    started = time.monotonic()
+    assert [alone.accept(batch) for _ in range(20)] == [0] * 20
+    # a wait per batch would take 10 s
+    assert time.monotonic() - started < 5.0 and alone.totals()["dropped"] == {"h3 unknown_version": 20}
 
 
 def test_a_pace_report_never_reads_a_batch_in_the_replay_but_not_in_its_hosts_rows():

@@ -32,6 +32,7 @@ class ExperienceIngest:
         self.replay = replay
         self.store = store
         self._run_known = threading.Event()
+        self._run_wait_until: Optional[float] = None
         self.run_id = run_id
         self.run_wait_s = run_wait_s
         """While the run is unknown (""), how long a batch of some run waits for it before it is dropped as
@@ -102,7 +103,11 @@ class ExperienceIngest:
         if msg.run_id == "" and version == 0:
             return  # acted on the initial parameters, before the first broadcast reached the host
         if msg.run_id != self.run_id and not self._run_known.is_set() and self.run_wait_s > 0:
-            self._run_known.wait(self.run_wait_s)  # the experience subscriber's queue holds what comes meanwhile
+            # Once per run: the experience subscriber's queue holds what comes meanwhile, and with no rank 0 at
+            # all the batches after the first wait are dropped and counted at once, not one per wait.
+            if self._run_wait_until is None:
+                self._run_wait_until = time.monotonic() + self.run_wait_s
+            self._run_known.wait(max(0.0, self._run_wait_until - time.monotonic()))
         if msg.run_id != self.run_id:
             raise BatchRejected(UNKNOWN_VERSION, f"acted on version {version} of run {msg.run_id!r}, this learner "
                                                  f"run is {self.run_id!r} (restarted?)")
