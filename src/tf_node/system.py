@@ -195,7 +195,9 @@ class System:
         automatic = config.checkpoint_every_s > 0 and config.remote.role != "actor"
         context = torch.multiprocessing.get_context("spawn") if (process or automatic) else None
         if context is not None:
-            ensure_short_socket_dir()  # before the first learner, writer or forkserver: they inherit it
+            # before the first learner, writer or forkserver (they inherit it): a learner's first tensor sent
+            # needs a socket path that fits
+            ensure_short_socket_dir()
         if automatic and not process:
             # The checkpoint writer is a process of its own: it reads the networks and the replay memory from
             # shared memory (in process mode they are shared for the learners anyway).

@@ -21,7 +21,6 @@ from tf_node.config import LearnerConfig
 from tf_node.core.learner import LEARNING, STATS_COLUMNS, STOP, UPDATES, Learner, learner_loop
 from tf_node.core.parameters import ParameterStore
 from tf_node.core.replay import ReplayMemory
-from tf_node.core.socket_dir import ensure_short_socket_dir
 
 LOCK_PROBE_S = 0.5
 """After a learner died: a shared lock not free within this time was held by the dead process (a live holder
@@ -92,7 +91,6 @@ class LearnerPool:
                                             learners=self.count))
         else:
             if self.mode == "process":
-                ensure_short_socket_dir()  # a learner's first tensor sent needs a socket path that fits
                 self.algorithm.share_memory()  # every network of the rule: policy, critics, targets
             update_lock = threading.Lock() if self.mode == "thread" else None
             # A member of a learner group across hosts (learners.group) cannot rejoin a running group alone: its

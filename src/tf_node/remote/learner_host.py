@@ -53,9 +53,8 @@ class ExperienceIngest:
         """Batches dropped, by (host, reason)."""
         self.rows_dropped = 0
         self._lock = threading.Lock()
-        self._insert_lock = threading.Lock()
-        """Held over a batch's insert and its count in ``rows``: a pace report reads both at one moment
-        (:meth:`inserted_and_rows`)."""
+        """Over the counts, and over a batch's insert with its count in ``rows``: a pace report reads both at
+        one moment (:meth:`inserted_and_rows`)."""
 
     def accept(self, msg: Any) -> int:
         """Insert one experience batch; returns its rows, or 0 when it was dropped (counted and warned about)."""
@@ -73,18 +72,17 @@ class ExperienceIngest:
             if count == 1 or count % 100 == 0:
                 self.warn(f"remote experience from {host} dropped ({count} so far for {error.reason}): {error.detail}")
             return 0
-        with self._insert_lock:
+        with self._lock:
             inserted = self.replay.add_block(columns)
-            with self._lock:
-                self.rows[host] += inserted
-                self.versions[host] = int(msg.parameter_version)
+            self.rows[host] += inserted
+            self.versions[host] = int(msg.parameter_version)
         return inserted
 
     def inserted_and_rows(self) -> Tuple[int, Dict[str, int]]:
         """The replay's transitions and the rows accepted by host, with no batch in one and not the other: an
         actor host's warm-up counts its rows in flight as its rows sent less those counted here, so a batch in the
         replay but not yet in ``rows`` is counted twice, and one the other way round not at all."""
-        with self._insert_lock, self._lock:
+        with self._lock:
             return int(self.replay.inserted), dict(self.rows)
 
     @property
