@@ -1,0 +1,270 @@
+"""Robot descriptions: URDF text from a parameter, a ``.urdf`` or ``.xacro`` file, or a pybullet_data name. ROS-free.
+
+    description = load_description("franka_panda/panda.urdf")          # a pybullet_data name
+    description = load_description("/abs/robot.xacro", {"prefix": "a_"})  # xacro with arguments
+    description = RobotDescription.from_text(rospy.get_param("robot_description"), "robot_description")
+    description.joints["panda_joint1"].upper                             # limits, damping, friction
+
+What a Gazebo user's description needs before pybullet can load it:
+
+* xacro is expanded by PyPI's ``xacro`` (ROS's xacro as a plain package); ``$(find pkg)`` needs the package on
+  ROS_PACKAGE_PATH, as it does under roslaunch;
+* ``package://pkg/...`` and relative mesh file names become absolute paths (pybullet knows no packages);
+* joint limits, damping and friction are read here from the URDF, so that :mod:`tf_node.sim.robot` can apply
+  them the way Gazebo does (pybullet itself ignores ``<dynamics>``).
+
+A malformed file or a missing xacro argument raises :class:`DescriptionError` naming the file and, where the
+parser says it, the line.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import xml.etree.ElementTree as ElementTree
+from dataclasses import dataclass, field
+from typing import Dict, List, Mapping, Optional
+
+import pybullet_data
+
+MOVABLE_TYPES = ("revolute", "continuous", "prismatic")
+"""URDF joint types a controller can claim (fixed, floating and planar joints have no single coordinate)."""
+
+
+class DescriptionError(ValueError):
+    """A robot description that cannot be read; the message names the file (or parameter) and the line."""
+
+
+@dataclass
+class JointSpec:
+    """One URDF joint, as the controllers and the robot need it."""
+
+    name: str
+    type: str
+    """URDF type: revolute, continuous, prismatic, fixed, floating or planar."""
+    parent: str
+    child: str
+    lower: float = -math.inf
+    """Position limit (rad or m); -inf for a continuous joint or one without limits."""
+    upper: float = math.inf
+    effort: float = math.inf
+    """Effort limit (N m or N) from ``<limit effort>``; inf when not given."""
+    velocity: float = math.inf
+    """Velocity limit (rad/s or m/s) from ``<limit velocity>``; inf when not given."""
+    damping: float = 0.0
+    """Viscous damping (N m s / rad) from ``<dynamics damping>``."""
+    friction: float = 0.0
+    """Coulomb friction (N m) from ``<dynamics friction>``."""
+    mimic: Optional[str] = None
+    """The joint this one mimics (``<mimic joint>``), if any."""
+
+    @property
+    def movable(self) -> bool:
+        return self.type in MOVABLE_TYPES
+
+    @property
+    def bounded(self) -> bool:
+        """Has a finite position range (revolute and prismatic joints with lower < upper)."""
+        return self.type != "continuous" and math.isfinite(self.lower) and math.isfinite(self.upper) \
+            and self.lower < self.upper
+
+
+@dataclass
+class RobotDescription:
+    """A URDF ready for pybullet: its text (meshes absolute), where it came from, and its joints and links."""
+
+    urdf: str
+    """URDF text with every mesh file name absolute."""
+    source: str
+    """Where it came from, for messages: a file path or a parameter name."""
+    name: str = ""
+    """The ``<robot name>``."""
+    joints: Dict[str, JointSpec] = field(default_factory=dict)
+    """Every joint by name, in file order."""
+    links: List[str] = field(default_factory=list)
+    """Every link name, in file order."""
+    root_link: str = ""
+    """The link that is no joint's child (the base)."""
+
+    @property
+    def movable_joints(self) -> List[str]:
+        """Names of the joints a controller can claim, in file order."""
+        return [name for name, joint in self.joints.items() if joint.movable]
+
+    @classmethod
+    def from_text(cls, text: str, source: str, base_dir: str = "") -> "RobotDescription":
+        """Parse URDF text (``source`` names it in errors; relative meshes resolve against ``base_dir``)."""
+        if not isinstance(text, str) or not text.strip():
+            raise DescriptionError(f"{source}: empty robot description")
+        try:
+            root = ElementTree.fromstring(text)
+        except ElementTree.ParseError as exc:
+            line, column = exc.position
+            raise DescriptionError(f"{source}:{line}:{column}: malformed XML: {exc}") from None
+        if root.tag != "robot":
+            raise DescriptionError(f"{source}: the root element is <{root.tag}>, not <robot> (is it an SDF or a "
+                                   "xacro that was not expanded?)")
+        for mesh in root.iter("mesh"):
+            name = mesh.get("filename", "")
+            if name:
+                mesh.set("filename", resolve_resource(name, base_dir, source))
+        description = cls(ElementTree.tostring(root, encoding="unicode"), source, root.get("name", ""))
+        description.links = [link.get("name", "") for link in root.findall("link")]
+        children = set()
+        for element in root.findall("joint"):
+            joint = _joint_spec(element, source)
+            if joint.name in description.joints:
+                raise DescriptionError(f"{source}: joint {joint.name!r} is defined twice")
+            description.joints[joint.name] = joint
+            children.add(joint.child)
+        roots = [link for link in description.links if link not in children]
+        if not description.links:
+            raise DescriptionError(f"{source}: the robot has no <link>")
+        if len(roots) != 1:
+            raise DescriptionError(f"{source}: expected one root link, found {roots or 'none'}")
+        description.root_link = roots[0]
+        return description
+
+
+def _number(element, attribute: str, default: float, source: str, where: str) -> float:
+    text = element.get(attribute) if element is not None else None
+    if text is None or text.strip() == "":
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise DescriptionError(f"{source}: {where}: {attribute}={text!r} is not a number") from None
+    if math.isnan(value):
+        raise DescriptionError(f"{source}: {where}: {attribute} is NaN")
+    return value
+
+
+def _joint_spec(element, source: str) -> JointSpec:
+    name = element.get("name", "")
+    where = f"joint {name!r}"
+    kind = element.get("type", "")
+    if kind not in MOVABLE_TYPES + ("fixed", "floating", "planar"):
+        raise DescriptionError(f"{source}: {where}: unknown type {kind!r}")
+    parent, child = element.find("parent"), element.find("child")
+    if parent is None or child is None:
+        raise DescriptionError(f"{source}: {where}: needs <parent link> and <child link>")
+    joint = JointSpec(name, kind, parent.get("link", ""), child.get("link", ""))
+    limit = element.find("limit")
+    if kind in ("revolute", "prismatic") and limit is None:
+        raise DescriptionError(f"{source}: {where}: a {kind} joint needs a <limit> (URDF spec)")
+    if limit is not None:
+        joint.effort = _number(limit, "effort", math.inf, source, where)
+        joint.velocity = _number(limit, "velocity", math.inf, source, where)
+        if kind != "continuous":
+            joint.lower = _number(limit, "lower", 0.0, source, where)
+            joint.upper = _number(limit, "upper", 0.0, source, where)
+    dynamics = element.find("dynamics")
+    joint.damping = _number(dynamics, "damping", 0.0, source, where)
+    joint.friction = _number(dynamics, "friction", 0.0, source, where)
+    mimic = element.find("mimic")
+    joint.mimic = mimic.get("joint") if mimic is not None else None
+    for key in ("effort", "velocity", "damping", "friction"):
+        if getattr(joint, key) < 0:
+            raise DescriptionError(f"{source}: {where}: {key} must be >= 0, got {getattr(joint, key)}")
+    return joint
+
+
+_PACKAGE_URL = re.compile(r"^package://([^/]+)/(.*)$")
+
+
+def package_path(package: str) -> Optional[str]:
+    """Folder of a ROS package found on ROS_PACKAGE_PATH (what rospack does, without needing rospack)."""
+    try:
+        import rospkg  # Debian's python3-rospkg, with ROS; not needed for files without package:// URLs
+        return rospkg.RosPack().get_path(package)
+    except Exception:  # not installed, or the package is unknown to it: look on the path ourselves
+        pass
+    for top in filter(None, os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep)):
+        for folder, dirs, files in os.walk(top):
+            if "package.xml" in files:
+                dirs[:] = []
+                if _package_name(os.path.join(folder, "package.xml")) == package:
+                    return folder
+    return None
+
+
+def _package_name(manifest: str) -> str:
+    try:
+        element = ElementTree.parse(manifest).getroot().find("name")
+        return element.text.strip() if element is not None and element.text else ""
+    except (OSError, ElementTree.ParseError):
+        return ""
+
+
+def resolve_resource(name: str, base_dir: str, source: str) -> str:
+    """An absolute path for a mesh ``filename``: ``package://pkg/x`` (the package on ROS_PACKAGE_PATH, else, as
+    pybullet reads it, ``pkg/x`` beside the URDF), ``file:///x``, absolute, or relative to ``base_dir``. A package
+    that cannot be found either way is an error naming it."""
+    match = _PACKAGE_URL.match(name)
+    if match:
+        folder = package_path(match.group(1))
+        if folder is None and base_dir:
+            # pybullet's own reading of package://: the path after it, beside the URDF (pybullet_data's
+            # panda.urdf names its meshes package://meshes/...)
+            beside = os.path.join(base_dir, match.group(1), match.group(2))
+            if os.path.exists(beside):
+                return beside
+        if folder is None:
+            raise DescriptionError(f"{source}: mesh {name!r}: package {match.group(1)!r} is not on "
+                                   "ROS_PACKAGE_PATH")
+        return os.path.join(folder, match.group(2))
+    if name.startswith("file://"):
+        return name[len("file://"):]
+    if "://" in name or os.path.isabs(name) or not base_dir:
+        return name
+    return os.path.join(base_dir, name)
+
+
+def find_description_file(path: str) -> str:
+    """An absolute file for ``path``: absolute, relative to the working folder, or a pybullet_data name."""
+    candidates = [path] if os.path.isabs(path) else [os.path.abspath(path),
+                                                     os.path.join(pybullet_data.getDataPath(), path)]
+    for candidate in candidates:
+        if os.path.isfile(candidate):
+            return candidate
+    raise DescriptionError(f"robot description {path!r} not found (looked in {', '.join(candidates)})")
+
+
+def expand_xacro(path: str, arguments: Optional[Mapping[str, str]] = None) -> str:
+    """The URDF text of a xacro file with ``arguments`` (``name:=value``). Errors name the file and line."""
+    try:
+        import xacro
+    except ImportError:  # requirements.txt installs it; a user's own venv might not
+        raise DescriptionError(f"{path}: xacro is not installed (pip install xacro)") from None
+    mappings = {str(k): str(v) for k, v in (arguments or {}).items()}
+    try:
+        document = xacro.process_file(path, mappings=mappings)
+    except xacro.XacroException as exc:
+        raise DescriptionError(f"{path}: xacro: {exc}{_xacro_location(exc)}") from None
+    except ElementTree.ParseError as exc:  # not raised by xacro's minidom, kept for safety
+        raise DescriptionError(f"{path}: malformed XML: {exc}") from None
+    except Exception as exc:  # xml.parsers.expat.ExpatError: "mismatched tag: line 7, column 2"
+        raise DescriptionError(f"{path}: {type(exc).__name__}: {exc}") from None
+    return document.toprettyxml(indent="  ")
+
+
+def _xacro_location(exc) -> str:
+    macro = getattr(exc, "macro", None)
+    return f" (in macro {macro})" if macro else ""
+
+
+def load_description(spec: str, arguments: Optional[Mapping[str, str]] = None) -> RobotDescription:
+    """A description from URDF text (it starts with ``<``), a ``.urdf`` / ``.xacro`` path, or a pybullet_data
+    name; ``arguments`` are the xacro arguments."""
+    if spec.lstrip().startswith("<"):
+        return RobotDescription.from_text(spec, "robot_description")
+    path = find_description_file(spec)
+    if path.endswith(".xacro") or path.endswith(".urdf.xacro"):
+        text = expand_xacro(path, arguments)
+    else:
+        try:
+            with open(path, encoding="utf-8") as f:
+                text = f.read()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise DescriptionError(f"{path}: cannot read: {exc}") from None
+    return RobotDescription.from_text(text, path, os.path.dirname(path))
