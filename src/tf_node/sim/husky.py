@@ -32,6 +32,7 @@ import numpy as np
 import pybullet
 
 from .config import HuskyConfig, ModelConfig, WorldConfig
+from .controllers.diff_drive import WheelContactFriction
 from .world import Quaternion, Vector3, World, WorldError, resolve_urdf
 
 WHEEL_JOINTS = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
@@ -136,14 +137,14 @@ class HuskyWorld(World):
         if missing:
             raise WorldError(f"model {self.config.robot_model!r} has no wheel joint(s) {missing}")
         self.wheel_indices = [joints[n] for n in WHEEL_JOINTS]
-        self._wheel_rows = {link: row for row, link in enumerate(self.wheel_indices)}
         self.base_link_index = links.get("base_link", -1)
         # husky.urdf leaves the frame-only links without inertia; pybullet would give each 1 kg and a unit inertia.
         for link in [-1] + [links[n] for n in _DUMMY_LINKS if n in links]:
             c.changeDynamics(self.robot, link, mass=0.01, localInertiaDiagonal=[1e-5] * 3)
         # The wheels' friction is _apply_wheel_friction's (module docstring); bullet's would act twice.
-        for wheel in self.wheel_indices:
-            c.changeDynamics(self.robot, wheel, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0)
+        self._wheel_friction = WheelContactFriction(c, self.robot, self.wheel_indices, self.config.husky.wheel_friction,
+                                                    self.config.husky.slip_velocity)
+        self._wheel_friction.disable_bullet_friction()
         self._pose_history: Deque[Tuple[Vector3, Quaternion]] = collections.deque(
             maxlen=self.config.control_period_steps)
         self.command = (0.0, 0.0)
@@ -180,62 +181,11 @@ class HuskyWorld(World):
 
     # ---------------------------------------------------------------------------------------- friction
     def _apply_wheel_friction(self) -> None:
-        """Coulomb friction at every wheel's contact patch with each body it touches (module docstring).
-
-        The contacts and normal forces are bullet's from the last step. The patch is the wheel's point at the
-        contact depth straight below the hub along the contact normal: a cylinder on a plane gets its contact
-        points on the tyre's two edges, from one or two steps back, and friction applied there, one step late,
-        dragged the wheel (speed in turns 8 % lower, loads on the wrong side). Plain floats, one query for all
-        contacts and one for all wheels: this runs every physics step (numpy's cross on 3-vectors made the
-        step five times slower)."""
-        c = self.client
-        contacts = c.getContactPoints(bodyA=self.robot)
-        patches = {}
-        for contact in contacts:  # (wheel, other body, its link) -> that patch's contact points
-            if contact[3] in self._wheel_rows and contact[9] > 0.0:
-                patches.setdefault((contact[3], contact[2], contact[4]), []).append(contact)
-        if not patches:
-            return
-        mu, slip_squared = self.config.husky.wheel_friction, self.config.husky.slip_velocity ** 2
-        states = c.getLinkStates(self.robot, self.wheel_indices, computeLinkVelocity=1)
-        for (wheel, other, other_link), points in patches.items():
-            state = states[self._wheel_rows[wheel]]
-            hub, hub_velocity, spin = state[0], state[6], state[7]
-            normal_force = nx = ny = nz = 0.0
-            for p in points:  # contactNormalOnB (towards the wheel) weighted by each point's normal force
-                normal_force += p[9]
-                nx, ny, nz = nx + p[7][0] * p[9], ny + p[7][1] * p[9], nz + p[7][2] * p[9]
-            length = math.sqrt(nx * nx + ny * ny + nz * nz)
-            nx, ny, nz = nx / length, ny / length, nz / length
-            depth = sum(((hub[0] - p[6][0]) * nx + (hub[1] - p[6][1]) * ny + (hub[2] - p[6][2]) * nz) * p[9]
-                        for p in points) / normal_force
-            arm = (-depth * nx, -depth * ny, -depth * nz)  # hub -> patch
-            patch = (hub[0] + arm[0], hub[1] + arm[1], hub[2] + arm[2])
-            ground = self._point_velocity(other, other_link, patch)
-            sx = hub_velocity[0] + spin[1] * arm[2] - spin[2] * arm[1] - ground[0]
-            sy = hub_velocity[1] + spin[2] * arm[0] - spin[0] * arm[2] - ground[1]
-            sz = hub_velocity[2] + spin[0] * arm[1] - spin[1] * arm[0] - ground[2]
-            along = sx * nx + sy * ny + sz * nz  # slip is tangential: drop the part along the normal
-            sx, sy, sz = sx - along * nx, sy - along * ny, sz - along * nz
-            scale = -mu * normal_force / math.sqrt(sx * sx + sy * sy + sz * sz + slip_squared)
-            force = [scale * sx, scale * sy, scale * sz]
-            c.applyExternalForce(self.robot, wheel, force, patch, pybullet.WORLD_FRAME)
-            c.applyExternalForce(other, other_link, [-force[0], -force[1], -force[2]], patch, pybullet.WORLD_FRAME)
-
-    def _point_velocity(self, body: int, link: int, point: Vector3) -> Vector3:
-        """World velocity of the material point of ``body``'s ``link`` (-1: base) now at ``point``."""
-        c = self.client
-        if link < 0:
-            linear, angular = c.getBaseVelocity(body)
-            if not any(linear) and not any(angular):  # the ground plane, a fixed base: nothing to add
-                return (0.0, 0.0, 0.0)
-            centre = c.getBasePositionAndOrientation(body)[0]
-        else:
-            state = c.getLinkState(body, link, computeLinkVelocity=1)
-            centre, linear, angular = state[0], state[6], state[7]
-        rx, ry, rz = point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]
-        return (linear[0] + angular[1] * rz - angular[2] * ry, linear[1] + angular[2] * rx - angular[0] * rz,
-                linear[2] + angular[0] * ry - angular[1] * rx)
+        """Coulomb friction at every wheel's contact patch with each body it touches (module docstring), as
+        diff_drive_controller's ``bullet/contact_friction`` applies it to any robot: WheelContactFriction."""
+        husky = self.config.husky
+        self._wheel_friction.mu, self._wheel_friction.slip_velocity = husky.wheel_friction, husky.slip_velocity
+        self._wheel_friction.apply()
 
     # -------------------------------------------------------------------------------------------- state
     def base_link_pose(self) -> Tuple[Tuple[float, float, float], Tuple[float, float, float, float]]:

@@ -210,3 +210,28 @@ class Trajectory:
             velocities.insert(0, np.asarray(current.velocities, dtype=np.float64) if has_vel[0] else np.zeros(J))
             accelerations.insert(0, np.asarray(current.accelerations, dtype=np.float64) if has_acc[0] else np.zeros(J))
         return cls(np.array(times), np.array(positions), np.array(velocities), np.array(accelerations), order)
+
+
+def hold_trajectory(time: float, positions: Sequence[float]) -> Trajectory:
+    """A trajectory that stays at ``positions`` (from ``time`` on, and before it)."""
+    q = np.asarray(positions, dtype=np.float64)
+    zeros = np.zeros_like(q)
+    return Trajectory(np.array([float(time)]), q[None], zeros[None], zeros[None], "linear")
+
+
+def stopping_trajectory(time: float, positions: Sequence[float], velocities: Sequence[float],
+                        duration: float) -> Trajectory:
+    """From ``positions`` moving at ``velocities`` to rest in ``duration`` seconds, then holding: ros_control's
+    setHoldPosition with a stop_trajectory_duration. As there, the rest state is the midpoint of the quintic
+    from (q, v) to (q, -v) over twice the duration (zero velocity by symmetry), and the stop is the quintic from
+    (q, v) to that state; ``duration`` <= 0 holds ``positions`` at once."""
+    q = np.asarray(positions, dtype=np.float64)
+    v = np.asarray(velocities, dtype=np.float64)
+    if duration <= 0.0:
+        return hold_trajectory(time, q)
+    zeros = np.zeros_like(q)
+    there_and_back = Trajectory(np.array([time, time + 2.0 * duration]), np.stack([q, q]), np.stack([v, -v]),
+                                np.stack([zeros, zeros]), "quintic")
+    rest = there_and_back.sample(time + duration)
+    return Trajectory(np.array([time, time + duration]), np.stack([q, rest.positions]),
+                      np.stack([v, rest.velocities]), np.stack([zeros, rest.accelerations]), "quintic")
