@@ -18,13 +18,14 @@ with a 60 degree vertical field of view; every corner of the cuboid lies in the 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import pybullet
 
 from .config import CameraConfig, WorldConfig
+from .sensors.camera import PinholeOptics, look_at
+from .sensors.camera import quaternion_from_matrix as _quaternion_from_matrix
 from .trajectory import JointState, Trajectory, TrajectoryCommand, TrajectoryError, TrajectoryPoint
 from .world import World, WorldError, check_finite
 
@@ -54,77 +55,30 @@ def dh_forward_kinematics(q: Sequence[float]) -> np.ndarray:
     return T
 
 
-def _quaternion_from_matrix(R: np.ndarray) -> Tuple[float, float, float, float]:
-    """Unit quaternion (x, y, z, w) of a rotation matrix."""
-    m = R
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    if trace > 0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
-    return (x, y, z, w)
-
-
-@dataclass
-class CameraIntrinsics:
-    """Pinhole intrinsics of the rendered image (CameraInfo K; pixel centres at integer coordinates)."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    @property
-    def K(self) -> List[float]:
-        """Row-major 3x3 camera matrix."""
-        return [self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0]
-
-    @property
-    def P(self) -> List[float]:
-        """Row-major 3x4 projection matrix (no stereo baseline)."""
-        return [self.fx, 0.0, self.cx, 0.0, 0.0, self.fy, self.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
-
-
 class Camera:
     """A fixed camera: pose from eye / target / up, pybullet view and projection matrices, intrinsics, rendering.
 
     Frames: ``camera_link`` (x along the optical axis, z up) and ``camera_optical_frame`` (z along the optical
-    axis, x right, y down, as ROS cameras use); both at ``eye``.
+    axis, x right, y down, as ROS cameras use); both at ``eye``. The maths (look-at pose, projection, intrinsics,
+    render, depth) is the mounted cameras' of sensors/camera.py.
     """
 
     def __init__(self, config: CameraConfig):
         self.config = config
-        eye, target, up = (np.asarray(v, dtype=np.float64) for v in (config.eye, config.target, config.up))
-        forward = target - eye
-        if np.linalg.norm(forward) == 0:
-            raise WorldError("camera: eye and target coincide")
-        forward /= np.linalg.norm(forward)
-        right = np.cross(forward, up)
-        if np.linalg.norm(right) < 1e-9:
-            raise WorldError("camera: up is parallel to the optical axis")
-        right /= np.linalg.norm(right)
-        down = np.cross(forward, right)
-        self.position = tuple(eye)
-        self.optical_rotation = np.column_stack([right, down, forward])
+        try:
+            pose = look_at(config.eye, config.target, config.up)
+        except ValueError as exc:
+            raise WorldError(f"camera: {exc}") from None
+        self.pose = pose
+        self.position = pose.position
+        self.optical_rotation = pose.optical_rotation
         """World rotation of camera_optical_frame (columns: x right, y down, z forward)."""
-        self.link_rotation = np.column_stack([forward, -right, -down])
+        self.link_rotation = pose.link_rotation
         """World rotation of camera_link (columns: x forward, y left, z up)."""
-        self.view_matrix = pybullet.computeViewMatrix(list(eye), list(target), list(up))
-        self.projection_matrix = pybullet.computeProjectionMatrixFOV(
-            config.fov_deg, config.width / config.height, config.near, config.far)
-        f = config.height / (2.0 * math.tan(math.radians(config.fov_deg) / 2.0))
-        self.intrinsics = CameraIntrinsics(config.width, config.height, f, f, (config.width - 1) / 2.0,
-                                           (config.height - 1) / 2.0)
+        self.view_matrix = pose.view_matrix
+        self.optics = PinholeOptics(config.width, config.height, config.fov_deg, config.near, config.far)
+        self.projection_matrix = self.optics.projection_matrix
+        self.intrinsics = self.optics.intrinsics
 
     @property
     def optical_orientation(self) -> Tuple[float, float, float, float]:
@@ -138,13 +92,7 @@ class Camera:
 
     def project(self, points_world: Sequence[Sequence[float]]) -> np.ndarray:
         """Pixel coordinates (u, v) of world points (N, 3) -> (N, 2); NaN for points behind the camera."""
-        pts = np.atleast_2d(np.asarray(points_world, dtype=np.float64))
-        cam = (pts - np.asarray(self.position)) @ self.optical_rotation  # world -> optical frame
-        k = self.intrinsics
-        with np.errstate(divide="ignore", invalid="ignore"):
-            uv = np.column_stack([k.fx * cam[:, 0] / cam[:, 2] + k.cx, k.fy * cam[:, 1] / cam[:, 2] + k.cy])
-        uv[cam[:, 2] <= 0] = np.nan
-        return uv
+        return self.optics.project(self.pose, points_world)
 
     def render(self, client) -> np.ndarray:
         """RGB image (height, width, 3) uint8 from a BulletClient, ER_TINY_RENDERER (no GPU or display)."""
@@ -153,14 +101,8 @@ class Camera:
     def render_rgbd(self, client) -> Tuple[np.ndarray, np.ndarray]:
         """RGB (height, width, 3) uint8 and depth (height, width) float32 metres along the optical axis, of one
         render. Where nothing is hit the depth is ``far``."""
-        c = self.config
-        _, _, rgba, zbuffer, _ = client.getCameraImage(c.width, c.height, self.view_matrix, self.projection_matrix,
-                                                       renderer=pybullet.ER_TINY_RENDERER)
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4)[:, :, :3].copy()
-        # OpenGL's depth buffer is non-linear in [0, 1]; this inverts the perspective projection's z mapping.
-        z = np.asarray(zbuffer, dtype=np.float64).reshape(c.height, c.width)
-        depth = c.far * c.near / (c.far - (c.far - c.near) * z)
-        return rgb, depth.astype(np.float32)
+        rgb, z, _ = self.optics.render(client, self.view_matrix)
+        return rgb, self.optics.linear_depth(z).astype(np.float32)
 
 
 class Ur10World(World):
