@@ -2,18 +2,22 @@ cmake_minimum_required(VERSION 3.0.2)
 project(tf_node)
 
 # Only what message generation needs at build time; the other message packages are run-time (Python) deps.
-find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs trajectory_msgs)
 
 catkin_python_setup()
 
 add_message_files(FILES
   ActorTiming.msg
+  ContactState.msg
+  ContactsState.msg
   Episode.msg
   EpisodeStart.msg
   Evaluation.msg
   Experience.msg
+  JointTrajectoryControllerState.msg
   LearnerProgress.msg
   LearnerStats.msg
+  LinkState.msg
   NodeStatus.msg
   Parameters.msg
   RemoteStats.msg
@@ -29,17 +33,24 @@ add_service_files(FILES
   SpawnModel.srv
   DeleteModel.srv
   StepWorld.srv
+  GetLinkState.srv
+  SetLinkState.srv
+  ApplyBodyWrench.srv
+  SpawnRobot.srv
 )
 
-generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs trajectory_msgs)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs trajectory_msgs)
 
 catkin_install_python(PROGRAMS
   scripts/tf_node
   scripts/tf_node_record
   scripts/demo_world
   scripts/bullet_sim
+  scripts/bullet_world
+  scripts/spawn_model
+  scripts/robot_description
   scripts/reach_eval_ros
   scripts/vdp_explorer
   scripts/tf_node_web
@@ -59,6 +70,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/sim_husky.test)
   add_rostest(test/rostest/sim_ur10.test)
   add_rostest(test/rostest/sim_realtime.test)
+  add_rostest(test/rostest/robot_world.test)
   add_rostest(test/rostest/vdp_small.test)
   add_rostest(test/rostest/rl_small.test)
   add_rostest(test/rostest/reach_closed_loop.test)

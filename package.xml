@@ -24,6 +24,7 @@
 
   <exec_depend>rospy</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>  <!-- robot_world.launch: tf of every link, as Gazebo users run it -->
   <exec_depend>visualization_msgs</exec_depend>   <!-- the studies' rviz markers (tf_node_markers) -->
   <exec_depend>rviz</exec_depend>                 <!-- rviz:=true -->
   <test_depend>cv_bridge</test_depend>   <!-- the UR10 rostest checks images with it -->

@@ -24,6 +24,10 @@ APT_PACKAGES=(
   ros-core catkin ros-message-generation python3-genpy python3-nose
   python3-rospy python3-roslaunch python3-rostopic python3-rostest python3-rosbag python3-rosservice
   python3-tf2-ros python3-tf2-msgs ros-tf2-msgs python3-tf2-geometry-msgs
+  # robot_world.launch: the real robot_state_publisher, from robot_description and joint_states
+  ros-robot-state-publisher
+  # the JointTrajectoryControllerState message embeds trajectory_msgs: catkin needs its cmake config
+  libtrajectory-msgs-dev
   ros-std-msgs ros-std-srvs ros-sensor-msgs ros-geometry-msgs ros-nav-msgs ros-trajectory-msgs ros-rosgraph-msgs
   python3-std-msgs python3-std-srvs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
   python3-trajectory-msgs python3-rosgraph-msgs python3-cv-bridge librostest-dev

@@ -108,6 +108,7 @@ class RobotDescription:
             name = mesh.get("filename", "")
             if name:
                 mesh.set("filename", resolve_resource(name, base_dir, source))
+        _check_origins(root, source)
         description = cls(ElementTree.tostring(root, encoding="unicode"), source, root.get("name", ""))
         description.links = [link.get("name", "") for link in root.findall("link")]
         children = set()
@@ -124,6 +125,28 @@ class RobotDescription:
             raise DescriptionError(f"{source}: expected one root link, found {roots or 'none'}")
         description.root_link = roots[0]
         return description
+
+
+def _check_origins(root, source: str) -> None:
+    """Every ``<origin>`` of a joint or link holds three numbers in ``xyz`` and ``rpy``: urdfdom, which
+    robot_state_publisher and rviz read the description with, refuses the whole robot otherwise, while
+    pybullet would load it silently (an unexpanded ``$(arg x)``, a typo)."""
+    for kind in ("joint", "link"):
+        for element in root.findall(kind):
+            for origin in element.iter("origin"):
+                for attribute in ("xyz", "rpy"):
+                    text = origin.get(attribute)
+                    if text is None:
+                        continue
+                    parts = text.split()
+                    try:
+                        ok = len(parts) == 3 and all(math.isfinite(float(p)) for p in parts)
+                    except ValueError:
+                        ok = False
+                    if not ok:
+                        raise DescriptionError(f"{source}: {kind} {element.get('name', '')!r}: origin "
+                                               f"{attribute}={text!r} is not three numbers (an unexpanded "
+                                               "xacro substitution? load the file through xacro)")
 
 
 def _number(element, attribute: str, default: float, source: str, where: str) -> float:
@@ -253,18 +276,56 @@ def _xacro_location(exc) -> str:
     return f" (in macro {macro})" if macro else ""
 
 
+def urdf_for_parameter(description: RobotDescription) -> str:
+    """The URDF text for a ``robot_description`` parameter: meshes as ``file://`` URLs, which rviz and
+    robot_state_publisher read (a bare absolute path is not a URL to them); ``from_text`` reads it back."""
+    root = ElementTree.fromstring(description.urdf)
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if os.path.isabs(name):
+            mesh.set("filename", "file://" + name)
+    return ElementTree.tostring(root, encoding="unicode")
+
+
+def main(argv=None) -> int:
+    """``scripts/robot_description FILE [name:=value ...]``: the URDF text of a .urdf, a .xacro (with its
+    arguments) or a pybullet_data name, for ``<param name="robot_description" command="...">``. A bad file
+    prints the error naming it (and the line) and exits 2, which roslaunch reports."""
+    import sys
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help"):
+        print("usage: robot_description FILE [name:=value ...]  (a .urdf, a .xacro or a pybullet_data name)",
+              file=sys.stderr if not args else sys.stdout)
+        return 0 if args else 2
+    mappings = {}
+    for arg in args[1:]:
+        name, sep, value = arg.partition(":=")
+        if not sep or not name:
+            print(f"robot_description: argument {arg!r} is not name:=value", file=sys.stderr)
+            return 2
+        mappings[name] = value
+    try:
+        description = load_description(args[0], mappings)
+    except DescriptionError as exc:
+        print(f"robot_description: {exc}", file=sys.stderr)
+        return 2
+    sys.stdout.write(urdf_for_parameter(description))
+    return 0
+
+
 def load_description(spec: str, arguments: Optional[Mapping[str, str]] = None) -> RobotDescription:
     """A description from URDF text (it starts with ``<``), a ``.urdf`` / ``.xacro`` path, or a pybullet_data
     name; ``arguments`` are the xacro arguments."""
     if spec.lstrip().startswith("<"):
         return RobotDescription.from_text(spec, "robot_description")
     path = find_description_file(spec)
-    if path.endswith(".xacro") or path.endswith(".urdf.xacro"):
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DescriptionError(f"{path}: cannot read: {exc}") from None
+    # A .urdf can still hold xacro's substitutions: pybullet_data's husky.urdf has $(optenv HUSKY_IMU_XYZ ...)
+    # in an origin, which pybullet skips and robot_state_publisher cannot parse. xacro gives their defaults.
+    if path.endswith(".xacro") or "$(" in text or "xmlns:xacro" in text:
         text = expand_xacro(path, arguments)
-    else:
-        try:
-            with open(path, encoding="utf-8") as f:
-                text = f.read()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise DescriptionError(f"{path}: cannot read: {exc}") from None
     return RobotDescription.from_text(text, path, os.path.dirname(path))

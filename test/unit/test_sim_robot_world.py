@@ -1,0 +1,147 @@
+"""The generic bullet world without ROS: robots from descriptions with their controller YAML, world-file objects
+and sensors, link services, wrenches, resets, lockstep repeatability."""
+import os
+
+import numpy as np
+import pytest
+import yaml
+
+from tf_node.sim.controllers import CommandError, ControllerError
+from tf_node.sim.description import load_description
+from tf_node.sim.outputs import JointStates, LaserScan, Transform
+from tf_node.sim.robot_world import RobotWorld
+from tf_node.sim.scene import RobotSpec, RobotWorldConfig, load_world_file
+from tf_node.sim.trajectory import TrajectoryCommand, TrajectoryPoint
+from tf_node.sim.world import WorldError
+
+CONFIG = os.path.join(os.path.dirname(__file__), "..", "..", "config")
+
+
+def controllers(name: str) -> dict:
+    with open(os.path.join(CONFIG, "robots", name)) as f:
+        return yaml.safe_load(f)
+
+
+def panda_world(**kwargs) -> RobotWorld:
+    world = RobotWorld(RobotWorldConfig(scene=load_world_file(os.path.join(CONFIG, "worlds", "panda_table.yaml")),
+                                        **kwargs))
+    world.add_robot(RobotSpec("/panda", "panda", spawn=["joint_state_controller", "arm_controller", "hand_controller"],
+                              fixed_base=True), load_description("franka_panda/panda.urdf"),
+                    controllers("panda_controllers.yaml"))
+    return world
+
+
+def run(world: RobotWorld, seconds: float):
+    found = []
+    for _ in range(int(round(seconds / world.config.control_period))):
+        world.advance()
+        found += world.outputs()
+    return found
+
+
+def test_panda_world_follows_a_trajectory_and_publishes_joint_states():
+    world = panda_world()
+    try:
+        goal = [0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5]
+        joints = [f"panda_joint{i}" for i in range(1, 8)]
+        world.command("panda", "arm_controller", "command",
+                      TrajectoryCommand(joints, [TrajectoryPoint(goal, time_from_start=1.0)]))
+        outputs = run(world, 1.5)
+        states = [o for _, _, o in outputs if isinstance(o, JointStates)]
+        assert len(states) == pytest.approx(75, abs=2)  # publish_rate 50 Hz for 1.5 s
+        final = dict(zip(states[-1].name, states[-1].position))
+        assert max(abs(final[j] - g) for j, g in zip(joints, goal)) < 0.01
+        # the robot's outputs in its namespace, the scene camera (on no robot) in the world's
+        assert {ns for ns, _, _ in outputs} == {"/panda", "/"}
+        # a fixed robot's base in the world, once, as a static transform
+        statics = [o for _, _, o in outputs if isinstance(o, Transform) and o.static]
+        assert [(t.frame_id, t.child_frame_id) for t in statics] == [("world", "panda_link0")]
+    finally:
+        world.close()
+
+
+def test_bad_controller_yaml_fails_at_start_naming_controller_and_key():
+    world = RobotWorld(RobotWorldConfig())
+    try:
+        params = controllers("panda_controllers.yaml")
+        params["arm_controller"]["joints"] = ["panda_joint1", "panda_elbow"]
+        with pytest.raises(ControllerError, match=r"arm_controller: joints: joint 'panda_elbow'"):
+            world.add_robot(RobotSpec("/panda", "panda", spawn=["arm_controller"], fixed_base=True),
+                            load_description("franka_panda/panda.urdf"), params)
+        assert "panda" not in world.model_names() and not world.robots  # the world is as it was
+        with pytest.raises(ControllerError, match="no parameters under /panda/gripper"):
+            world.add_robot(RobotSpec("/panda", "panda", spawn=["gripper"], fixed_base=True),
+                            load_description("franka_panda/panda.urdf"), params)
+    finally:
+        world.close()
+
+
+def test_bad_commands_are_refused_and_the_world_goes_on():
+    world = panda_world()
+    try:
+        with pytest.raises(CommandError):
+            world.command("panda", "hand_controller", "command", [0.01, float("nan")])
+        with pytest.raises(CommandError):
+            world.command("panda", "hand_controller", "command", [0.01])
+        with pytest.raises(WorldError):
+            world.command("nobody", "hand_controller", "command", [0.01, 0.01])
+        run(world, 0.1)
+    finally:
+        world.close()
+
+
+def test_husky_laser_sees_world_file_obstacles():
+    scene = load_world_file(os.path.join(CONFIG, "worlds", "husky_obstacles.yaml"))
+    world = RobotWorld(RobotWorldConfig(scene=scene))
+    try:
+        with open(os.path.join(CONFIG, "robots", "husky_sensors.yaml")) as f:
+            parameters = dict(controllers("husky_controllers.yaml"), **yaml.safe_load(f))
+        world.add_robot(RobotSpec("/husky", "husky", spawn=["joint_state_controller", "husky_velocity_controller"],
+                                  position=[0.0, 0.0, 0.02]), load_description("husky/husky.urdf"), parameters)
+        scans = [o for _, _, o in run(world, 0.5) if isinstance(o, LaserScan)]
+        assert len(scans) == 5  # 10 Hz
+        scan = scans[-1]
+        x = world.get_link_state("husky::base_link")[0][0]
+        ahead = scan.ranges[int(round((0.0 - scan.angle_min) / scan.angle_increment))]
+        assert ahead == pytest.approx(3.0 - x, abs=0.02)
+        # the robot's own sensors left with it
+        world.remove_robot("husky")
+        assert not [o for _, _, o in run(world, 0.2) if isinstance(o, LaserScan)]
+    finally:
+        world.close()
+
+
+def test_link_state_wrench_and_errors():
+    world = RobotWorld(RobotWorldConfig(scene=load_world_file(os.path.join(CONFIG, "worlds", "panda_table.yaml"))))
+    try:
+        start = world.get_link_state("red_cube")[0]
+        assert start[2] == pytest.approx(0.43, abs=0.01)
+        # 5 N up on a 0.1 kg cube for 0.2 s against gravity: it lifts
+        world.apply_body_wrench("red_cube", (0.0, 0.0, 5.0), (0.0, 0.0, 0.0), duration=0.2)
+        run(world, 0.2)
+        assert world.get_link_state("red_cube")[0][2] > start[2] + 0.05
+        with pytest.raises(WorldError, match="no link 'lid'"):
+            world.get_link_state("red_cube::lid")
+        with pytest.raises(WorldError, match="unknown model 'teapot'"):
+            world.apply_body_wrench("teapot", (1, 0, 0), (0, 0, 0))
+    finally:
+        world.close()
+
+
+def test_lockstep_runs_repeat_bit_for_bit_with_noise_and_reset():
+    def trace(world):
+        world.command("panda", "arm_controller", "command",
+                      TrajectoryCommand([f"panda_joint{i}" for i in range(1, 8)],
+                                        [TrajectoryPoint([0.2, 0.2, 0.2, -1.5, 0.1, 1.5, 0.1], time_from_start=0.4)]))
+        run(world, 0.5)
+        return world.state_vector()
+
+    first, second = panda_world(seed=3), panda_world(seed=3)
+    try:
+        a = trace(first)
+        np.testing.assert_array_equal(a, trace(second))
+        first.reset()
+        np.testing.assert_array_equal(a, trace(first))  # a reset run repeats the first one
+    finally:
+        first.close()
+        second.close()
