@@ -4,7 +4,7 @@ RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
 .PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bench-web web-screenshots \
-        rviz-screenshots bag-bench distributed husky-tracking soak checkpoint-bench clean
+        rviz-screenshots bag-bench distributed husky-tracking sim-bench soak checkpoint-bench clean
 
 setup:
 	@bash tools/setup.sh
@@ -64,6 +64,11 @@ rviz-screenshots: setup
 # How the bullet Husky follows cmd_vel over a grid of Twists (~30 s): results/husky/tracking.{json,md,png}
 husky-tracking: setup
 	$(RUN) python -m tf_node.sim.husky_tracking --out results/husky
+
+# What the generic bullet world costs (~1 min): steps/s of each world (Husky, UR10, Panda, iiwa, Husky with a
+# laser), each sensor's share of a control period, generic against the thesis's classes; results/sim/bench.{json,png}
+sim-bench: setup
+	$(RUN) python -m tf_node.sim.bench --out results/sim
 
 # Bags through the node's TFs: read speeds of both readers and the cache, results/rosbag/read.json (~2 min).
 bag-bench: setup

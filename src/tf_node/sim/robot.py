@@ -53,6 +53,8 @@ class _Joint:
     command_velocity: float = 0.0
     """Position interface: the desired velocity that goes with the position (a trajectory's feed-forward)."""
     applied_effort: float = 0.0
+    applied_position: float = 0.0
+    """Position interface: the target sent to bullet last (the saturation's reference)."""
 
 
 class Robot:
@@ -77,6 +79,8 @@ class Robot:
                 self._joints[joint_name] = _Joint(spec, info[0])
         self.joint_names: List[str] = [n for n in description.movable_joints if n in self._joints]
         """The movable joints in URDF order (what joint_states lists)."""
+        self._cid = client._client  # pybullet's own functions with the client id: no BulletClient wrapper per call
+        self._groups = None
         self.reset_dynamics()
 
     @classmethod
@@ -129,8 +133,9 @@ class Robot:
         if joint.owner and joint.owner != owner:
             raise RobotError(f"{owner}: joint {name!r} is already claimed by {joint.owner!r}")
         joint.interface, joint.owner = interface, owner
+        self._groups = None
         if interface == "position":  # hold where it is until the controller says otherwise
-            joint.command = self.joint_state(name)[0]
+            joint.command = joint.applied_position = self.joint_state(name)[0]
         else:
             joint.command = 0.0
             if interface == "effort":
@@ -142,6 +147,7 @@ class Robot:
         for joint in self._joints.values():
             if joint.owner == owner:
                 joint.interface, joint.owner, joint.command = None, "", 0.0
+                self._groups = None
                 self._set_friction(joint)
 
     def owner(self, name: str) -> str:
@@ -156,32 +162,68 @@ class Robot:
             raise RobotError(f"joint {name!r}: command {value} is not finite")
         joint.command, joint.command_velocity = float(value), float(velocity)
 
-    def apply_commands(self) -> None:
-        """Send every joint's command to bullet for the next physics step (call once before each step)."""
-        c, body, gains = self.client, self.body, self.gains
-        for joint in self._joints.values():
-            spec = joint.spec
-            if joint.interface == "position":
-                target = joint.command
+    def set_commands(self, names: Sequence[str], values: Sequence[float],
+                     velocities: Optional[Sequence[float]] = None) -> None:
+        """``set_command`` for several joints at once (a trajectory controller's every step)."""
+        for k, name in enumerate(names):
+            joint = self._joints.get(name) or self._joint(name)
+            value = float(values[k])
+            velocity = float(velocities[k]) if velocities is not None else 0.0
+            if value != value or velocity != velocity or abs(value) == math.inf or abs(velocity) == math.inf:
+                raise RobotError(f"joint {name!r}: command {value} is not finite")
+            joint.command, joint.command_velocity = value, velocity
+
+    def apply_commands(self, dt: Optional[float] = None) -> None:
+        """Send every joint's command to bullet for the next physics step (call once before each step): one
+        array call per interface. Position commands are saturated as ros_control's PositionJointSaturationHandle
+        does in Gazebo's DefaultRobotHWSim: into the URDF's limits and, given the step ``dt``, at most
+        ``velocity * dt`` from the previous command; velocities to the velocity limit, efforts to the effort
+        limit."""
+        groups = self._groups if self._groups is not None else self._build_groups()
+        cid = self._cid
+        position, velocity, effort = groups
+        if position:
+            targets, speeds = [], []
+            for joint in position:
+                spec, target = joint.spec, joint.command
                 if spec.bounded:
                     target = min(max(target, spec.lower), spec.upper)
-                kwargs = {} if math.isinf(spec.velocity) else {"maxVelocity": spec.velocity}
-                c.setJointMotorControl2(body, joint.index, pybullet.POSITION_CONTROL, targetPosition=target,
-                                        targetVelocity=joint.command_velocity, positionGain=gains.position_gain,
-                                        velocityGain=gains.velocity_gain, force=_finite_force(spec.effort),
-                                        **kwargs)
-            elif joint.interface == "velocity":
-                target = joint.command
-                if math.isfinite(spec.velocity):
-                    target = min(max(target, -spec.velocity), spec.velocity)
-                c.setJointMotorControl2(body, joint.index, pybullet.VELOCITY_CONTROL, targetVelocity=target,
-                                        force=_finite_force(spec.effort))
-            elif joint.interface == "effort":
-                effort = joint.command
-                if math.isfinite(spec.effort):
-                    effort = min(max(effort, -spec.effort), spec.effort)
-                joint.applied_effort = effort
-                c.setJointMotorControl2(body, joint.index, pybullet.TORQUE_CONTROL, force=effort)
+                if dt is not None and spec.velocity != math.inf:
+                    step = spec.velocity * dt
+                    target = min(max(target, joint.applied_position - step), joint.applied_position + step)
+                joint.applied_position = target
+                targets.append(target)
+                speeds.append(joint.command_velocity)
+            pybullet.setJointMotorControlArray(self.body, self._position_indices, pybullet.POSITION_CONTROL,
+                                               targetPositions=targets, targetVelocities=speeds,
+                                               positionGains=self._position_gains, velocityGains=self._velocity_gains,
+                                               forces=self._position_forces, physicsClientId=cid)
+        if velocity:
+            targets = [min(max(j.command, -j.spec.velocity), j.spec.velocity) for j in velocity]
+            pybullet.setJointMotorControlArray(self.body, self._velocity_indices, pybullet.VELOCITY_CONTROL,
+                                               targetVelocities=targets, forces=self._velocity_forces,
+                                               physicsClientId=cid)
+        if effort:
+            for joint in effort:
+                joint.applied_effort = min(max(joint.command, -joint.spec.effort), joint.spec.effort)
+            pybullet.setJointMotorControlArray(self.body, self._effort_indices, pybullet.TORQUE_CONTROL,
+                                               forces=[j.applied_effort for j in effort], physicsClientId=cid)
+
+    def _build_groups(self):
+        """The joints of each interface, and their constant arrays (rebuilt after a claim or a release)."""
+        joints = list(self._joints.values())
+        position = [j for j in joints if j.interface == "position"]
+        velocity = [j for j in joints if j.interface == "velocity"]
+        effort = [j for j in joints if j.interface == "effort"]
+        self._position_indices = [j.index for j in position]
+        self._position_gains = [self.gains.position_gain] * len(position)
+        self._velocity_gains = [self.gains.velocity_gain] * len(position)
+        self._position_forces = [_finite_force(j.spec.effort) for j in position]
+        self._velocity_indices = [j.index for j in velocity]
+        self._velocity_forces = [_finite_force(j.spec.effort) for j in velocity]
+        self._effort_indices = [j.index for j in effort]
+        self._groups = (position, velocity, effort)
+        return self._groups
 
     def _set_friction(self, joint: _Joint) -> None:
         """Coulomb friction of a passive or effort-driven joint: bullet's velocity motor holding zero speed with
@@ -198,6 +240,7 @@ class Robot:
             joint.interface, joint.owner, joint.command, joint.command_velocity = None, "", 0.0, 0.0
             joint.applied_effort = 0.0
             self._set_friction(joint)
+        self._groups = None
 
     # ------------------------------------------------------------------------------------------- state
     def joint_state(self, name: str) -> Tuple[float, float, float]:
@@ -227,7 +270,8 @@ class Robot:
                 raise RobotError(f"joint {name!r}: position {value} is not finite")
             self.client.resetJointState(self.body, joint.index, float(value), 0.0)
             if joint.interface == "position":
-                joint.command, joint.command_velocity = float(value), 0.0
+                joint.command = joint.applied_position = float(value)
+                joint.command_velocity = 0.0
 
     def link_pose(self, link: str) -> Tuple[Tuple[float, float, float], Tuple[float, float, float, float]]:
         """World pose (position, quaternion x y z w) of a link's frame (its URDF origin, not its centre of mass)."""

@@ -308,7 +308,7 @@ class RobotWorld(World):
                     events.clear()
         self._apply_wrenches(now)
         for entry in self.robots.values():
-            entry.robot.apply_commands()
+            entry.robot.apply_commands(dt)
 
     def outputs(self, observation: bool = False) -> List[Tuple[str, str, Output]]:
         """What is due now, as (namespace, frame prefix, output): controllers' outputs and sensor readings;

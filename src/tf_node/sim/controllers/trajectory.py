@@ -224,14 +224,20 @@ class JointTrajectoryController(Controller):
     def update(self, now: float, dt: float) -> None:
         if not self.running:
             return
-        positions, velocities, _ = self.robot.joint_states(self.joints)
-        q, qd = np.asarray(positions), np.asarray(velocities)
-        if self._goal is not None:
-            self._check_tolerances(now, q, qd)
+        goal = self._goal
+        # The joints are read only when something uses them: the tolerances while they apply (a path
+        # tolerance while the trajectory runs, the goal's after its end) and the PID of the other interfaces.
+        # A position controller without path tolerances then costs one spline sample per step.
+        checking = goal is not None and now >= goal.start and (
+            now >= goal.trajectory.end_time or bool(np.any(self.path_tolerance > 0.0)))
+        if checking or self.interface != "position":
+            positions, velocities, _ = self.robot.joint_states(self.joints)
+            q, qd = np.asarray(positions), np.asarray(velocities)
+            if checking:
+                self._check_tolerances(now, q, qd)
         target = self.desired(now + dt)
         if self.interface == "position":
-            for joint, position, velocity in zip(self.joints, target.positions, target.velocities):
-                self.robot.set_command(joint, float(position), float(velocity))
+            self.robot.set_commands(self.joints, target.positions, target.velocities)
             return
         error, velocity_error = self._wrapped(target.positions - q), target.velocities - qd
         for k, joint in enumerate(self.joints):
