@@ -4,7 +4,7 @@ RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
 .PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bench-web web-screenshots \
-        rviz-screenshots bag-bench distributed husky-tracking sim-bench soak checkpoint-bench clean
+        rviz-screenshots bag-bench distributed husky-tracking sim-bench rl-panda soak checkpoint-bench clean
 
 setup:
 	@bash tools/setup.sh
@@ -41,6 +41,11 @@ reach: setup
 # Case study 3: TD3 in tf_node over ROS (2 worlds, one replay) beside Stable-Baselines3, 3 seeds per task.
 rl: setup
 	$(RUN) python -m tf_node.studies.rl.run_all --config config/rl_full.yaml
+
+# The Panda reaching study (issue #26): pybullet_data's Panda in the generic world, tf_node over ROS beside SB3,
+# 3 seeds each (~15 min); results/rl_panda/summary.json and panda_reach.png
+rl-panda: setup
+	$(RUN) python -m tf_node.studies.rl.run_all --config config/rl_panda.yaml
 
 bench: setup
 	$(RUN) python -m tf_node.bench.run --out results/bench

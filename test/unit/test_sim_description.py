@@ -3,6 +3,7 @@ import math
 import os
 import textwrap
 
+import numpy as np
 import pybullet
 import pytest
 from pybullet_utils import bullet_client
@@ -177,3 +178,19 @@ def test_world_file_errors_name_file_and_key(tmp_path):
     path.write_text("objects:\n  - {name: ground_plane, type: sphere}\n")
     with pytest.raises(ConfigError, match="used twice"):
         RobotWorldConfig(scene=load_world_file(str(path))).validate()
+
+
+def test_kinematic_chain_matches_pybullet_link_poses(client):
+    from tf_node.sim.kinematics import KinematicChain
+    description = load_description("franka_panda/panda.urdf")
+    robot = Robot.load(client, description, "panda", fixed_base=True)
+    chain = KinematicChain(description, "panda_link0", "panda_grasptarget")
+    assert chain.joints == [f"panda_joint{i}" for i in range(1, 8)]
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = [rng.uniform(description.joints[j].lower, description.joints[j].upper) for j in chain.joints]
+        robot.reset_joints(dict(zip(chain.joints, q)))
+        position, _ = robot.link_pose("panda_grasptarget")
+        np.testing.assert_allclose(chain.position(q), position, atol=1e-5)
+    with pytest.raises(DescriptionError, match="not below"):
+        KinematicChain(description, "panda_hand", "panda_link3")

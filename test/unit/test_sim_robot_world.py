@@ -145,3 +145,16 @@ def test_lockstep_runs_repeat_bit_for_bit_with_noise_and_reset():
     finally:
         first.close()
         second.close()
+
+
+def test_a_lockstep_observation_holds_every_controllers_state_at_once():
+    """The first observation at t = 0, before any rate is due: without it a lockstep world and its controller
+    would wait for each other forever."""
+    world = panda_world(mode="lockstep")
+    try:
+        assert not [o for _, _, o in world.outputs() if isinstance(o, JointStates)]  # nothing due at the start
+        forced = [o for _, _, o in world.outputs(observation=True)]
+        assert [o.topic for o in forced if isinstance(o, JointStates)] == ["joint_states"]
+        assert "arm_controller/state" in [o.topic for o in forced]
+    finally:
+        world.close()

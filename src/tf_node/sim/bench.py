@@ -28,12 +28,11 @@ import yaml
 
 from .description import load_description
 from .robot_world import RobotWorld
-from .scene import RobotSpec, RobotWorldConfig, WorldFile, load_world_file
+from .scene import PACKAGE_DIR, RobotSpec, RobotWorldConfig, WorldFile, load_world_file
 from .trajectory import TrajectoryCommand, TrajectoryPoint
 from .world import URDF_DIR
 
-PACKAGE = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
-CONFIG = os.path.join(PACKAGE, "config")
+CONFIG = os.path.join(PACKAGE_DIR, "config")
 UR10_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
                "wrist_3_joint"]
 UR10_HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

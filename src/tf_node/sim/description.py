@@ -57,6 +57,12 @@ class JointSpec:
     """Coulomb friction (N m) from ``<dynamics friction>``."""
     mimic: Optional[str] = None
     """The joint this one mimics (``<mimic joint>``), if any."""
+    origin_xyz: tuple = (0.0, 0.0, 0.0)
+    """``<origin xyz>``: the child frame in the parent link's frame at zero joint position, m."""
+    origin_rpy: tuple = (0.0, 0.0, 0.0)
+    """``<origin rpy>``, fixed-axis roll, pitch, yaw, rad."""
+    axis: tuple = (1.0, 0.0, 0.0)
+    """``<axis xyz>`` in the joint frame (URDF's default: x)."""
 
     @property
     def movable(self) -> bool:
@@ -186,6 +192,21 @@ def _joint_spec(element, source: str) -> JointSpec:
     joint.friction = _number(dynamics, "friction", 0.0, source, where)
     mimic = element.find("mimic")
     joint.mimic = mimic.get("joint") if mimic is not None else None
+    origin, axis = element.find("origin"), element.find("axis")
+    if origin is not None:  # _check_origins has made sure they are three numbers
+        joint.origin_xyz = tuple(float(v) for v in origin.get("xyz", "0 0 0").split())
+        joint.origin_rpy = tuple(float(v) for v in origin.get("rpy", "0 0 0").split())
+    if axis is not None:
+        try:
+            values = tuple(float(v) for v in axis.get("xyz", "1 0 0").split())
+        except ValueError:
+            values = ()
+        if len(values) != 3:
+            raise DescriptionError(f"{source}: {where}: axis xyz={axis.get('xyz')!r} is not three numbers")
+        if any(values):
+            joint.axis = values
+        elif joint.movable:  # a fixed joint's axis is unused (pybullet_data's panda has 0 0 0 there)
+            raise DescriptionError(f"{source}: {where}: axis xyz={axis.get('xyz')!r} is not a direction")
     for key in ("effort", "velocity", "damping", "friction"):
         if getattr(joint, key) < 0:
             raise DescriptionError(f"{source}: {where}: {key} must be >= 0, got {getattr(joint, key)}")

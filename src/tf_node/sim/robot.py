@@ -184,12 +184,10 @@ class Robot:
         position, velocity, effort = groups
         if position:
             targets, speeds = [], []
-            for joint in position:
-                spec, target = joint.spec, joint.command
-                if spec.bounded:
-                    target = min(max(target, spec.lower), spec.upper)
-                if dt is not None and spec.velocity != math.inf:
-                    step = spec.velocity * dt
+            for joint, (low, high, speed) in zip(position, self._position_limits):
+                target = min(max(joint.command, low), high)
+                if dt is not None and speed != math.inf:
+                    step = speed * dt
                     target = min(max(target, joint.applied_position - step), joint.applied_position + step)
                 joint.applied_position = target
                 targets.append(target)
@@ -216,6 +214,9 @@ class Robot:
         velocity = [j for j in joints if j.interface == "velocity"]
         effort = [j for j in joints if j.interface == "effort"]
         self._position_indices = [j.index for j in position]
+        # (lower, upper, velocity limit) per position joint: an unbounded joint's range is infinite
+        self._position_limits = [(j.spec.lower, j.spec.upper, j.spec.velocity) if j.spec.bounded
+                                 else (-math.inf, math.inf, j.spec.velocity) for j in position]
         self._position_gains = [self.gains.position_gain] * len(position)
         self._velocity_gains = [self.gains.velocity_gain] * len(position)
         self._position_forces = [_finite_force(j.spec.effort) for j in position]

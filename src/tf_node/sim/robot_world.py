@@ -151,6 +151,8 @@ class RobotWorld(World):
         if collision < 0:
             raise WorldError(f"object {obj.name!r}: bullet could not make its collision shape from "
                              f"{obj.file or obj.type}")
+        if not obj.collision:
+            collision = -1  # a visual-only marker
         return c.createMultiBody(baseMass=obj.mass, baseCollisionShapeIndex=collision,
                                  baseVisualShapeIndex=visual, basePosition=obj.position, baseOrientation=quat)
 
@@ -312,12 +314,13 @@ class RobotWorld(World):
 
     def outputs(self, observation: bool = False) -> List[Tuple[str, str, Output]]:
         """What is due now, as (namespace, frame prefix, output): controllers' outputs and sensor readings;
-        with ``observation``, every sensor reads now (lockstep and step_world publish a full observation)."""
+        with ``observation``, every controller and sensor publishes now (lockstep and step_world publish a full
+        observation, whatever the rates)."""
         now = self.sim_time
         found: List[Tuple[str, str, Output]] = []
         for entry in self.robots.values():
             ns, prefix = entry.spec.namespace, entry.spec.frame_prefix
-            found += [(ns, prefix, output) for output in entry.controllers.outputs(now)]
+            found += [(ns, prefix, output) for output in entry.controllers.outputs(now, observation)]
             if not entry.static_sent:
                 found += [(ns, prefix, t) for t in self._ground_truth(entry)]
                 entry.static_sent = True

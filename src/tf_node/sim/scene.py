@@ -31,6 +31,13 @@ import yaml
 from tf_node.typed_config import ConfigError, from_mapping
 
 MODES = ("realtime", "lockstep")
+PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+"""The package's folder (its config/ holds the shipped robots' and worlds' YAML)."""
+
+
+def config_file(*parts: str) -> str:
+    """A file of the package's config/ folder (``config_file("worlds", "empty.yaml")``)."""
+    return os.path.join(PACKAGE_DIR, "config", *parts)
 OBJECT_TYPES = ("box", "cylinder", "sphere", "mesh", "urdf", "sdf")
 
 
@@ -62,6 +69,8 @@ class SceneObject:
     """``urdf``: weld the base to the world."""
     color: List[float] = field(default_factory=lambda: [0.6, 0.6, 0.6, 1.0])
     """Primitives and meshes: RGBA in [0, 1] (what a camera sees)."""
+    collision: bool = True
+    """Primitives and meshes: false makes a visual-only marker (a goal), which nothing touches and rays pass."""
     friction: Optional[float] = None
     """Coulomb friction coefficient of every link (Gazebo's mu); null keeps bullet's or the file's."""
     rolling_friction: Optional[float] = None

@@ -92,12 +92,21 @@ def segment_coefficients(p0, v0, a0, p1, v1, a1, duration: float, order: str) ->
     return c
 
 
+_D1 = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+_D2 = np.array([2.0, 6.0, 12.0, 20.0])
+
+
 def _evaluate(c: np.ndarray, tau: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    powers = tau ** np.arange(6)
-    q = c @ powers
-    qd = c[..., 1:] @ (np.arange(1, 6) * powers[:5])
-    qdd = c[..., 2:] @ (np.array([2.0, 6.0, 12.0, 20.0]) * powers[:4])
-    return q, qd, qdd
+    # One matrix product for all three: a controller samples every physics step, so numpy's per-call
+    # overhead (not the arithmetic) is what this costs.
+    t2 = tau * tau
+    powers = np.array([1.0, tau, t2, t2 * tau, t2 * t2, t2 * t2 * tau])
+    basis = np.zeros((6, 3))
+    basis[:, 0] = powers
+    basis[1:, 1] = _D1 * powers[:5]
+    basis[2:, 2] = _D2 * powers[:4]
+    values = c @ basis
+    return values[..., 0], values[..., 1], values[..., 2]
 
 
 class Trajectory:

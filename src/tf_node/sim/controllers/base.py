@@ -9,7 +9,7 @@ world's loop thread::
         controller.command(topic, value, now)   # the commands that arrived since the last step, in order
         controller.update(now, dt)              # write the claimed joints' commands (Robot.set_command)
         robot.apply_commands(); physics steps
-    controller.outputs(now)                     # once per control period: what is due to publish
+    controller.outputs(now, force)              # once per control period: what is due (all, when forced)
     controller.stop()
 
 The node subscribes ``<namespace>/<name>/<topic>`` for each entry of ``commands`` and converts the message to
@@ -101,8 +101,11 @@ class Controller:
     def update(self, now: float, dt: float) -> None:
         """Before each physics step of ``dt`` seconds at sim time ``now``: write the claimed joints' commands."""
 
-    def outputs(self, now: float) -> List[Output]:
-        """Once per control period: what is due to be published (joint states, odometry, tf, state)."""
+    def outputs(self, now: float, force: bool = False) -> List[Output]:
+        """Once per control period: what is due to be published (joint states, odometry, tf, state). With
+        ``force`` everything it publishes, now, whatever its rate: a lockstep observation or a step_world
+        answer must hold the state it answers (a rate counts from the controller's start, as in ros_control,
+        so the first observation would otherwise have none)."""
         return []
 
 

@@ -468,8 +468,8 @@ class DiffDriveController(Controller):
         if self.friction is not None:
             self.friction.apply()
 
-    def outputs(self, now: float) -> List[Output]:
-        if not self._running or not self.rate.due(now):
+    def outputs(self, now: float, force: bool = False) -> List[Output]:
+        if not self._running or not (self.rate.due(now) or force):
             return []
         odometry = self.odometry
         half = 0.5 * odometry.heading

@@ -28,8 +28,8 @@ class JointStateController(Controller):
     def start(self, now: float) -> None:
         self.rate.start(now)
 
-    def outputs(self, now: float) -> List[Output]:
-        if not self.rate.due(now):
+    def outputs(self, now: float, force: bool = False) -> List[Output]:
+        if not (self.rate.due(now) or force):
             return []
         names = list(self.robot.joint_names)
         positions, velocities, efforts = self.robot.joint_states(names)

@@ -101,11 +101,11 @@ class ControllerManager:
         for controller in self.controllers.values():
             controller.update(now, dt)
 
-    def outputs(self, now: float) -> List[Output]:
-        """Once per control period: what every controller has due."""
+    def outputs(self, now: float, force: bool = False) -> List[Output]:
+        """Once per control period: what every controller has due (everything, with ``force``)."""
         published: List[Output] = []
         for controller in self.controllers.values():
-            published.extend(controller.outputs(now))
+            published.extend(controller.outputs(now, force))
         return published
 
     def take_events(self) -> List[str]:

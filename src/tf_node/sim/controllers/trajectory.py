@@ -285,8 +285,8 @@ class JointTrajectoryController(Controller):
             parts.append(part)
         return "; ".join(parts)
 
-    def outputs(self, now: float) -> List[Output]:
-        if not self.running or not self.state_rate.due(now):
+    def outputs(self, now: float, force: bool = False) -> List[Output]:
+        if not self.running or not (self.state_rate.due(now) or force):
             return []
         desired = self.desired(now)
         positions, velocities, _ = self.robot.joint_states(self.joints)

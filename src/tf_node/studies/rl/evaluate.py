@@ -7,9 +7,10 @@ from typing import Callable, Dict
 import numpy as np
 
 from tf_node.envs.husky_goal import HuskyGoalEnv
+from tf_node.envs.panda_reach import PandaReachEnv
 from tf_node.envs.ur10_reach import Ur10ReachEnv
 
-ENVS = {"husky_goal": HuskyGoalEnv, "ur10_reach": Ur10ReachEnv}
+ENVS = {"husky_goal": HuskyGoalEnv, "ur10_reach": Ur10ReachEnv, "panda_reach": PandaReachEnv}
 
 
 def make_env(task: str):

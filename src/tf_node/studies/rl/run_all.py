@@ -2,7 +2,7 @@
 
     python -m tf_node.studies.rl.run_all --config config/rl_full.yaml      # make rl
 
-For each task (husky_goal, ur10_reach) and seed: tf_node through launch/rl.launch (two lockstep bullet
+For each task (husky_goal, ur10_reach, panda_reach) and seed: tf_node through launch/rl.launch (two lockstep bullet
 worlds feeding one replay, a process learner at one update per transition), then SB3 on the task's
 gymnasium env with the same hyperparameters and environment-step budget. Both are finally evaluated on
 the same 100 held-out episodes. Writes results_dir/summary.json and one learning-curve PNG per task.
@@ -22,7 +22,8 @@ from tf_node.studies.rl.study import StudyConfig, TaskConfig, load_study
 from tf_node.studies.vdp.evaluate import write_summary
 
 TITLES = {"husky_goal": "Husky to goals up to 3 m (success: within 0.2 m in 15 s)",
-          "ur10_reach": "UR10 reaching spheres (success: within 5 cm in 5 s)"}
+          "ur10_reach": "UR10 reaching spheres (success: within 5 cm in 5 s)",
+          "panda_reach": "Franka Panda (pybullet_data) reaching goals (success: within 5 cm in 5 s)"}
 
 
 def steps_to(curve: List[Dict[str, Any]], rate: float = 0.8) -> Optional[int]:

@@ -76,8 +76,8 @@ def load_study(path: str) -> StudyConfig:
              (values.pop("tasks", None) or {}).items()}
     study = from_mapping(StudyConfig, values)
     study.tasks = tasks
-    unknown = sorted(set(tasks) - {"husky_goal", "ur10_reach"})
+    unknown = sorted(set(tasks) - {"husky_goal", "ur10_reach", "panda_reach"})
     if unknown:
         from tf_node.typed_config import ConfigError
-        raise ConfigError(f"tasks: unknown task {unknown[0]!r} (husky_goal, ur10_reach)")
+        raise ConfigError(f"tasks: unknown task {unknown[0]!r} (husky_goal, ur10_reach, panda_reach)")
     return study
