@@ -18,11 +18,16 @@ class WebConfig:
     """Address to bind. The page can change code the node runs: anything but loopback exposes that."""
     port: int = 8765
     token: str = ""
-    """The secret every request and the websocket must carry; empty = a fresh random one per start, printed
-    in the log as a URL (as Jupyter does)."""
+    """The secret every request and the websocket must carry; empty = a fresh random one per start. Its URL
+    is printed on the terminal (stdout, when it is one) and written to a 0600 file, never to the ROS logs
+    (as Jupyter does)."""
     allowed_origins: List[str] = dataclasses.field(default_factory=list)
-    """Extra websocket Origins to accept besides http://host:port, http://127.0.0.1:port, http://localhost:port
-    (e.g. an ssh tunnel's local port)."""
+    """Extra websocket Origins to accept besides http://host:port, http://127.0.0.1:port, http://localhost:port,
+    http://[::1]:port (e.g. an ssh tunnel's local port: ``http://localhost:9000``); their hosts are allowed as
+    ``Host`` too."""
+    allowed_hosts: List[str] = dataclasses.field(default_factory=list)
+    """Extra ``Host`` headers to answer (``name:port``) besides 127.0.0.1, localhost and [::1] at ``port``, the
+    bound host and the hosts of ``allowed_origins``; any other Host is refused (403: DNS rebinding)."""
     camera_topic: str = ""
     """sensor_msgs/Image (rgb8) shown live, e.g. ``/camera/image_raw`` of the UR10 world; empty = none."""
     odom_topic: str = ""

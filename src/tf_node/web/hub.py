@@ -83,6 +83,7 @@ class Hub:
         self._camera_stamp = 0.0
         self.world: Dict[str, Any] = {}
         """Static facts of the page: which panels exist, the limit cycle's points (set by the node)."""
+        self._ros: Dict[str, Any] = {"alive": True, "reason": ""}
 
     # -- the ROS side ----------------------------------------------------------------------------------------
     def _emit(self, event: Dict[str, Any]) -> None:  # with the lock held
@@ -171,6 +172,18 @@ class Hub:
             self._path.append(point)
             self._emit({"type": "pose", "p": point})
 
+    def on_ros_down(self, reason: str) -> None:
+        """The page's ROS side has shut down (rospy's shutdown: the master gave its node name to another node,
+        ``rosnode kill``, the end): what the page shows is frozen from now on, and the page says so."""
+        with self._lock:
+            if self._ros["alive"]:
+                self._ros = {"alive": False, "reason": reason or "rospy shut down"}
+                self._emit({"type": "ros", "ros": dict(self._ros)})
+
+    def ros(self) -> Dict[str, Any]:
+        with self._lock:
+            return dict(self._ros)
+
     def on_camera(self, width: int, height: int, rgb: bytes) -> None:
         """The newest camera frame (rgb8 rows); encoded only when the page asks for it."""
         with self._lock:
@@ -193,7 +206,7 @@ class Hub:
                 "series": {name: [[p[0] for p in points], [p[1] for p in points]]
                            for name, points in self._series.items()},
                 "errors": self._error_list(), "status": self._status, "log": list(self._log),
-                "path": list(self._path), "world": self.world}
+                "path": list(self._path), "world": self.world, "ros": dict(self._ros)}
 
     def since(self, seq: int) -> Tuple[int, List[Dict[str, Any]]]:
         """The events after ``seq`` and the new cursor; a snapshot when some of them were dropped."""

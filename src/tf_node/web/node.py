@@ -8,10 +8,13 @@ advises for a ROS node beside a web server.
 from __future__ import annotations
 
 import os
+import socket
 import sys
+import tempfile
 import threading
-from typing import Any, Dict, List, Tuple
+from typing import IO, Any, Dict, List, Optional, Tuple
 
+import rosgraph.names
 import rospy
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
@@ -22,6 +25,7 @@ from std_srvs.srv import Empty, Trigger
 from tf_node.msg import ActorTiming, LearnerStats, NodeStatus, TFError
 from tf_node.srv import Checkpoint
 from tf_node.typed_config import ConfigError
+from tf_node.web.checkpoints import CheckpointFolder
 from tf_node.web.config import WebConfig, load_web_config
 from tf_node.web.files import TfFiles
 from tf_node.web.hub import Hub, status_dict
@@ -148,6 +152,95 @@ def tf_files_of(node: str) -> TfFiles:
     return TfFiles(files, os.path.dirname(os.path.abspath(config_file)) if config_file else "")
 
 
+def checkpoints_of(node: str) -> CheckpointFolder:
+    """The folder of tf_node's ``checkpoint_path``, resolved as tf_node resolves it (against its config file's
+    folder; without one, against the working directory, which roslaunch makes ROS_HOME for both nodes)."""
+    from tf_node.config import NodeConfig
+
+    path = rospy.get_param(f"{node}/checkpoint_path", NodeConfig.checkpoint_path)
+    if not isinstance(path, str) or not path:
+        raise ConfigError(f"{node}/checkpoint_path: a file name, got {path!r}")
+    config_file = rospy.get_param(f"{node}/config_file", "")
+    config_dir = os.path.dirname(os.path.abspath(config_file)) if config_file else ""
+    return CheckpointFolder(os.path.abspath(NodeConfig(config_dir=config_dir).resolve(path)))
+
+
+def url_folder() -> str:
+    """Where the token URL is written: ``<ROS_HOME>/tf_node_web/`` (mode 0700)."""
+    import rospkg
+
+    return os.path.join(rospkg.get_ros_home(), "tf_node_web")
+
+
+def announce(config: WebConfig, token: str, files: TfFiles, folder: str,
+             terminal: Optional[IO[str]] = None) -> Tuple[str, str]:
+    """Tell the user where the page is without putting its token in a log anyone can read (rosout, the node's
+    log and roslaunch's captured output are mode 0644), as Jupyter does: the token URL goes to a file of mode
+    0600 (``folder/page-PORT.url``) and to stdout when stdout is a terminal (roslaunch's output="screen").
+    Returns (the line for the ROS log, without the token; the file)."""
+    terminal = sys.stdout if terminal is None else terminal
+    # a wildcard bind is reached (and its Host allowed) as 127.0.0.1, as Jupyter prints it
+    host = {"0.0.0.0": "127.0.0.1", "": "127.0.0.1", "::": "[::1]"}.get(config.host, config.host)
+    base = f"http://{f'[{host}]' if ':' in host and not host.startswith('[') else host}:{config.port}/"
+    url = f"{base}?token={token}"
+    os.makedirs(folder, mode=0o700, exist_ok=True)
+    os.chmod(folder, 0o700)
+    path = os.path.join(folder, f"page-{config.port}.url")
+    fd, temp = tempfile.mkstemp(prefix=".page-", dir=folder)  # created 0600
+    try:
+        with os.fdopen(fd, "w") as stream:
+            stream.write(url + "\n")
+        os.chmod(temp, 0o600)
+        os.replace(temp, path)
+    except BaseException:
+        if os.path.exists(temp):
+            os.unlink(temp)
+        raise
+    what = f"the page of {config.node} (files: {', '.join(f.name for f in files.listing())})"
+    shown = terminal.isatty()
+    if shown:
+        print(f"tf_node_web: {what} is at {url}", file=terminal, flush=True)
+    return (f"tf_node_web: {what} is at {base} : its token URL is "
+            f"{'on the terminal that started it and ' if shown else ''}in {path} (mode 0600)"), path
+
+
+def name_in_use(name: str) -> Optional[str]:
+    """The URI of a running node already registered as ``name``, or None. rospy.init_node under a taken name
+    makes the master shut the other node's ROS side down (a second page beside a first): checked first."""
+    import xmlrpc.client
+
+    import rosgraph
+
+    try:
+        uri = rosgraph.Master("/tf_node_web_probe").lookupNode(name)
+    except Exception:  # noqa: BLE001 - not registered, or no master yet (init_node waits for it as usual)
+        return None
+
+    class Transport(xmlrpc.client.Transport):
+        def make_connection(self, host):
+            connection = super().make_connection(host)
+            connection.timeout = 2.0
+            return connection
+    try:
+        code, _, _ = xmlrpc.client.ServerProxy(uri, transport=Transport()).getPid("/tf_node_web_probe")
+    except Exception:  # noqa: BLE001 - a stale registration: its node is gone
+        return None
+    return uri if code == 1 else None
+
+
+def bind(host: str, port: int) -> socket.socket:
+    """The page's listening socket (as uvicorn binds it), or OSError."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    listener = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        listener.bind((host, port))
+    except OSError:
+        listener.close()
+        raise
+    return listener
+
+
 def world_facts(config: WebConfig) -> Dict[str, Any]:
     facts: Dict[str, Any] = {"camera": bool(config.camera_topic), "top_view": bool(config.odom_topic),
                              "cycle": []}
@@ -165,33 +258,58 @@ def main(argv=None) -> None:
 
     from tf_node.web.app import build_app
 
-    # uvicorn owns SIGINT/SIGTERM (roslaunch's stop); rospy is told to shut down after it returns.
-    rospy.init_node("tf_node_web", disable_signals=True)
+    # web.launch names the node by its port (tf_node_web_8765), so pages on two ports never share a name; a
+    # node already running under this name (a second page on the same port) is left alone: this one stops.
+    mappings = rosgraph.names.load_mappings(sys.argv)
+    if "__name" in mappings:
+        name = rosgraph.names.ns_join(rosgraph.names.get_ros_namespace(argv=sys.argv), mappings["__name"])
+        running = name_in_use(name)
+        if running:
+            sys.stderr.write(f"tf_node_web: a node named {name} already runs ({running}): another page on this "
+                             "port? Not started (its ROS side would be shut down by the master)\n")
+            sys.exit(1)
+    # uvicorn owns SIGINT/SIGTERM (roslaunch's stop); rospy is told to shut down after it returns. Run without
+    # a name (rosrun), the node is anonymous.
+    rospy.init_node("tf_node_web", anonymous=True, disable_signals=True)
     try:
         config = load_web_config(rospy.get_param("~", {}))
         files = tf_files_of(config.node)
+        checkpoints = checkpoints_of(config.node)
     except (ConfigError, FileNotFoundError) as error:
         rospy.logfatal(f"tf_node_web: bad configuration: {error}")
         sys.exit(2)
     hub = Hub(files.name_of, max_points=config.max_points, names_by_base=files.names_by_base)
     hub.world = world_facts(config)
+    # The master shuts this node's ROS side down when another registers its name, or on rosnode kill: the
+    # server goes on, so the page must say that what it shows is frozen.
+    rospy.core.add_preshutdown_hook(hub.on_ros_down)
     WebBridge(config, hub)
     token = config.token or new_token()
     try:
-        app = build_app(config, files, hub, RosCommands(config.node, config.world), token)
+        app = build_app(config, files, hub, RosCommands(config.node, config.world), token, checkpoints)
     except FileNotFoundError as error:
         rospy.logfatal(f"tf_node_web: {error}")
         sys.exit(2)
-    rospy.loginfo(f"tf_node_web: the page of {config.node} (files: {', '.join(f.name for f in files.listing())}) "
-                  f"is at http://{config.host}:{config.port}/?token={token}")
+    # Bound before the URL is announced: a page that cannot have its port leaves the running page's file alone.
+    try:
+        listener = bind(config.host, config.port)
+    except OSError as error:
+        rospy.logfatal(f"tf_node_web: could not serve on {config.host}:{config.port}: {error.strerror} "
+                       "(another page on this port? web.launch port:=...)")
+        rospy.signal_shutdown("tf_node_web: port in use")
+        sys.exit(1)
+    line, url_file = announce(config, token, files, url_folder())
+    rospy.loginfo(line)
     server = uvicorn.Server(uvicorn.Config(app, host=config.host, port=config.port, log_level="warning",
                                            ws="websockets", lifespan="off"))
     try:
-        server.run()
+        server.run(sockets=[listener])
     except KeyboardInterrupt:  # roslaunch's SIGINT: uvicorn has closed its connections; no traceback to print
         pass
     finally:
         rospy.signal_shutdown("tf_node_web stopped")
+        if os.path.exists(url_file):
+            os.unlink(url_file)
     if not server.started:
         rospy.logfatal(f"tf_node_web: could not serve on {config.host}:{config.port} (in use?)")
         sys.exit(1)

@@ -1,30 +1,73 @@
 // The page: one CodeMirror 6 editor for the TF files, uPlot charts, the world views, the log.
 // Everything it shows arrives on one websocket (/ws): a snapshot, then batches of events from the hub.
-import { EditorView, basicSetup, EditorState, keymap, python, setDiagnostics, lintGutter, forEachDiagnostic }
-  from "/static/vendor/editor.js";
+import { EditorView, basicSetup, EditorState, Compartment, keymap, indentUnit, python, setDiagnostics, lintGutter,
+  forEachDiagnostic } from "/static/vendor/editor.js";
+
+// ---- the token ------------------------------------------------------------------------------------------
+// The token URL's token is kept in this tab's sessionStorage, which the browser keeps apart per origin
+// (host *and port*, unlike cookies), and dropped from the address bar. Every API call and the websocket carry
+// it; the cookie the server set only lets a reload fetch this shell (docs/web.md, security.py).
+const TOKEN_KEY = "tf_node_web_token";
+const TOKEN = (() => {
+  const params = new URLSearchParams(location.search);
+  if (params.has("token")) {
+    sessionStorage.setItem(TOKEN_KEY, params.get("token"));
+    params.delete("token");
+    const rest = params.toString();
+    history.replaceState(null, "", location.pathname + (rest ? `?${rest}` : "") + location.hash);
+  }
+  return sessionStorage.getItem(TOKEN_KEY) || "";
+})();
+const NO_TOKEN = "this tab holds no valid token for this page: open the token URL the web node printed on its " +
+  "terminal (also in ROS_HOME/tf_node_web/page-PORT.url)";
+const withToken = (path) => `${path}${path.includes("?") ? "&" : "?"}token=${encodeURIComponent(TOKEN)}`;
 
 const MAX_POINTS = 600;
 const JUMP_M = 0.3;
-const PLOTS = [  // [chart id, title, [series, label, colour]...]
-  ["loss", "loss (EMA)", [["loss", "loss", "#c0392b"]]],
-  ["test_loss", "test loss", [["test_loss", "test loss", "#8e44ad"]]],
-  ["replay_size", "replay fill", [["replay_size", "transitions", "#2471a3"]]],
-  ["parameter_version", "parameter version", [["parameter_version", "version", "#117a65"]]],
-  ["loop", "actor loop (ms)", [["loop_median_ms", "median", "#d35400"], ["loop_p99_ms", "p99", "#7f8c8d"]]],
-  ["updates_per_s", "learner updates/s", [["updates_per_s", "updates/s", "#1e8449"]]],
-  ["episode_return", "episode return (RL)", [["episode_return", "return", "#af601a"]]],
-  ["success_rate", "success rate (RL)", [["success_rate", "success", "#196f3d"]]],
+const PLOTS = [  // [chart id, title, [series, label, colour]..., the y axis's title]
+  ["loss", "loss (EMA)", [["loss", "loss", "#c0392b"]], "loss"],
+  ["test_loss", "test loss", [["test_loss", "test loss", "#8e44ad"]], "loss"],
+  ["replay_size", "replay fill", [["replay_size", "transitions", "#2471a3"]], "transitions"],
+  ["parameter_version", "parameter version", [["parameter_version", "version", "#117a65"]], "version"],
+  ["loop", "actor loop (ms)", [["loop_median_ms", "median", "#d35400"], ["loop_p99_ms", "p99", "#7f8c8d"]], "ms"],
+  ["updates_per_s", "learner updates/s", [["updates_per_s", "updates/s", "#1e8449"]], "updates/s"],
+  ["episode_return", "episode return (RL)", [["episode_return", "return", "#af601a"]], "return"],
+  ["success_rate", "success rate (RL)", [["success_rate", "success", "#196f3d"]], "rate"],
 ];
 
 const state = { files: [], current: null, errors: [], charts: {}, series: {}, path: [], cycle: [],
-                status: {}, connected: false, dirty: false };
+                status: {}, connected: false, dirty: false, ros: { alive: true, reason: "" }, topLabels: [] };
 const $ = (id) => document.getElementById(id);
 
 // ---- editor ---------------------------------------------------------------------------------------------
+// The indent unit follows the file (Enter in a 4-space body indents 4 spaces): the step its indented blocks
+// use, tabs if it indents with tabs, PEP 8's 4 spaces when it has no indented block.
+const indentation = new Compartment();
+
+function indentOf(text) {
+  let tabs = 0, spaces = 0, opener = null;
+  const steps = new Map();
+  for (const line of text.split("\n")) {
+    const code = line.trim();
+    if (!code || code.startsWith("#")) continue;
+    const lead = line.slice(0, line.length - line.trimStart().length);
+    if (lead.startsWith("\t")) tabs++; else if (lead) spaces++;
+    if (opener !== null && !lead.includes("\t")) {
+      const step = lead.length - opener;
+      if (step > 0 && step <= 8) steps.set(step, (steps.get(step) || 0) + 1);
+    }
+    opener = /:\s*(#.*)?$/.test(line) && !lead.includes("\t") ? lead.length : null;
+  }
+  if (tabs > spaces) return "\t";
+  let unit = 4, count = 0;
+  for (const [step, n] of steps) if (n > count || (n === count && step === 4)) { unit = step; count = n; }
+  return " ".repeat(unit);
+}
+
 const view = new EditorView({
   parent: $("editor"),
   state: EditorState.create({ doc: "", extensions: [
-    basicSetup, python(), lintGutter(),
+    basicSetup, python(), lintGutter(), indentation.of(indentUnit.of("    ")),
     keymap.of([{ key: "Mod-s", preventDefault: true, run: () => { save(); return true; } }]),
     EditorView.updateListener.of((u) => { if (u.docChanged) markDirty(true); }),
   ] }),
@@ -37,8 +80,9 @@ function markDirty(dirty) {
 
 async function api(path, options = {}) {
   const response = await fetch(path, { credentials: "same-origin", ...options,
-    headers: { "content-type": "application/json", ...(options.headers || {}) } });
+    headers: { "content-type": "application/json", authorization: `token ${TOKEN}`, ...(options.headers || {}) } });
   const body = response.headers.get("content-type")?.includes("json") ? await response.json() : await response.text();
+  if (response.status === 401) throw new Error(NO_TOKEN);
   if (!response.ok) throw new Error(body.error || body.message || body || response.statusText);
   return body;
 }
@@ -46,7 +90,8 @@ async function api(path, options = {}) {
 async function openFile(name) {
   const { text } = await api(`/api/file?name=${encodeURIComponent(name)}`);
   state.current = name;
-  view.dispatch({ changes: { from: 0, to: view.state.doc.length, insert: text } });
+  view.dispatch({ changes: { from: 0, to: view.state.doc.length, insert: text },
+                  effects: indentation.reconfigure(indentUnit.of(indentOf(text))) });
   markDirty(false);
   showErrors();
 }
@@ -93,19 +138,44 @@ function goToLine(number) {
 }
 
 // ---- plots ---------------------------------------------------------------------------------------------
+const CHART_HEIGHT = 150;
+const pad = (n) => String(n).padStart(2, "0");
+// Time ticks as the clock reads (h:mm:ss), never uPlot's bare ":00 :30" seconds.
+const clock = (t) => { const d = new Date(t * 1000); return `${d.getHours()}:${pad(d.getMinutes())}:${pad(d.getSeconds())}`; };
+const number = (v) => v == null ? "--" : Math.abs(v) >= 1000 || Number.isInteger(v) ? String(Math.round(v))
+  : Math.abs(v) >= 1 ? v.toFixed(2) : v.toPrecision(3);
+
+function chartWidth() {
+  // two charts a row (style.css: #plots' grid), each the width of its column
+  return Math.max(160, Math.floor(($("plots").clientWidth - 4) / 2) - 2);
+}
+
 function makeCharts() {
-  const width = Math.max(220, Math.floor(($("plots").clientWidth - 8) / 2));
-  for (const [id, title, series] of PLOTS) {
+  const width = chartWidth();
+  for (const [id, title, series, unit] of PLOTS) {
     const box = document.createElement("div");
     box.className = "plot"; box.id = `plot-${id}`;
     box.hidden = true;  // shown with its first point: an RL plot stays away in a supervised run
     box.innerHTML = `<h3>${title}</h3>`;
     $("plots").appendChild(box);
-    const opts = { width, height: 120, legend: { show: series.length > 1 }, cursor: { show: false },
-                   scales: { x: { time: true } }, axes: [{ size: 28 }, { size: 48 }],
-                   series: [{}, ...series.map(([, label, stroke]) => ({ label, stroke, width: 1.5, spanGaps: true }))] };
+    // No cursor (the page redraws several times a second): the legend shows the newest point instead.
+    const opts = { width, height: CHART_HEIGHT, legend: { show: true, live: true }, cursor: { show: false },
+                   scales: { x: { time: true } },
+                   axes: [{ size: 30, space: 70, label: "time (h:mm:ss)", labelSize: 16,
+                            values: (u, ticks) => ticks.map(clock) },
+                          { size: 48, label: unit, labelSize: 16 }],
+                   series: [{ label: "newest at", value: (u, t) => t == null ? "--" : clock(t) },
+                            ...series.map(([, label, stroke]) => ({ label, stroke, width: 1.5, spanGaps: true,
+                                                                   value: (u, v) => number(v) }))] };
     state.charts[id] = { plot: new uPlot(opts, [[], ...series.map(() => [])], box), series: series.map((s) => s[0]) };
   }
+  // A window resize (or the side panel's width changing) resizes the charts to their column.
+  new ResizeObserver(() => {
+    const w = chartWidth();
+    for (const chart of Object.values(state.charts)) {
+      if (chart.plot.width !== w) chart.plot.setSize({ width: w, height: CHART_HEIGHT });
+    }
+  }).observe($("plots"));
 }
 
 function redraw(ids) {
@@ -115,6 +185,8 @@ function redraw(ids) {
     const first = state.series[chart.series[0]] || [[], []];
     if (first[0].length) document.getElementById(`plot-${id}`).hidden = false;
     chart.plot.setData([first[0], ...chart.series.map((s) => (state.series[s] || [[], []])[1])]);
+    // the legend shows the newest values (with no cursor, uPlot keeps no legend index of its own: idxs, not idx)
+    if (first[0].length) chart.plot.setLegend({ idxs: [0, ...chart.series].map(() => first[0].length - 1) });
   }
 }
 
@@ -133,10 +205,27 @@ function drawTopView() {
   const canvas = $("top-view"), g = canvas.getContext("2d");
   const half = 3.5, scale = canvas.width / (2 * half);
   const px = (x) => (x + half) * scale, py = (y) => (half - y) * scale;
+  const labels = [];
+  const label = (text, x, y, align) => { g.textAlign = align; g.fillText(text, x, y); labels.push(text); };
   g.clearRect(0, 0, canvas.width, canvas.height);
   g.strokeStyle = "#dde"; g.beginPath();
   for (let v = -3; v <= 3; v++) { g.moveTo(px(v), 0); g.lineTo(px(v), canvas.height); g.moveTo(0, py(v)); g.lineTo(canvas.width, py(v)); }
   g.stroke();
+  // the scale: the grid lines' coordinates in metres (x along the bottom, y up the left) and a 1 m bar
+  g.fillStyle = "#778"; g.font = "10px system-ui, sans-serif";
+  for (let v = -3; v <= 3; v++) {
+    label(`${v}`, px(v), canvas.height - 3, "center");
+    if (v !== -3) label(`${v}`, 3, py(v) + 3, "left");
+  }
+  label("x (m)", canvas.width - 4, canvas.height - 14, "right");
+  label("y (m)", 4, 11, "left");
+  const barX = canvas.width - 12 - scale, barY = 16;
+  g.strokeStyle = "#334"; g.lineWidth = 2; g.beginPath();
+  g.moveTo(barX, barY); g.lineTo(barX + scale, barY);
+  g.moveTo(barX, barY - 4); g.lineTo(barX, barY + 4); g.moveTo(barX + scale, barY - 4); g.lineTo(barX + scale, barY + 4);
+  g.stroke(); g.lineWidth = 1;
+  g.fillStyle = "#334"; label("1 m", barX + scale / 2, barY + 14, "center");
+  state.topLabels = labels;
   const polyline = (points, colour, width) => {
     if (points.length < 2) return;
     g.strokeStyle = colour; g.lineWidth = width; g.beginPath();
@@ -163,7 +252,7 @@ function setupWorld(world) {
   $("world-panel").hidden = !world.top_view;
   if (world.camera) {
     const img = $("camera");
-    const next = () => { img.src = `/api/camera.jpg?t=${Date.now()}`; };
+    const next = () => { img.src = withToken(`/api/camera.jpg?t=${Date.now()}`); };
     img.onload = () => {
       img.hidden = false; $("world-panel").hidden = false;
       setTimeout(next, 200);
@@ -174,6 +263,19 @@ function setupWorld(world) {
 }
 
 // ---- status, log ---------------------------------------------------------------------------------------
+// The badge: "live" only while the websocket is open *and* the page's ROS side runs; a page whose rospy was
+// shut down (its node name taken by another node, rosnode kill) shows frozen data and says so.
+function showConnection() {
+  const badge = $("connection");
+  if (!state.ros.alive) {
+    badge.textContent = `ROS side stopped: frozen (${state.ros.reason})`; badge.className = "bad";
+  } else if (state.connected) {
+    badge.textContent = "live"; badge.className = "ok";
+  } else {
+    badge.textContent = "disconnected"; badge.className = "bad";
+  }
+}
+
 function showStatus(s) {
   state.status = s;
   if (!s.phase) return;
@@ -199,7 +301,9 @@ function apply(event, touched) {
       state.errors = event.errors; state.path = event.path;
       $("log").replaceChildren(); event.log.forEach(addLog);
       showStatus(event.status); showErrors(); drawTopView();
+      state.ros = event.ros || state.ros; showConnection();
       break;
+    case "ros": state.ros = event.ros; showConnection(); break;
     case "point": addPoint(event.series, event.t, event.v); touched.add(chartOf(event.series)); break;
     case "errors": state.errors = event.errors; showErrors(); break;
     case "status": showStatus(event.status); break;
@@ -209,10 +313,10 @@ function apply(event, touched) {
 }
 
 function connect() {
-  const socket = new WebSocket(`ws://${location.host}/ws`);
-  socket.onopen = () => { state.connected = true; $("connection").textContent = "live"; $("connection").className = "ok"; };
+  const socket = new WebSocket(withToken(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`));
+  socket.onopen = () => { state.connected = true; showConnection(); };
   socket.onclose = () => {
-    state.connected = false; $("connection").textContent = "disconnected"; $("connection").className = "bad";
+    state.connected = false; showConnection();
     setTimeout(connect, 1000);
   };
   socket.onmessage = (message) => {
@@ -224,20 +328,33 @@ function connect() {
   };
 }
 
+// Checkpoints are named, never a path: a file name in the folder of tf_node's checkpoint_path.
+function showCheckpoints(listing) {
+  $("checkpoint-name").placeholder = `name.pt (empty: ${listing.default})`;
+  $("checkpoint-name").title = `a checkpoint in ${listing.folder}`;
+  $("checkpoint-names").replaceChildren(...listing.names.map((name) => new Option(name, name)));
+}
+
 async function command(name) {
   const result = $("command-result");
   result.textContent = `${name}...`; result.className = "";
-  const path = name.endsWith("_checkpoint") ? $("checkpoint-path").value : "";
+  const checkpoint = name.endsWith("_checkpoint");
+  const options = { method: "POST" };
+  if (checkpoint) options.body = JSON.stringify({ name: $("checkpoint-name").value.trim() });
   try {
-    const response = await api(`/api/command/${name}`, { method: "POST", body: JSON.stringify({ path }) });
+    const response = await api(`/api/command/${name}`, options);
     result.textContent = `${name}: ${response.message}`;
   } catch (error) {
     result.textContent = `${name} failed: ${error.message}`; result.className = "failed";
   }
+  if (checkpoint) api("/api/checkpoints").then(showCheckpoints, () => {});
 }
 
 async function start() {
+  if (!TOKEN) throw new Error(NO_TOKEN);
   const listing = await api("/api/files");
+  $("node-name").textContent = listing.node;
+  showCheckpoints(listing.checkpoints);
   state.files = listing.files.map((f) => f.name);
   state.errors = listing.errors;
   const select = $("file-select");
@@ -275,6 +392,27 @@ window.tfPage = {
   plottedPoints(chart) { return state.charts[chart].plot.data[0].length; },
   status() { return state.status; },
   connected() { return state.connected; },
+  badge() { return $("connection").textContent; },
+  indentUnit() { return view.state.facet(indentUnit); },
+  topViewLabels() { return state.topLabels; },
+  legend(chart) {  // the legend's values as shown, by label
+    const out = {};
+    state.charts[chart].plot.root.querySelectorAll(".u-legend .u-series").forEach((row) => {
+      out[row.querySelector(".u-label")?.textContent ?? ""] = row.querySelector(".u-value")?.textContent ?? "";
+    });
+    return out;
+  },
+  axis(chart) {  // the tick labels uPlot last drew, and the axes' titles
+    const plot = state.charts[chart].plot;
+    return plot.axes.map((a) => ({ label: a.label, ticks: a._values || [] }));
+  },
+  chartWidth(chart) { return state.charts[chart].plot.width; },
+  chartOverflow() {  // charts wider than their box (a resize that did not reach them)
+    return Object.keys(state.charts).filter((id) => {
+      const box = $(`plot-${id}`);
+      return !box.hidden && state.charts[id].plot.root.getBoundingClientRect().width > box.getBoundingClientRect().width + 1;
+    });
+  },
   setText(text) { view.dispatch({ changes: { from: 0, to: view.state.doc.length, insert: text } }); },
   text() { return view.state.doc.toString(); },
 };
