@@ -19,8 +19,11 @@
     <arg name="fast" value="true"/>
     <arg name="publish_clock" value="false"/>
     <arg name="use_sim_time" value="false"/>
-    <!-- An observation published before tf_node subscribed is republished after this long without an answer. -->
-    <arg name="lockstep_timeout" value="2.0"/>
+    <!-- An observation published before tf_node subscribed is republished after 2 s without an answer; after
+         tf_node's first answer the world waits for every answer, however long tf_node stalls (a loaded
+         machine): an advance without one would pair an observation with the wrong next state. -->
+    <arg name="lockstep_start_timeout" value="2.0"/>
+    <arg name="lockstep_timeout" value="0.0"/>
     <!-- an actor may wait up to learners.max_wait_s for the learners: no second copy of a state meanwhile -->
     <arg name="lockstep_resend_s" value="0.0"/>
     <arg name="robot_state_publisher" value="false"/>

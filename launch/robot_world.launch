@@ -27,6 +27,7 @@
   <arg name="publish_clock" default="true" doc="publish /clock (one world per master)"/>
   <arg name="use_sim_time" default="true" doc="set /use_sim_time so that other nodes follow /clock"/>
   <arg name="lockstep_timeout" default="0.0" doc="lockstep: seconds to wait for a command; 0 = forever"/>
+  <arg name="lockstep_start_timeout" default="0.0" doc="lockstep: republish the first observation every this many s until the first answer, never advancing; 0 = off"/>
   <arg name="lockstep_resend_s" default="1.0" doc="lockstep: republish an unanswered observation after this many s; 0 = never"/>
   <arg name="joint_positions" default="{}" doc="start positions, a YAML mapping {joint: rad} (spawn_model's -J)"/>
   <arg name="robot_state_publisher" default="true" doc="start Debian's robot_state_publisher for the links' tf"/>
@@ -57,6 +58,7 @@
       <param name="publish_clock" value="$(arg publish_clock)"/>
       <param name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
       <param name="lockstep_resend_s" value="$(arg lockstep_resend_s)"/>
+      <param name="lockstep_start_timeout" value="$(arg lockstep_start_timeout)"/>
       <rosparam param="joint_positions" subst_value="true">$(arg joint_positions)</rosparam>
     </node>
 

@@ -117,3 +117,34 @@ def test_ur10_reach_faces_agree():
     ros, env, ros_r, env_r = _faces("rl_ur10_reach.py", Ur10ReachEnv(), joint_states, apply, services, {}, actions)
     np.testing.assert_allclose(ros, env, atol=1e-5)
     np.testing.assert_allclose(ros_r, env_r, atol=1e-5)
+
+
+def test_panda_reach_faces_agree():
+    """The generic world's Panda: the TFs' commands go through the arm controller as the node hands them."""
+    from tf_node.envs.panda_reach import MODEL, PandaReachEnv
+    from tf_node.tasks.panda_reach import ARM_JOINTS
+
+    def services(world):
+        def set_model_configuration(model_name, joint_names, joint_positions):
+            world.set_model_configuration(model_name, dict(zip(joint_names, joint_positions)))
+            return Response()
+
+        def set_model_state(model_name, pose, reference_frame):
+            world.set_model_state(model_name, (pose.position.x, pose.position.y, pose.position.z))
+            return Response()
+        return {"set_model_configuration": set_model_configuration, "set_model_state": set_model_state}
+
+    def apply(world, trajectory):
+        world.command(MODEL, "arm_controller", "command", command_from_msg(trajectory))
+
+    def panda_joint_states(world):
+        robot = world.robots[MODEL].robot
+        positions, velocities, efforts = robot.joint_states()
+        return JointState(name=list(robot.joint_names), position=positions, velocity=velocities, effort=efforts)
+
+    actions = [[0.1, -0.05, 0.08], [0.0, 0.1, -0.1], [-0.1, 0.02, 0.0], [0.05, 0.05, 0.05]] * 4
+    ros, env, ros_r, env_r = _faces("rl_panda_reach.py", PandaReachEnv(), panda_joint_states, apply, services, {},
+                                    actions)
+    assert ros.shape == (len(actions) + 1, 12) and len(ARM_JOINTS) == 7
+    np.testing.assert_allclose(ros, env, atol=1e-5)
+    np.testing.assert_allclose(ros_r, env_r, atol=1e-5)

@@ -234,3 +234,30 @@ def test_lockstep_resends_an_unanswered_state_after_lockstep_resend_s():
     loop.request_stop()
     thread.join(1.0)
     world.close()
+
+
+def test_lockstep_start_timeout_republishes_until_the_first_answer_and_never_advances_unanswered():
+    """A learning controller's world: a late subscriber still gets the first state (republished), and once it
+    has answered, a stall of any length (a loaded machine) leaves the world waiting, where lockstep_timeout
+    would advance and count an unanswered advance."""
+    world = HuskyWorld(WorldConfig(world="husky", mode="lockstep", fast=True, lockstep_start_timeout=0.05))
+    published = []
+    loop = SimLoop(world, lambda observation: published.append(world.step_count), lambda: None)
+    thread = threading.Thread(target=loop.run, daemon=True)
+    thread.start()
+    assert wait_for(lambda: len(published) >= 4)  # republished, not advanced
+    assert world.step_count == 0
+    loop.notify_command()
+    assert wait_for(lambda: world.step_count == world.config.control_period_steps)
+    time.sleep(0.3)  # six start timeouts' worth of stall
+    assert world.step_count == world.config.control_period_steps and loop.unanswered_advances == 0
+    loop.request_stop()
+    thread.join(1.0)
+    world.close()
+    stalled, loop, _, thread = make("lockstep", timeout=0.05)
+    thread.start()
+    loop.notify_command()
+    assert wait_for(lambda: loop.unanswered_advances >= 2)  # the same stall with lockstep_timeout
+    loop.request_stop()
+    thread.join(1.0)
+    stalled.close()

@@ -154,6 +154,11 @@ class WorldConfig:
     """No pacing to the wall clock: lockstep advances as soon as answered, real time runs free."""
     lockstep_timeout: float = 0.0
     """Lockstep: wall seconds to wait for an answer before advancing anyway; 0 waits forever."""
+    lockstep_start_timeout: float = 0.0
+    """Lockstep: until the first answer, publish the first observation again every this many wall seconds (a
+    controller that subscribed late gets it); never advances, and does nothing after the first answer. What a
+    learning controller wants instead of ``lockstep_timeout``, whose advance without an answer pairs an
+    observation with the wrong next state when the controller stalls (a loaded machine). 0 = off."""
     lockstep_resend_s: float = 1.0
     """Lockstep: an observation unanswered for this many wall seconds is published again (not advanced): the
     answer of a controller that restarted, or that this world restarted under, can be lost while its
@@ -199,8 +204,9 @@ class WorldConfig:
             raise ConfigError(f"control_period_steps: must be >= 1, got {self.control_period_steps}")
         if self.lockstep_resend_s < 0:
             raise ConfigError(f"lockstep_resend_s: must be >= 0, got {self.lockstep_resend_s}")
-        if self.lockstep_timeout < 0:
-            raise ConfigError(f"lockstep_timeout: must be >= 0, got {self.lockstep_timeout}")
+        for key in ("lockstep_timeout", "lockstep_start_timeout"):
+            if getattr(self, key) < 0:
+                raise ConfigError(f"{key}: must be >= 0, got {getattr(self, key)}")
         if not self.robot_model:
             self.robot_model = self.world
         if not self.models:

@@ -58,6 +58,9 @@ class SimLoop:
         self.republished_for_newcomers = 0
         self.resent = 0
         """Lockstep: observations published again after ``lockstep_resend_s`` without an answer."""
+        self.unanswered_advances = 0
+        """Lockstep: periods advanced because ``lockstep_timeout`` ran out (the controller's answer, when it
+        comes, then answers the next observation: a learning controller's transition is wrong there)."""
         self._cond = threading.Condition()
         self._answered = False
         self._ever_answered = False
@@ -208,8 +211,15 @@ class SimLoop:
                             self.publish(True)
                         self.resent += 1
                         resent_since = self.wall_clock()
+                    start_timeout = config.lockstep_start_timeout
+                    if (start_timeout > 0 and not self._ever_answered
+                            and self.wall_clock() - waited_since >= start_timeout):
+                        with self.lock:  # nobody has answered yet: say it again, never advance
+                            self.publish(True)
+                        waited_since = self.wall_clock()
                     if config.lockstep_timeout > 0 and self.wall_clock() - waited_since >= config.lockstep_timeout:
                         if self._ever_answered:
+                            self.unanswered_advances += 1
                             break
                         with self.lock:  # nobody has answered yet: say it again, do not advance
                             self.publish(True)

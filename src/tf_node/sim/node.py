@@ -409,5 +409,8 @@ def main(argv=None) -> None:
     try:
         node.spin()
     finally:
+        if node.loop.unanswered_advances:  # a learning controller's transitions are wrong there
+            rospy.logwarn("bullet_sim: %d lockstep periods advanced without an answer (lockstep_timeout %.1f s)",
+                          node.loop.unanswered_advances, config.lockstep_timeout)
         world.close()
         rospy.signal_shutdown("bullet_sim stopped")

@@ -513,7 +513,8 @@ def config_from_params(params: Dict[str, Any], namespace: str) -> RobotWorldConf
     world_file = str(params.get("world", "") or "")
     scene = load_world_file(world_file) if world_file else WorldFile()
     data = {key: params[key] for key in ("seed", "gui", "mode", "fast", "paused", "publish_clock",
-                                         "lockstep_timeout", "lockstep_resend_s") if key in params}
+                                         "lockstep_timeout", "lockstep_start_timeout", "lockstep_resend_s")
+            if key in params}
     config = RobotWorldConfig.from_dict(data)
     config.world_file, config.scene = world_file, scene
     config.validate()
@@ -550,6 +551,9 @@ def main(argv=None) -> None:
     try:
         node.spin()
     finally:
+        if node.loop.unanswered_advances:
+            rospy.logwarn("bullet_world: %d lockstep periods advanced without an answer (lockstep_timeout %.1f s)",
+                          node.loop.unanswered_advances, config.lockstep_timeout)
         node.close()
         rospy.signal_shutdown("bullet_world stopped")
 

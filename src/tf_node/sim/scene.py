@@ -151,6 +151,9 @@ class RobotWorldConfig:
     publish_clock: bool = True
     lockstep_timeout: float = 0.0
     """Lockstep: wall seconds to wait for a command before advancing anyway; 0 waits forever."""
+    lockstep_start_timeout: float = 0.0
+    """Lockstep: before the first answer, republish the first observation every this many wall seconds (never
+    advancing; see tf_node.sim.config.WorldConfig); 0 = off."""
     lockstep_resend_s: float = 1.0
     """Lockstep: an unanswered observation is published again after this many wall seconds; 0: never."""
     namespace: str = "/"
@@ -187,7 +190,7 @@ class RobotWorldConfig:
             raise ConfigError(f"time_step: must be > 0, got {scene.time_step}")
         if scene.control_period_steps < 1:
             raise ConfigError(f"control_period_steps: must be >= 1, got {scene.control_period_steps}")
-        for key in ("lockstep_timeout", "lockstep_resend_s"):
+        for key in ("lockstep_timeout", "lockstep_start_timeout", "lockstep_resend_s"):
             if getattr(self, key) < 0:
                 raise ConfigError(f"{key}: must be >= 0, got {getattr(self, key)}")
         names = ["ground_plane"] if scene.ground_plane else []
