@@ -20,11 +20,21 @@ uint64 learner_inserted       # RL: the transitions its replay memory took, as l
 float32 update_lag            # RL: the updates its ratio allowed by then minus those done (the actors wait on it)
 uint64 rate_waits             # RL: actor steps that waited for the learners ...
 uint64 rate_timeouts          # ... and those that gave up after learners.max_wait_s
-# learner host
+string link                   # the learner host as heard here: up | stale (nothing heard for link_stale_s) |
+                              # down (for link_down_s) | waiting (nothing heard yet); version_lag is as last heard
+float32 link_stale_s
+float32 link_down_s
+float32 learner_heard_age_s   # seconds since anything came from the learner host (a broadcast, its
+                              # ~parameter_version at its stats_rate_hz, RL: its pace); -1: nothing yet
+float32 parameters_age_s      # seconds since the newest parameter version arrived; -1: none yet
+uint64 rows_held              # rows waiting to leave: no learner host listens, the link takes no more, or
+                              # their batch is not full yet (fewer than remote.batch_rows, batch_period_s)
+# learner host (rows_dropped and dropped: actor hosts too)
 string[] senders              # actor hosts heard from
 uint64[] rows_received        # rows accepted from each sender
 uint64[] sender_versions      # the parameter version each sender last acted on
-uint64 rows_dropped
-string[] dropped              # "host reason: count"
+uint64 rows_dropped           # learner host: rows of the batches it dropped; actor host: rows its hold could not keep
+string[] dropped              # learner host: "host reason: batches"; actor host: "reason: rows" (no_learner_host,
+                              # link_full: see docs/distributed.md)
 float32 ingest_rows_per_s
 uint64 broadcasts

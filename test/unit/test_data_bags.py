@@ -282,6 +282,101 @@ def test_a_damaged_cache_entry_is_converted_again(tmp_path):
     assert not report.cached and len(arrays["target"]) == 10
 
 
+# -- damaged bags ------------------------------------------------------------------------------------------------
+def damage_in_the_middle(path, size=4096):
+    """Zero ``size`` bytes in the middle of a bag's data (issue #28 item 14): its index, at the end, stays intact."""
+    length = os.path.getsize(path)
+    with open(path, "r+b") as stream:
+        stream.seek(length // 2)
+        stream.write(b"\0" * size)
+    return length // 2
+
+
+def write_big_odometry_bag(path, count=3000, start=100.0, compression="none", seed=0):
+    with rosbag.Bag(str(path), "w", compression=compression) as bag:
+        for i, (x, y) in enumerate(positions(count, seed)):
+            msg = odometry(float(x), float(y), start + 0.02 * i)
+            bag.write("/husky/odom", msg, t=msg.header.stamp)
+    return str(path)
+
+
+@pytest.mark.parametrize("compression", ["none", "bz2"])
+@pytest.mark.parametrize("reader", READERS)
+def test_a_bag_damaged_inside_its_data_is_an_error_naming_the_bag_and_the_place(tmp_path, reader, compression):
+    # Issue #28 item 14: rosbags raised "ReaderError: Could not read uint8 field 'op'" and Debian's rosbag
+    # "ROSBagFormatException" out of the node, naming neither the bag nor where.
+    path = write_big_odometry_bag(tmp_path / "damaged.bag", compression=compression)
+    zeroed = damage_in_the_middle(path)
+    bags.reader_class(reader)(path).close()  # the index is intact: it opens
+    with pytest.raises(bags.DatasetError) as caught:
+        bags.read_bags([path], vdp_conversion(), reader=reader)
+    text = str(caught.value)
+    assert text.startswith(f"{path}: damaged bag, reading stopped at message ")
+    number = int(text.split("reading stopped at message ")[1].split(" ")[0].replace(",", ""))
+    assert 1 <= number <= 3000 and "of 3,000 on the transfer functions' topics" in text
+    if compression == "none":  # the record that failed lies in the zeroed bytes (or just after them)
+        byte = int(text.split("record at byte ")[1].split(")")[0].replace(",", ""))
+        assert zeroed - 1000 <= byte <= zeroed + 4096 and 1000 < number < 2000
+        assert ("ReaderError" if reader == "rosbags" else "ROSBagFormatException") in text  # the reader's words
+    else:  # the chunk does not decompress: its first message is where reading stops
+        assert "compressed chunk at byte " in text and "OSError: Invalid data stream" in text
+    # the node's path (load_bags, with the cache): the same error with the key, every run, nothing cached
+    cache = str(tmp_path / "cache")
+    for _ in range(2):
+        with pytest.raises(bags.DatasetError, match=rf"^offline.dataset: {path}: damaged bag, reading stopped"):
+            bags.load_bags(path, vdp_conversion(), reader=reader, cache_dir=cache, key="offline.dataset")
+    assert not os.path.isdir(cache) or os.listdir(cache) == []
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_a_folder_skips_and_counts_a_damaged_bag_and_reads_the_rest_as_if_it_were_not_there(tmp_path, reader):
+    folder = tmp_path / "bags"
+    folder.mkdir()
+    damaged = write_big_odometry_bag(folder / "a.bag")
+    damage_in_the_middle(damaged)
+    # the good bag's messages interleave with the damaged one's first messages, which went through the TFs before
+    # the damage was met: they must not be in the samples
+    good = write_big_odometry_bag(folder / "b.bag", count=500, start=100.01, seed=1)
+    alone, _ = bags.read_bags([good], vdp_conversion(), reader=reader)
+    cache = str(tmp_path / "cache")
+    for run in range(2):  # a conversion, then the cache: both say what was skipped
+        arrays, report = bags.load_bags(str(folder), vdp_conversion(), reader=reader, cache_dir=cache)
+        assert report.cached == (run == 1)
+        for key in alone:
+            np.testing.assert_array_equal(arrays[key], alone[key])
+        assert report.bags == [good] and list(report.damaged) == [damaged]
+        summary = report.summary()
+        assert "; 1 damaged bag skipped: " in summary
+        assert f"{damaged}: damaged bag, reading stopped at message" in summary
+        assert report.samples == 500
+    # the same bags named by themselves: the damaged one is an error, cache entry or not
+    for cache_dir in (cache, str(tmp_path / "other_cache")):
+        with pytest.raises(bags.DatasetError, match=rf"^dataset: {damaged}: damaged bag"):
+            bags.load_bags([damaged, good], vdp_conversion(), reader=reader, cache_dir=cache_dir)
+    # a folder of damaged bags only: an error naming them
+    (folder / "b.bag").unlink()
+    with pytest.raises(bags.DatasetError, match=rf"every bag is damaged, none to read: {damaged}: damaged bag"):
+        bags.load_bags(str(folder), vdp_conversion(), reader=reader, cache=False)
+
+
+def test_a_folder_skips_a_bag_that_does_not_open_and_a_damaged_bag_stops_the_offline_stage(tmp_path):
+    folder = tmp_path / "bags"
+    folder.mkdir()
+    good = write_odometry_bag(folder / "b.bag", positions(300, seed=4))
+    (folder / "a.bag").write_bytes(b"#ROSBAG V2.0\n" + b"\0" * 100)  # a header and nothing else
+    system = System(node_config(tmp_path, str(folder), max_updates=20), FakeAdapter(), log=lambda line: None)
+    assert system.run_offline().updates == 20
+    report = system.bag_reports["offline.dataset"]
+    assert report.bags == [good] and report.samples == 300
+    assert list(report.damaged) == [str(folder / "a.bag")] and "not a readable bag" in report.summary()
+    damaged = write_big_odometry_bag(tmp_path / "damaged.bag")
+    damage_in_the_middle(damaged)
+    system = System(node_config(tmp_path, damaged, max_updates=20), FakeAdapter(), log=lambda line: None)
+    with pytest.raises(bags.DatasetError, match=rf"offline.dataset: {damaged}: damaged bag, reading stopped at "
+                                                r"message [\d,]+ of 3,000"):
+        system.run_offline()  # a ValueError: the node's offline stage logs it and exits 2, no traceback
+
+
 # -- the node's offline stage from a bag ----------------------------------------------------------------------
 def node_config(tmp_path, dataset, **offline):
     values = {

@@ -132,6 +132,26 @@ def test_a_recorder_started_late_gives_a_part_of_the_transitions(tmp_path, syste
     assert distance.max() < 1e-6
 
 
+@pytest.mark.parametrize("reader", ["rosbags", "rosbag"])
+def test_a_folder_with_a_damaged_recording_gives_the_transitions_of_the_others(tmp_path, systems, reader):  # noqa: F811
+    # Issue #28 item 14 with an RL rule: a teleop bag of the folder is damaged inside its data. Its states up to
+    # the damage went through the RL TFs (episodes, rewards kept between calls) before the damage was met; the
+    # conversion starts again without it, so the run's own bag gives exactly the transitions the run stored.
+    from test_data_bags import damage_in_the_middle
+
+    config, path, online, fields = record_run(tmp_path, systems, replay={"min_size": 60}, episodes={"max_steps": 10})
+    folder = tmp_path / "bags"
+    folder.mkdir()
+    os.replace(path, folder / "b_run.bag")
+    damaged = write_commands_bag(folder / "a_teleop.bag", [0.5] * 4000)
+    damage_in_the_middle(damaged)
+    arrays, report = convert(config, str(folder), reader=reader)
+    assert np.allclose(rows([arrays[name] for name, _ in fields]), rows(online), atol=1e-6, rtol=0.0)
+    assert list(report.damaged) == [damaged] and "1 damaged bag skipped" in report.summary()
+    with pytest.raises(bags.DatasetError, match=rf"{damaged}: damaged bag, reading stopped at message [\d,]+ of"):
+        convert(config, damaged, reader=reader)
+
+
 def write_commands_bag(path, commands, states=None, start_stamp=1, stamp_step=1.0, late=None):
     """States 0.1 s apart (x = 0.1 i), each followed after 2 ms by the command ``commands[i]`` (None: none).
     Stamps ``stamp_step`` apart; ``late`` maps a state's index to how much later it is recorded."""

@@ -2,6 +2,7 @@
 ingest and broadcast rule, and two Systems (an actor host and a learner host) joined through the codec the
 way the ROS link joins them; with an RL rule, its transitions, the learner host's pace and the actor host's
 rate limiter and warm-up read off it."""
+import collections
 import os
 import threading
 import time
@@ -16,8 +17,8 @@ from tf_node.core.parameters import ParameterClient, ParameterStore, clone_model
 from tf_node.core.replay import ReplayMemory
 from tf_node.models.mlp import MLP
 from tf_node.remote import codec
-from tf_node.remote.actor_host import (ExperienceOutbox, LagClock, LearnerPace, ParameterInbox, RemoteRateLimiter,
-                                      TimedParameterClient)
+from tf_node.remote.actor_host import (ActorHost, ExperienceOutbox, LagClock, LearnerPace, LinkWatch, ParameterInbox,
+                                      RemoteRateLimiter, TimedParameterClient)
 from tf_node.remote.learner_host import Broadcaster, ExperienceIngest, Progress
 from tf_node.system import System
 from tf_node.testing.fakes import FakeAdapter
@@ -132,7 +133,8 @@ class Clock:
 
 def test_outbox_sends_full_batches_and_after_the_period_and_holds_rows_until_it_can_send():
     clock, sent = Clock(), []
-    outbox = ExperienceOutbox(FIELDS, batch_rows=4, batch_period_s=0.5, tag=lambda: ("run", 3), clock=clock)
+    outbox = ExperienceOutbox(FIELDS, batch_rows=4, batch_period_s=0.5, tag=lambda: ("run", 3), clock=clock,
+                              hold_rows=80)
     rows = random_rows(30)
     for row in rows[:10]:  # no sender yet: rows wait, bounded
         assert outbox.try_add_many([row])
@@ -148,7 +150,155 @@ def test_outbox_sends_full_batches_and_after_the_period_and_holds_rows_until_it_
     outbox.send = None
     for row in random_rows(200):
         outbox.add_row(row)
-    assert len(outbox) == outbox.capacity and outbox.rows_dropped == 200 - outbox.capacity
+    assert len(outbox) == outbox.capacity == 80 and outbox.rows_dropped == 200 - outbox.capacity
+
+
+class FakeLink:
+    """rospy's queued publisher as the outbox meets it: a message goes to the subscribers connected when it is
+    published (with none it is gone), and a connection's queue drops its oldest message beyond ``queue_size``;
+    ``write`` is the connection's writer thread putting queued messages on the wire."""
+
+    def __init__(self, queue_size=20):
+        self.connected = False
+        self.queue_size = queue_size
+        self.queue = collections.deque()
+        self.delivered, self.lost = [], 0
+
+    def publish(self, rows, run_id, version):
+        if not self.connected:
+            self.lost += len(rows)
+            return
+        if len(self.queue) == self.queue_size:
+            self.lost += len(self.queue.popleft())
+        self.queue.append(list(rows))
+
+    def room(self):
+        return self.queue_size - len(self.queue) if self.connected else 0
+
+    def write(self, batches=1 << 30):
+        while self.queue and batches > 0:
+            self.delivered.extend(self.queue.popleft())
+            batches -= 1
+
+
+def wired_outbox(link, clock, **kwargs):
+    outbox = ExperienceOutbox(FIELDS, batch_rows=50, batch_period_s=0.1, tag=lambda: ("", 0), clock=clock, **kwargs)
+    outbox.send, outbox.listening, outbox.room = link.publish, lambda: link.connected, link.room
+    return outbox
+
+
+def test_rows_stored_before_the_learner_host_listens_are_held_and_all_arrive_once_it_does():
+    # Issue #28 item 15: an actor host started ~20 s before its learner host counted 1,578 rows as sent that
+    # rospy had published to no subscriber, and no drop counter had them.
+    clock, link = Clock(), FakeLink(queue_size=20)
+    outbox = wired_outbox(link, clock)
+    rows = random_rows(1578)
+    for i, row in enumerate(rows):
+        clock.now = 0.0127 * i
+        outbox.add_row(row)
+        if i % 8 == 0:
+            outbox.flush(False)  # the ROS link's timer
+    assert link.lost == 0 and not link.queue and outbox.rows_sent == 0
+    assert outbox.held == 1578 and outbox.rows_dropped == 0 and outbox.inserted == 1578
+    link.connected = True  # the learner host's subscriber connects
+    outbox.flush(False)
+    # as much as the publisher's queue takes (20 batches), not all 32 at once: a full queue drops its oldest
+    assert len(link.queue) == 20 and outbox.rows_sent == 1000 and outbox.held == 578 and link.lost == 0
+    while outbox.held:
+        clock.now += 0.1
+        link.write(batches=7)  # a slow wire
+        outbox.flush(False)
+    link.write()
+    assert link.lost == 0 and outbox.rows_sent == len(link.delivered) == 1578 and outbox.rows_dropped == 0
+    for sent, row in zip(link.delivered, rows):  # all of them, oldest first
+        assert all(torch.equal(a, b) for a, b in zip(sent, row))
+    # a link that cannot tell its room: whether anybody listens is enough to hold the rows
+    quiet = FakeLink()
+    outbox = ExperienceOutbox(FIELDS, batch_rows=50, batch_period_s=0.1, tag=lambda: ("", 0), clock=clock)
+    outbox.send, outbox.listening = quiet.publish, lambda: quiet.connected
+    for row in rows[:120]:
+        outbox.add_row(row)
+    assert outbox.flush() == 0 and outbox.held == 120 and quiet.lost == 0
+    quiet.connected = True
+    assert outbox.flush() == 120 and len(quiet.queue) == 3 and quiet.lost == 0
+
+
+def test_the_hold_is_bounded_and_what_it_cannot_keep_is_counted_by_reason_in_the_stats():
+    clock, link = Clock(), FakeLink(queue_size=2)
+    net = model()
+    host = ActorHost(RemoteConfig(role="actor", host="h1", batch_rows=10), ParameterStore(net), net, FIELDS,
+                     clock=clock)
+    outbox, warnings = host.outbox, []
+    assert outbox.capacity >= 20 * 10 and outbox.capacity == ExperienceOutbox.HOLD_BYTES // (3 * 600 + 4 * 12)
+    outbox.capacity, outbox.warn = 200, warnings.append
+    outbox.send, outbox.listening, outbox.room = link.publish, lambda: link.connected, link.room
+    rows = random_rows(500)
+    for row in rows:  # no learner host listens
+        outbox.add_row(row)
+    assert outbox.held == 200 and outbox.rows_dropped == 300 and outbox.inserted == 200
+    assert len(warnings) == 1 and "no learner host listens" in warnings[0] and "200 rows" in warnings[0]
+    stats = host.stats()
+    assert (stats["rows_held"], stats["rows_dropped"], stats["dropped"]) == (200, 300, {"no_learner_host": 300})
+    link.connected = True  # it listens, then its link stalls: 2 batches fit the queue, the rest is held
+    outbox.flush()
+    assert len(link.queue) == 2 and outbox.held == 180 and link.lost == 0
+    for row in random_rows(100, seed=1):
+        outbox.add_row(row)
+    assert outbox.held == 200 and outbox.dropped == {"no_learner_host": 300, "link_full": 80} and link.lost == 0
+    assert len(warnings) == 2 and "takes no more" in warnings[1]
+    while outbox.held:  # the link is back: 2 batches a flush, as the queue frees
+        link.write()
+        outbox.flush(False)
+        assert len(link.queue) <= 2
+    link.write()
+    assert outbox.held == 0 and len(link.delivered) == 220 and outbox.rows_sent == 220 and link.lost == 0
+    assert host.stats()["dropped"] == {"link_full": 80, "no_learner_host": 300}
+    assert outbox.inserted == outbox.rows_sent  # what the warm-up counts: all of it out, the dropped not
+
+
+def test_actor_host_stats_show_a_cut_link_by_the_age_of_what_it_last_heard():
+    # Issue #28 item 16: during a 10 s cut the actor host reported version_lag 0 throughout (the lag is from the
+    # version last heard). The ages and the link state show the cut.
+    from tf_node.msg import RemoteStats
+
+    clock, learner, net = Clock(), model(seed=1), model(seed=2)
+    host = ActorHost(RemoteConfig(role="actor", host="h1"), ParameterStore(net), net, FIELDS, clock=clock)
+    stats = host.stats()
+    assert (stats["link"], stats["parameters_age_s"], stats["learner_heard_age_s"]) == ("waiting", -1.0, -1.0)
+    learner_store = ParameterStore(learner)
+    broadcaster = Broadcaster(RemoteConfig(), learner_store, learner, "run-a")
+    for _ in range(3):
+        learner_store.publish(learner)
+    clock.now = 10.0
+    latched = broadcaster.make(msg())
+    assert host.inbox.apply(latched)
+    host.inbox.heard_version(3)
+    stats = host.stats()
+    assert (stats["link"], stats["parameters_age_s"], stats["version_lag"]) == ("up", 0.0, 0)
+    clock.now = 11.0
+    host.inbox.heard_version(3)  # the learner's ~parameter_version at 2 Hz: the link is up, no new parameters
+    clock.now = 11.5
+    assert not host.inbox.apply(latched)  # the latched copy again on a reconnect: heard, not newer
+    stats = host.stats()
+    assert stats["link"] == "up" and stats["parameters_age_s"] == 1.5 and stats["learner_heard_age_s"] == 0.0
+    clock.now = 11.5 + LinkWatch.STALE_S  # the cut: nothing heard
+    stats = host.stats()
+    assert (stats["link"], stats["learner_heard_age_s"], stats["version_lag"]) == ("stale", 2.0, 0)
+    clock.now = 21.5  # 10 s into it
+    stats = host.stats()
+    assert stats["link"] == "down" and stats["learner_heard_age_s"] == 10.0 and stats["parameters_age_s"] == 11.5
+    assert stats["version_lag"] == 0, "the lag alone does not show it"
+    assert (stats["link_stale_s"], stats["link_down_s"]) == (LinkWatch.STALE_S, LinkWatch.DOWN_S) == (2.0, 5.0)
+    for key in ("link", "link_stale_s", "link_down_s", "learner_heard_age_s", "parameters_age_s", "rows_held",
+                "rows_dropped", "dropped"):  # ~remote_stats carries them (ros.py fills each by its name)
+        assert key in RemoteStats.__slots__, key
+    clock.now = 22.0  # the link is back: the version heard first, then a new broadcast
+    host.inbox.heard_version(40)
+    stats = host.stats()
+    assert stats["link"] == "up" and stats["version_lag"] == 37 and stats["parameters_age_s"] == 12.0
+    learner_store.publish(learner)
+    assert host.inbox.apply(broadcaster.make(msg()))
+    assert host.stats()["parameters_age_s"] == 0.0
 
 
 def test_outbox_counts_a_batch_while_another_thread_sends_it():

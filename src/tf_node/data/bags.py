@@ -17,7 +17,10 @@ would have online:
   its clock: by header stamp, else by arrival within ``actors.pairing_window_s``; a supervisor on the
   world-state topic reads the same message;
 * a sample a TF rejects (it raises, returns the wrong shape or NaN) is dropped and counted by reason; a
-  recording without one usable sample is an error before training starts.
+  recording without one usable sample is an error before training starts;
+* a bag that does not open, or whose data cannot be read past some point (damaged inside its data, its index
+  intact), is a :class:`BagDamaged` naming the bag and where reading stopped (the message, its record time,
+  its byte), from either reader; one of a folder's bags is left out instead, named and counted in the report.
 
 With an RL rule (``algorithm.name`` td3, ddpg, sac) the same reading gives transitions (``obs_i``, ``action``,
 ``reward``, ``next_obs_i``, ``terminal``), by the rules of :class:`~tf_node.core.rl_actor.RlActor`:
@@ -56,6 +59,7 @@ import dataclasses
 import gc
 import hashlib
 import heapq
+import itertools
 import json
 import operator
 import os
@@ -94,6 +98,22 @@ class DatasetError(ValueError):
     """A data set that cannot be trained on; the message names the file, topic or function at fault."""
 
 
+class BagDamaged(DatasetError):
+    """A bag that cannot be opened, or whose data cannot be read past some point (a bag damaged inside its
+    data can have an intact index, so opening it succeeds): names the bag and where reading stopped. A bag
+    named by itself stops the conversion with it; one of a folder's bags is skipped, counted and logged."""
+
+    def __init__(self, path: str, where: str, error: BaseException):
+        self.path = path
+        self.where = where
+        """``opening``, or the message and the byte where reading stopped."""
+        self.error = error
+        detail = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+        text = (f"{path}: not a readable bag: {error}" if where == "opening"
+                else f"{path}: damaged bag, reading stopped at {where}: {detail}")
+        super().__init__(text)
+
+
 # -- which files -------------------------------------------------------------------------------------------
 def is_bag_spec(spec: DatasetSpec, resolve: Callable[[str], str] = os.path.abspath) -> bool:
     """Whether a data-set value names bags (a list, a folder, a ``.bag``) rather than one ``.npz``."""
@@ -104,10 +124,19 @@ def is_bag_spec(spec: DatasetSpec, resolve: Callable[[str], str] = os.path.abspa
 
 def expand(spec: DatasetSpec, resolve: Callable[[str], str] = os.path.abspath, key: str = "dataset") -> List[str]:
     """The bag files a data-set value names, in order (a folder: its ``*.bag`` files sorted by name)."""
+    return expand_sources(spec, resolve, key)[0]
+
+
+def expand_sources(spec: DatasetSpec, resolve: Callable[[str], str] = os.path.abspath,
+                   key: str = "dataset") -> Tuple[List[str], List[str]]:
+    """:func:`expand`'s bags, and those of them found in a folder: a damaged one of those is skipped (counted,
+    logged), while a bag named by itself is an error."""
     items = [spec] if isinstance(spec, str) else list(spec)
     if not items:
         raise DatasetError(f"{key}: an empty list of bags")
     paths: List[str] = []
+    in_folders: List[str] = []
+    named: set = set()
     for item in items:
         path = resolve(item)
         if os.path.isdir(path):
@@ -115,18 +144,29 @@ def expand(spec: DatasetSpec, resolve: Callable[[str], str] = os.path.abspath, k
             if not found:
                 raise DatasetError(f"{key}: folder {path} holds no .bag file")
             paths += found
+            in_folders += found
         elif not path.endswith(".bag"):
             raise DatasetError(f"{key}: {path} is not a .bag file (a list or folder names bags only)")
         elif not os.path.isfile(path):
             raise DatasetError(f"{key}: bag not found: {path}")
         else:
             paths.append(path)
-    return paths
+            named.add(path)
+    return paths, [path for path in in_folders if path not in named]
 
 
 # -- readers -----------------------------------------------------------------------------------------------
 Connection = Tuple[str, str, str, int]
 """(topic, message type as ``pkg/Name``, md5 sum, message count) of one connection in a bag."""
+
+
+def _place(index: int, total: int, stamp_ns: Optional[int], byte: str) -> str:
+    """Where reading stopped: the message (1-based, of those on the TFs' topics), its record time, its byte."""
+    text = f"message {index + 1:,} of {total:,} on the transfer functions' topics"
+    if stamp_ns is not None:
+        text += f" (record time {stamp_ns * 1e-9:.3f} s"
+        text += f", {byte})" if byte else ")"
+    return text
 
 
 class RosbagsReader:
@@ -143,7 +183,7 @@ class RosbagsReader:
         try:
             self._reader.open()
         except Exception as error:  # rosbags' ReaderError and whatever a truncated file raises
-            raise DatasetError(f"{path}: not a readable bag: {error}") from error
+            raise BagDamaged(path, "opening", error) from error
 
     def connections(self) -> List[Connection]:
         # rosbags names ROS 1 types the ROS 2 way (nav_msgs/msg/Odometry)
@@ -151,8 +191,29 @@ class RosbagsReader:
 
     def messages(self, topics: Sequence[str]) -> Iterator[Tuple[float, str, bytes]]:
         wanted = [c for c in self._reader.connections if c.topic in set(topics)]
-        for connection, stamp_ns, raw in self._reader.messages(connections=wanted):
-            yield stamp_ns * 1e-9, connection.topic, raw
+        count = 0
+        # The try around the loop: an error the consumer raises never reaches a generator (only GeneratorExit at
+        # a close, which is no Exception), so what is caught here is the reader's.
+        try:
+            for connection, stamp_ns, raw in self._reader.messages(connections=wanted):
+                yield stamp_ns * 1e-9, connection.topic, raw
+                count += 1
+        except Exception as error:  # ReaderError, a short read, the record's time not the index's (an assert)
+            raise BagDamaged(self.path, self._where(wanted, count), error) from error
+
+    def _where(self, wanted: Sequence[Any], index: int) -> str:
+        total = sum(len(self._reader.indexes.get(c.id, ())) for c in wanted)
+        try:
+            from rosbags.rosbag1.reader import decompressors
+            entry = next(itertools.islice(heapq.merge(*[self._reader.indexes[c.id] for c in wanted]), index, None))
+            chunk = self._reader.chunks[entry.chunk_pos]
+            if chunk.decompressor is decompressors["none"]:
+                byte = f"record at byte {chunk.datapos + entry.offset:,}"
+            else:
+                byte = f"compressed chunk at byte {chunk.datapos:,}, record at {entry.offset:,} in it"
+            return _place(index, total, entry.time, byte)
+        except Exception:  # noqa: BLE001 - the index entry is a detail: the message number stands without it
+            return _place(index, total, None, "")
 
     def close(self) -> None:
         self._reader.close()
@@ -169,7 +230,7 @@ class RosbagReader:
         try:
             self._bag = rosbag.Bag(path)
         except Exception as error:  # ROSBagException, ROSBagUnindexedException, OSError
-            raise DatasetError(f"{path}: not a readable bag: {error}") from error
+            raise BagDamaged(path, "opening", error) from error
 
     def connections(self) -> List[Connection]:
         topics = self._bag.get_type_and_topic_info().topics
@@ -178,8 +239,31 @@ class RosbagReader:
         return [(topic, info.msg_type, md5.get(topic, "*"), info.message_count) for topic, info in topics.items()]
 
     def messages(self, topics: Sequence[str]) -> Iterator[Tuple[float, str, bytes]]:
-        for topic, raw, stamp in self._bag.read_messages(topics=list(topics), raw=True):
-            yield stamp.to_sec(), topic, raw[1]
+        count = 0
+        try:
+            for topic, raw, stamp in self._bag.read_messages(topics=list(topics), raw=True):
+                yield stamp.to_sec(), topic, raw[1]
+                count += 1
+        except Exception as error:  # ROSBagFormatException, a short read, a chunk that does not decompress
+            raise BagDamaged(self.path, self._where(topics, count), error) from error
+
+    def _where(self, topics: Sequence[str], index: int) -> str:
+        # rosbag's own order of reading (Bag._get_entries), so the index-th entry is the record that failed
+        try:
+            connections = list(self._bag._get_connections(list(topics)))
+            total = sum(len(index_) for index_ in self._bag._get_indexes(connections))
+        except Exception:  # noqa: BLE001
+            return f"message {index + 1:,} on the transfer functions' topics"
+        try:
+            entry = next(itertools.islice(self._bag._get_entries(connections), index, None))
+            header = self._bag._chunk_headers[entry.chunk_pos]
+            if header.compression == "none":
+                byte = f"record at byte {header.data_pos + entry.offset:,}"
+            else:
+                byte = f"compressed chunk at byte {header.data_pos:,}, record at {entry.offset:,} in it"
+            return _place(index, total, entry.time.to_nsec(), byte)
+        except Exception:  # noqa: BLE001 - the index entry is a detail: the message number stands without it
+            return _place(index, total, None, "")
 
     def close(self) -> None:
         self._bag.close()
@@ -270,6 +354,8 @@ class BagReport:
     """RL: episodes started (training and evaluation)."""
     actions_clipped: int = 0
     """RL: recorded commands outside the declared action bounds, clipped into them."""
+    damaged: Dict[str, str] = dataclasses.field(default_factory=dict)
+    """Damaged bags of a folder, left out: path -> where reading stopped and the reader's error."""
 
     def summary(self) -> str:
         source = f"{len(self.bags)} bag{'s' if len(self.bags) != 1 else ''} ({os.path.basename(self.bags[0])}" + \
@@ -290,6 +376,10 @@ class BagReport:
             text += f"; {self.episodes} episodes"
         if self.actions_clipped:
             text += f"; {self.actions_clipped} recorded actions clipped into the bounds"
+        if self.damaged:
+            count = len(self.damaged)
+            text += (f"; {count} damaged bag{'s' if count != 1 else ''} skipped: "
+                     + "; ".join(self.damaged.values()))
         return text
 
 
@@ -715,15 +805,45 @@ def _check_connections(reader: Any, wiring: _Wiring) -> Dict[str, int]:
 
 def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto",
               resolve: Callable[[str, str], str] = resolve_name, progress: bool = False,
-              wiring: Optional[_Wiring] = None, keep_gc: bool = False) -> Tuple[Dict[str, np.ndarray], BagReport]:
+              wiring: Optional[_Wiring] = None, keep_gc: bool = False,
+              skippable: Sequence[str] = ()) -> Tuple[Dict[str, np.ndarray], BagReport]:
     """Convert the bags at ``paths`` through the TFs: the arrays of an ``.npz`` data set and a report
-    (``keep_gc``: leave the garbage collector on, for the benchmark's comparison)."""
-    wiring = wiring or _Wiring(conversion, resolve)
+    (``keep_gc``: leave the garbage collector on, for the benchmark's comparison).
+
+    A damaged bag (it does not open, or its data cannot be read past some point) is a :class:`BagDamaged`
+    naming it and where; one of ``skippable`` (a folder's bags) is left out instead, and the conversion starts
+    again without it (its messages up to the damage have been through the TFs, which may keep state), counted
+    and named in the report (:attr:`BagReport.damaged`)."""
     cls = reader_class(reader)
     started = time.perf_counter()
-    report = BagReport(list(paths), cls.name)
-    readers = [cls(path) for path in paths]
+    remaining = list(paths)
+    damaged: Dict[str, str] = {}
+    while True:
+        try:
+            arrays, report = _read(remaining, conversion, cls, resolve, progress, wiring, keep_gc, damaged)
+            break
+        except BagDamaged as error:
+            if error.path not in skippable:
+                raise
+            damaged[error.path] = str(error)
+            remaining = [path for path in remaining if path != error.path]
+            if not remaining:
+                raise DatasetError(f"every bag is damaged, none to read: {'; '.join(damaged.values())}") from error
+            wiring = None  # fresh TFs for the rest: the damaged bag's first messages went through these
+    report.seconds = time.perf_counter() - started
+    return arrays, report
+
+
+def _read(paths: Sequence[str], conversion: Conversion, cls: type, resolve: Callable[[str, str], str],
+          progress: bool, wiring: Optional[_Wiring], keep_gc: bool,
+          damaged: Dict[str, str]) -> Tuple[Dict[str, np.ndarray], BagReport]:
+    wiring = wiring or _Wiring(conversion, resolve)
+    started = time.perf_counter()
+    report = BagReport(list(paths), cls.name, damaged=dict(damaged))
+    readers: List[Any] = []
     try:
+        for path in paths:
+            readers.append(cls(path))
         if conversion.reinforcement:
             _find_episode_starts(readers, wiring, conversion.episode_starts)
         counts: Dict[str, int] = {}
@@ -757,8 +877,8 @@ def read_bags(paths: Sequence[str], conversion: Conversion, reader: str = "auto"
         finally:
             if collecting:
                 gc.enable()
-        if bar is not None:
-            bar.close()
+            if bar is not None:
+                bar.close()
     finally:
         for bag in readers:
             bag.close()
@@ -962,7 +1082,7 @@ def _read_cache(path: str, paths: Sequence[str]) -> Optional[Tuple[Dict[str, np.
         report = BagReport(**meta)
     except (OSError, ValueError, KeyError, TypeError):
         return None  # a damaged entry: convert again (and overwrite it)
-    report.bags = list(paths)
+    report.bags = [bag for bag in paths if bag not in report.damaged]
     report.cached = True
     return arrays, report
 
@@ -972,20 +1092,23 @@ def load_bags(spec: DatasetSpec, conversion: Conversion, reader: str = "auto", c
               resolve_path: Callable[[str], str] = os.path.abspath, progress: bool = False,
               key: str = "dataset") -> Tuple[Dict[str, np.ndarray], BagReport]:
     """The arrays of the bags ``spec`` names (a bag, a folder, a list), from the cache where it has them."""
-    paths = expand(spec, resolve_path, key)
+    paths, skippable = expand_sources(spec, resolve_path, key)
     try:
         wiring = _Wiring(conversion, resolve)
         reader_name = reader_class(reader).name
         if not cache:
-            return read_bags(paths, conversion, reader, resolve, progress, wiring)
+            return read_bags(paths, conversion, reader, resolve, progress, wiring, skippable=skippable)
         started = time.perf_counter()
         entry = os.path.join(cache_dir or default_cache_dir(), cache_key(paths, wiring, reader_name))
         if os.path.isdir(entry):
             hit = _read_cache(entry, paths)
             if hit is not None:
                 hit[1].seconds = time.perf_counter() - started
+                named = [text for bag, text in hit[1].damaged.items() if bag not in skippable]
+                if named:  # the same bags, named by themselves now (the key holds paths, not how they were named)
+                    raise DatasetError(named[0])
                 return hit
-        arrays, report = read_bags(paths, conversion, reader, resolve, progress, wiring)
+        arrays, report = read_bags(paths, conversion, reader, resolve, progress, wiring, skippable=skippable)
         report.key = os.path.basename(entry)
         _write_cache(entry, arrays, report)
         return arrays, report

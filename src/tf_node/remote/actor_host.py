@@ -3,12 +3,14 @@
 * :class:`ExperienceOutbox` stands where the replay memory stands on one host: the actors store their rows
   into it exactly as they would into :class:`~tf_node.core.replay.ReplayMemory`, and it hands them on in
   batches (``remote.batch_rows`` rows or ``remote.batch_period_s``) to a ``send`` callable (the ROS link's
-  publisher). It never blocks the actor's thread: rows wait in a bounded list until ``send`` exists.
+  publisher). It never blocks the actor's thread: rows wait in a bounded hold until a learner host listens
+  and while the link has no room; what the hold cannot keep is counted by reason.
 * :class:`ParameterInbox` checks a received parameter version against this host's model and writes it into
   the local :class:`~tf_node.core.parameters.ParameterStore`; the actors' clients refresh from it as from a
   learner. A message that does not fit is refused (naming the tensor) and the snapshot stays.
 * :class:`LagClock` and :class:`TimedParameterClient`: the time from a learner host's publish of a version to
-  this host's first use of it (the first actor step on it).
+  this host's first use of it (the first actor step on it). :class:`LinkWatch`: how long ago the learner host
+  was last heard and its newest parameters arrived, as a link state (up, stale, down).
 * RL rules: :class:`LearnerPace` keeps what the learner host last reported of its pace (tf_node/LearnerProgress:
   updates, transitions taken, learning on or off); :class:`RemoteRateLimiter` holds the actors back while
   the learners lag by more than ``learners.max_update_lag`` updates as reported, and the random-action
@@ -41,23 +43,50 @@ def host_name(remote: RemoteConfig) -> str:
     return remote.host or os.environ.get("ROS_IP", "") or socket.gethostname()
 
 
+NO_LEARNER_HOST = "no_learner_host"
+"""Dropped while no learner host listened (its subscriber not connected yet, or gone) and the hold was full."""
+LINK_FULL = "link_full"
+"""Dropped while the link took no more (rospy's publisher queue full: a stalled link) and the hold was full."""
+
+
 class ExperienceOutbox:
-    """The replay memory's interface for the actors of an actor host; rows leave in batches."""
+    """The replay memory's interface for the actors of an actor host; rows leave in batches.
+
+    Rows are handed to ``send`` only while ``listening()`` (a learner host's subscriber is connected: rospy
+    sends a message to the subscribers connected at that moment and to no later one, so rows published before
+    the learner host listens are lost) and only as many batches as ``room()`` says the link takes without
+    dropping (rospy's queued publisher drops its oldest batch when full). Until then they are held, the newest
+    ``capacity`` rows (about ``HOLD_BYTES`` of memory, at least ``HOLD_BATCHES`` batches); older ones are
+    dropped and counted by reason (``dropped``, ``rows_dropped``) and ``warn`` is told. The actor's thread never
+    waits."""
 
     HOLD_BATCHES = 20
-    """Batches kept while nothing can send them (the link is not up yet); older rows are dropped, counted."""
+    """The least that is held while nothing can send, in batches ..."""
+    HOLD_BYTES = 64 << 20
+    """... and the memory held rows may take (about: a row's tensors as Python objects cost ``TENSOR_BYTES``
+    each beside their floats), which sets ``capacity``: 55,000 VDP rows, ~500 RL rows of 64 x 64 RGB-D images."""
+    TENSOR_BYTES = 600
+    """What one row tensor costs beside its data (the object, its storage; measured 1.2 kB for a 2 x 2-float row)."""
 
     def __init__(self, fields: Sequence[Tuple[str, Sequence[int]]], batch_rows: int, batch_period_s: float,
-                 tag: Callable[[], Tuple[str, int]], clock: Callable[[], float] = time.monotonic):
+                 tag: Callable[[], Tuple[str, int]], clock: Callable[[], float] = time.monotonic,
+                 hold_rows: int = 0, warn: Callable[[str], None] = lambda text: None):
         self.fields = [(name, tuple(shape)) for name, shape in fields]
         self.layout = RowLayout.of(self.fields)
         self.batch_rows = int(batch_rows)
         self.batch_period_s = float(batch_period_s)
-        self.capacity = self.batch_rows * self.HOLD_BATCHES
+        row_bytes = self.TENSOR_BYTES * len(self.fields) + 4 * self.layout.width
+        self.capacity = int(hold_rows) or max(self.batch_rows * self.HOLD_BATCHES, self.HOLD_BYTES // row_bytes)
+        """Rows held at most while they cannot leave (``hold_rows``, else by ``HOLD_BYTES``)."""
         self.min_size = 0
         self.tag = tag
-        """() -> (run_id, parameter version) the rows were acted on: the inbox's current snapshot."""
+        """() -> (run_id, parameter version) the rows were acted on: the inbox's current snapshot, when they leave."""
         self.send: Optional[Callable[[List[Row], str, int], None]] = None
+        self.listening: Callable[[], bool] = lambda: True
+        """Whether a learner host listens (the ROS link: the experience publisher has a subscriber)."""
+        self.room: Callable[[], int] = lambda: 1 << 30
+        """Batches the link takes now without dropping one (the ROS link: its publisher queue's free places)."""
+        self.warn = warn
         self.clock = clock
         self._pending: List[Row] = []
         self._since = clock()
@@ -66,6 +95,8 @@ class ExperienceOutbox:
         self.rows_sent = 0
         self.batches_sent = 0
         self.rows_dropped = 0
+        self.dropped: Dict[str, int] = collections.Counter()
+        """Rows dropped, by reason (``no_learner_host``, ``link_full``)."""
         self._accepted = 0
         """Rows the actors have handed in: with the dropped ones, what ``inserted`` counts at any moment, rows on
         their way through ``send`` included."""
@@ -87,18 +118,24 @@ class ExperienceOutbox:
         return True  # never "locked": the actor's backlog stays empty
 
     def flush(self, force: bool = True) -> int:
-        """Send what waits (``force``) or what is due by ``batch_period_s``; the ROS link calls this on a timer."""
+        """Send what waits (``force``) or what is due by ``batch_period_s``; the ROS link calls this on a timer.
+        Returns the rows taken to send (those the link had no room for are held again)."""
         with self._lock:
             batch = self._take(force=force)
         if batch:
             self._send(batch)
         return len(batch)
 
+    @property
+    def held(self) -> int:
+        """Rows waiting: for a learner host to listen, for room on the link, or for their batch to fill."""
+        return len(self._pending)
+
     def _take(self, force: bool) -> List[Row]:
-        if not self._pending or self.send is None:
-            if len(self._pending) > self.capacity:  # nothing sends yet: keep the newest rows
-                self.rows_dropped += len(self._pending) - self.capacity
-                del self._pending[:len(self._pending) - self.capacity]
+        if not self._pending:
+            return []
+        if self.send is None or not self.listening():  # nobody would get them: hold the newest
+            self._bound(NO_LEARNER_HOST)
             return []
         due = len(self._pending) >= self.batch_rows or self.clock() - self._since >= self.batch_period_s
         if not (force or due):
@@ -107,14 +144,35 @@ class ExperienceOutbox:
         self._since = self.clock()
         return batch
 
+    def _bound(self, reason: str) -> None:
+        over = len(self._pending) - self.capacity
+        if over <= 0:
+            return
+        del self._pending[:over]
+        self.rows_dropped += over
+        first = not self.dropped[reason]
+        self.dropped[reason] += over
+        if first:
+            why = ("no learner host listens on the experience topic" if reason == NO_LEARNER_HOST
+                   else "the link takes no more (its publisher queue is full)")
+            self.warn(f"tf_node.remote: {why}: holding the newest {self.capacity:,} rows, dropping older ones "
+                      f"(counted in ~remote_stats as {reason})")
+
     def _send(self, batch: List[Row]) -> None:
         run_id, version = self.tag()
         with self._send_lock:  # the actor's thread and the ROS link's timer both flush
-            for start in range(0, len(batch), self.batch_rows):
+            start = 0
+            while start < len(batch) and self.room() > 0:
                 part = batch[start:start + self.batch_rows]
                 self.send(part, run_id, version)
                 self.rows_sent += len(part)
                 self.batches_sent += 1
+                start += len(part)
+        if start < len(batch):  # no room on the link (or nobody listens now): back to the front, the oldest first
+            reason = LINK_FULL if self.listening() else NO_LEARNER_HOST
+            with self._lock:
+                self._pending[:0] = batch[start:]
+                self._bound(reason)
 
     # -- what the System reads -------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -186,6 +244,48 @@ class LagClock:
             return self.lags_ms[-1] if self.lags_ms else 0.0
 
 
+class LinkWatch:
+    """What this actor host last heard from the learner host, and when, as a link state for ``~remote_stats``.
+
+    The version lag is computed from the version last heard, so a link that is down reads as lag 0 for as long
+    as it is down; the ages tell. The learner host sends its ``~parameter_version`` at its ``stats_rate_hz``
+    (2 Hz by default) whether or not it learns, a broadcast whenever the version moves, and (RL) its pace every
+    ``remote.progress_period_s``: with nothing of these heard for ``stale_s`` the link is ``stale``, for
+    ``down_s`` ``down``; ``waiting`` until the first is heard."""
+
+    STALE_S = 2.0
+    """Four ``~parameter_version`` periods at the default 2 Hz."""
+    DOWN_S = 5.0
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic, stale_s: float = STALE_S,
+                 down_s: float = DOWN_S):
+        self.clock = clock
+        self.stale_s = float(stale_s)
+        self.down_s = float(down_s)
+        self.heard_at: Optional[float] = None
+        self.parameters_at: Optional[float] = None
+
+    def heard(self) -> None:
+        """Any message of the learner host (a version, a refused or re-sent broadcast, a pace report)."""
+        self.heard_at = self.clock()
+
+    def parameters(self) -> None:
+        """A new parameter version arrived (and was stored)."""
+        self.parameters_at = self.heard_at = self.clock()
+
+    def ages(self) -> Tuple[float, float]:
+        """(seconds since the newest parameters arrived, since anything was heard); -1 for never."""
+        now = self.clock()
+        return (now - self.parameters_at if self.parameters_at is not None else -1.0,
+                now - self.heard_at if self.heard_at is not None else -1.0)
+
+    def state(self) -> str:
+        if self.heard_at is None:
+            return "waiting"
+        age = self.clock() - self.heard_at
+        return "down" if age >= self.down_s else "stale" if age >= self.stale_s else "up"
+
+
 class TimedParameterClient(ParameterClient):
     """An actor host's ParameterClient: a refresh is the first use of a version (the next forward runs on it),
     so it tells the lag clock. Only actor hosts build it; a one-host actor keeps the plain client."""
@@ -205,10 +305,12 @@ class TimedParameterClient(ParameterClient):
 class ParameterInbox:
     """Received parameter versions into this host's store, checked against its model."""
 
-    def __init__(self, store: ParameterStore, model: nn.Module, lag: LagClock):
+    def __init__(self, store: ParameterStore, model: nn.Module, lag: LagClock, link: Optional[LinkWatch] = None):
         self.store = store
         self.layout = tensor_layout(model)
         self.lag = lag
+        self.link = link or LinkWatch()
+        """When the learner host was last heard and its newest parameters arrived."""
         self.run_id = ""
         """The learner run whose snapshot the store holds ("" = this host's own initial parameters)."""
         self.received = 0
@@ -227,6 +329,7 @@ class ParameterInbox:
         Raises :class:`ParametersRefused` (counted, the snapshot unchanged) when it does not fit the model."""
         with self._lock:
             self.received += 1
+            self.link.heard()
             if msg.run_id == self.run_id and int(msg.version) <= self.store.version:
                 self.stale += 1
                 return False
@@ -246,11 +349,13 @@ class ParameterInbox:
             self.store.publish_flat(snapshot, int(msg.version))
             self.run_id = msg.run_id
             self.learner_version = max(self.learner_version, int(msg.version))
+            self.link.parameters()
             return True
 
     def heard_version(self, version: int) -> None:
         """The learner host's ``~parameter_version``; after its restart the counter starts again."""
         self.learner_version = int(version)
+        self.link.heard()
 
     @property
     def version_lag(self) -> int:
@@ -380,13 +485,14 @@ class ActorHost:
     """What System builds on an actor host: the outbox the actors store into, the inbox, the lag clock."""
 
     def __init__(self, remote: RemoteConfig, store: ParameterStore, model: nn.Module,
-                 fields: Sequence[Tuple[str, Sequence[int]]]):
+                 fields: Sequence[Tuple[str, Sequence[int]]], clock: Callable[[], float] = time.monotonic):
         self.remote = remote
         self.host = host_name(remote)
         self.lag = LagClock()
-        self.inbox = ParameterInbox(store, model, self.lag)
-        self.outbox = ExperienceOutbox(fields, remote.batch_rows, remote.batch_period_s, self.inbox.tag)
-        self.pace = LearnerPace(self.host, lambda: self.outbox.inserted, remote.progress_timeout_s)
+        self.link = LinkWatch(clock)
+        self.inbox = ParameterInbox(store, model, self.lag, self.link)
+        self.outbox = ExperienceOutbox(fields, remote.batch_rows, remote.batch_period_s, self.inbox.tag, clock)
+        self.pace = LearnerPace(self.host, lambda: self.outbox.inserted, remote.progress_timeout_s, clock)
         """RL rules: the learner host's pace, for the rate limiter and the warm-up (unused by supervised ones)."""
         self.rate_limiter: Optional[RemoteRateLimiter] = None
 
@@ -396,6 +502,7 @@ class ActorHost:
 
     def stats(self) -> Dict[str, Any]:
         inbox, outbox = self.inbox, self.outbox
+        parameters_age, heard_age = self.link.ages()
         return {"host": self.host, "role": "actor", "parameter_version": inbox.store.version,
                 "learner_version": inbox.learner_version, "version_lag": inbox.version_lag,
                 "lag_ms_median": self.lag.median_ms(), "lag_ms_last": self.lag.last_ms(),
@@ -405,4 +512,8 @@ class ActorHost:
                 "learner_updates": self.pace.updates, "learner_inserted": self.pace.inserted_there,
                 "update_lag": self.pace.lag(),
                 "rate_waits": self.rate_limiter.waits if self.rate_limiter else 0,
-                "rate_timeouts": self.rate_limiter.timeouts if self.rate_limiter else 0}
+                "rate_timeouts": self.rate_limiter.timeouts if self.rate_limiter else 0,
+                "parameters_age_s": parameters_age, "learner_heard_age_s": heard_age, "link": self.link.state(),
+                "link_stale_s": self.link.stale_s, "link_down_s": self.link.down_s,
+                "rows_held": outbox.held, "rows_dropped": outbox.rows_dropped,
+                "dropped": {reason: count for reason, count in sorted(outbox.dropped.items()) if count}}

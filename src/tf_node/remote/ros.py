@@ -1,10 +1,12 @@
 """The rospy face of :mod:`tf_node.remote`: the topics between actor hosts and the learner host.
 
 * an actor host (:class:`ActorHostLink`) publishes its experience batches (tf_node/Experience, a queued
-  publisher: a stalled link drops the oldest batches, the actor's thread never waits on a socket), takes
+  publisher: the actor's thread never waits on a socket), takes
   parameter versions from the latched ``remote.parameters_topic`` and the learner's ``~parameter_version``,
-  and publishes ``~remote_stats`` (tf_node/RemoteStats: version lag, publish-to-use lag, rows sent); with an
-  RL rule it also takes the learner host's pace (tf_node/LearnerProgress) for its rate limiter and warm-up;
+  and publishes ``~remote_stats`` (tf_node/RemoteStats: version lag, publish-to-use lag, rows sent, held and
+  dropped, the link's state and the age of what was last heard); with an RL rule it also takes the learner
+  host's pace (tf_node/LearnerProgress) for its rate limiter and warm-up. Experience leaves only while the
+  learner host's subscriber is connected and the publisher's queue has room; the outbox holds it meanwhile;
 * the learner host (:class:`LearnerHostLink`) takes experience into its replay memory, broadcasts parameter
   versions from a thread that watches the version counter, sends its pace (tf_node/LearnerProgress) every
   ``remote.progress_period_s`` from the same thread, and publishes ``~remote_stats`` (rows by host, drops by
@@ -63,8 +65,16 @@ class ActorHostLink:
         self.version_sub = rospy.Subscriber(remote.version_topic, UInt64, self._on_version, queue_size=1)
         self.progress_sub = None
         if system.algorithm.reinforcement:  # the rate limiter's and the warm-up's view of the learner host
-            self.progress_sub = rospy.Subscriber(remote.progress_topic, LearnerProgress,
-                                                 self.remote_host.pace.report, queue_size=1, tcp_nodelay=True)
+            self.progress_sub = rospy.Subscriber(remote.progress_topic, LearnerProgress, self._on_progress,
+                                                 queue_size=1, tcp_nodelay=True)
+        # Rows leave only while the learner host's subscriber is connected (rospy sends a message to the
+        # subscribers of that moment: published before the learner host listens, rows were lost uncounted), and
+        # only as many batches as the publisher's queue has free places (a full one drops its oldest, uncounted).
+        # Meanwhile the outbox holds them, bounded, counting what it cannot keep.
+        self.queue_size = remote.queue_size
+        self.outbox.listening = self._listening
+        self.outbox.room = self._room
+        self.outbox.warn = rospy.logwarn
         self.outbox.send = self._send
         # Rows of a slow world leave after batch_period_s even when no new row arrives to trigger it.
         self._timer = rospy.Timer(rospy.Duration(remote.batch_period_s), lambda _event: self.outbox.flush(False))
@@ -76,6 +86,27 @@ class ActorHostLink:
         pack_rows(self.outbox.layout, rows, msg)
         msg.header.stamp = rospy.Time.from_sec(time.time())
         self.experience_pub.publish(msg)
+
+    def _listening(self) -> bool:
+        try:
+            return self.experience_pub.get_num_connections() > 0
+        except AttributeError:  # unregistered at shutdown
+            return False
+
+    def _room(self) -> int:
+        """Batches the experience publisher takes now without dropping one: its queue size less what the fullest
+        connection's queue holds (rospy's QueuedConnection keeps them in ``_queue``; without one, all of it)."""
+        try:
+            connections = list(self.experience_pub.impl.connections)
+        except AttributeError:  # unregistered at shutdown
+            return 0
+        if not connections:
+            return 0
+        return self.queue_size - max(len(getattr(c, "_queue", ())) for c in connections)
+
+    def _on_progress(self, msg) -> None:
+        self.remote_host.link.heard()
+        self.remote_host.pace.report(msg)
 
     def _on_parameters(self, msg) -> None:
         try:
@@ -99,13 +130,22 @@ class ActorHostLink:
                           parameters_refused=stats["parameters_refused"], last_refusal=stats["last_refusal"],
                           learner_updates=stats["learner_updates"], learner_inserted=stats["learner_inserted"],
                           update_lag=stats["update_lag"], rate_waits=stats["rate_waits"],
-                          rate_timeouts=stats["rate_timeouts"])
+                          rate_timeouts=stats["rate_timeouts"], link=stats["link"],
+                          link_stale_s=stats["link_stale_s"], link_down_s=stats["link_down_s"],
+                          learner_heard_age_s=stats["learner_heard_age_s"],
+                          parameters_age_s=stats["parameters_age_s"], rows_held=stats["rows_held"],
+                          rows_dropped=stats["rows_dropped"],
+                          dropped=[f"{reason}: {count}" for reason, count in stats["dropped"].items()])
         msg.header.stamp = rospy.Time.from_sec(time.time())
         self.stats_pub.publish(msg)
 
     def close(self) -> None:
         self._timer.shutdown()
         self.outbox.flush(True)
+        if self.outbox.held:  # said, not lost unsaid: no learner host listened, or the link took no more
+            rospy.logwarn(f"tf_node.remote: {self.outbox.held} rows held at shutdown were not sent (no learner "
+                          f"host listening, or the link full); {self.outbox.rows_sent} sent, "
+                          f"{self.outbox.rows_dropped} dropped before")
 
 
 class LearnerHostLink:
