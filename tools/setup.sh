@@ -22,6 +22,7 @@ fi
 
 APT_PACKAGES=(
   ros-core catkin ros-message-generation python3-genpy python3-nose
+  rosbash   # rosrun, roscd: what the docs show (rosrun tf_node spawn_model ...)
   python3-rospy python3-roslaunch python3-rostopic python3-rostest python3-rosbag python3-rosservice
   python3-tf2-ros python3-tf2-msgs ros-tf2-msgs python3-tf2-geometry-msgs
   # robot_world.launch: the real robot_state_publisher, from robot_description and joint_states
@@ -70,10 +71,22 @@ if [ "$(cat "$VENV/.requirements.sha256" 2>/dev/null)" != "$REQ_HASH" ]; then
   echo "$REQ_HASH" > "$VENV/.requirements.sha256"
 fi
 
-# 3. The catkin workspace, with this repo linked into its src/. catkin_make is incremental;
+# 3. The catkin workspace, with this repo's entries linked into its src/tf_node/. catkin_make is incremental;
 #    it runs only when a build input is newer than the last build.
 mkdir -p "$WS/src"
-[ -L "$WS/src/tf_node" ] || ln -sfn "$ROOT" "$WS/src/tf_node"
+# The package in the workspace is a folder of links to the repo's entries, not one link to the repo: the repo
+# holds this workspace, and rosrun's `find -L` through a link to the repo met the workspace again, so every
+# executable was found several times ("non-unique executable"). A workspace of the old kind is replaced.
+PKG_LINKS=$WS/src/tf_node
+if [ -L "$PKG_LINKS" ]; then rm "$PKG_LINKS"; rm -f "$WS/.built"; fi
+mkdir -p "$PKG_LINKS"
+for entry in "$ROOT"/* "$ROOT/data"; do   # data/ may not exist yet: launch files name $(find tf_node)/data/...
+  name=$(basename "$entry")
+  [ -L "$PKG_LINKS/$name" ] || ln -sfn "$entry" "$PKG_LINKS/$name"
+done
+for link in "$PKG_LINKS"/*; do   # an entry the repo no longer has
+  [ -L "$link" ] && [ "$(basename "$link")" != data ] && [ ! -e "$link" ] && rm "$link"
+done
 STAMP=$WS/.built
 if [ ! -f "$STAMP" ] || [ -n "$(find package.xml CMakeLists.txt setup.py msg srv scripts -newer "$STAMP" 2>/dev/null | head -1)" ]; then
   echo "[setup] catkin_make in $WS"

@@ -158,3 +158,17 @@ def test_a_lockstep_observation_holds_every_controllers_state_at_once():
         assert "arm_controller/state" in [o.topic for o in forced]
     finally:
         world.close()
+
+
+def test_spawn_model_from_urdf_text_resolves_meshes_and_names_a_relative_one(tmp_path):
+    import pybullet_data
+    world = RobotWorld(RobotWorldConfig())
+    try:
+        cube = open(os.path.join(pybullet_data.getDataPath(), "cube_small.urdf")).read()  # mesh "cube.obj"
+        with pytest.raises(WorldError, match="mesh 'cube.obj' is a relative path"):
+            world.spawn_model("box", urdf_xml=cube)
+        absolute = cube.replace('filename="cube.obj"', f'filename="file://{pybullet_data.getDataPath()}/cube.obj"')
+        world.spawn_model("box", urdf_xml=absolute, position=(1.0, 0.0, 0.5))
+        assert world.get_model_state("box").position[0] == pytest.approx(1.0)
+    finally:
+        world.close()

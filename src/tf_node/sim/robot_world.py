@@ -232,6 +232,23 @@ class RobotWorld(World):
                 return entry
         raise WorldError(f"no robot in namespace {namespace!r}")
 
+    def spawn_model(self, name: str, urdf_path: str = "", urdf_xml: str = "", position=(0, 0, 0),
+                    orientation=(0, 0, 0, 1), fixed_base: bool = False) -> int:
+        """As World's, with URDF text read as robot_description is: ``package://`` and ``file://`` meshes resolved
+        (Gazebo's spawn_model -param), a relative mesh refused naming it (text in a parameter has no folder)."""
+        if urdf_xml:
+            try:
+                description = RobotDescription.from_text(urdf_xml, f"model {name!r}")
+            except DescriptionError as exc:
+                raise WorldError(str(exc)) from None
+            relative = [m for m in description.urdf.split('filename="')[1:] if not m.startswith("/")]
+            if relative:
+                raise WorldError(f"model {name!r}: mesh {relative[0].split(chr(34))[0]!r} is a relative path, which "
+                                 "URDF text in a parameter cannot resolve: use package:// or an absolute path, or "
+                                 "spawn the file (-file)")
+            urdf_xml = description.urdf
+        return super().spawn_model(name, urdf_path, urdf_xml, position, orientation, fixed_base)
+
     def delete_model(self, name: str) -> None:
         """Objects and spawned models as World does; a robot through remove_robot."""
         if name in self.robots:
