@@ -3,7 +3,7 @@ SHELL := /bin/bash
 RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
-.PHONY: setup demo demo-linear test unit rostest vdp vdp-bag reach rl bench bench-web web-screenshots \
+.PHONY: setup demo demo-linear test unit rostest launches vdp vdp-bag reach rl bench bench-web web-screenshots \
         rviz-screenshots bag-bench distributed husky-tracking sim-bench rl-panda soak checkpoint-bench clean
 
 setup:
@@ -16,7 +16,7 @@ demo: setup
 demo-linear: setup
 	-$(RUN) timeout --signal=INT 60 roslaunch tf_node demo_linear.launch
 
-test: setup unit rostest
+test: setup unit rostest launches
 
 # Two workers (pytest-xdist): on one, the tier waits on the processes and nodes it starts a quarter of its time.
 unit: setup
@@ -25,6 +25,11 @@ unit: setup
 # One rostest at a time: each starts its own master on rostest's port. The end names the failed files.
 rostest: setup
 	@tools/rostests.sh $(ROSTESTS)
+
+# Every `roslaunch tf_node ...` command of README.md and docs/*.md, started in a copy of the checkout without
+# data/ (a fresh clone), each on a master of its own, two at a time, until it is up (~2 min; issue #28).
+launches: setup
+	$(RUN) python -m tf_node.testing.launches
 
 vdp: setup
 	$(RUN) python -m tf_node.studies.vdp.run_all --config config/vdp_full.yaml

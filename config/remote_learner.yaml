@@ -27,7 +27,7 @@ transfer:
   files: []
   watch: false
 evaluation:
-  dataset: ../data/vdp/test.npz   # python -m tf_node.studies.vdp.dataset --out data/vdp
+  dataset: ../data/vdp/test.npz   # made on first use by make_data (below)
   every_updates: 100
   batch: 100
   log_csv: ../data/vdp/remote_online_eval.csv
@@ -37,3 +37,6 @@ remote:
   publish_every_versions: 10   # K: a broadcast every 10 versions ...
   publish_period_s: 0.1        # ... or 0.1 s after the last one (T)
 checkpoint_path: ../data/vdp/remote_online.pt
+# data/ is not in git: on a fresh clone the node makes the VDP data sets above (data/vdp/train.npz, test.npz;
+# 5,000 + 2,000 samples of seed 0, the same as `python -m tf_node.studies.vdp.dataset --out data/vdp`) first.
+make_data: tf_node.studies.vdp.dataset --out ../data/vdp --seed 0

@@ -33,3 +33,6 @@ offline:
   eval_every: 100
   log_csv: ../data/vdp/offline.csv
 checkpoint_path: ../data/vdp/offline.pt
+# data/ is not in git: on a fresh clone the node makes the VDP data sets above (data/vdp/train.npz, test.npz;
+# 5,000 + 2,000 samples of seed 0, the same as `python -m tf_node.studies.vdp.dataset --out data/vdp`) first.
+make_data: tf_node.studies.vdp.dataset --out ../data/vdp --seed 0

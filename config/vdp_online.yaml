@@ -35,8 +35,11 @@ transfer:
       angular_gain: 10.0
       angular_max: 2.0
 evaluation:
-  dataset: ../data/vdp/test.npz   # python -m tf_node.studies.vdp.dataset --out data/vdp
+  dataset: ../data/vdp/test.npz   # made on first use by make_data (below)
   every_updates: 100
   batch: 100               # thesis: 100 random test samples per evaluation
   log_csv: ../data/vdp/online_eval.csv
 checkpoint_path: ../data/vdp/online.pt
+# data/ is not in git: on a fresh clone the node makes the VDP data sets above (data/vdp/train.npz, test.npz;
+# 5,000 + 2,000 samples of seed 0, the same as `python -m tf_node.studies.vdp.dataset --out data/vdp`) first.
+make_data: tf_node.studies.vdp.dataset --out ../data/vdp --seed 0

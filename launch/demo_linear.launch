@@ -5,7 +5,7 @@
   <include file="$(find tf_node)/launch/tf_node.launch">
     <arg name="config" value="$(arg config)"/>
   </include>
-  <node pkg="tf_node" type="demo_world" name="demo_world" output="screen">
+  <node pkg="tf_node" type="demo_world" name="demo_world" output="screen" clear_params="true">
     <param name="rate" value="$(arg rate)"/>
   </node>
 </launch>

@@ -19,7 +19,7 @@
     <arg name="camera_rate" value="$(arg camera_rate)"/>
     <arg name="fast" value="$(arg fast)"/>
   </include>
-  <node pkg="tf_node" type="tf_node" name="tf_node" output="screen">
+  <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" clear_params="true">
     <rosparam command="load" file="$(find tf_node)/config/reach_node.yaml"/>
     <param name="config_file" value="$(find tf_node)/config/reach_node.yaml"/>
     <param name="offline/enabled" value="false"/>
@@ -39,7 +39,7 @@
   </include>
   <group if="$(arg rviz)">
     <param name="robot_description" textfile="$(find tf_node)/src/tf_node/sim/urdf/ur10.urdf"/>
-    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers">
+    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers" clear_params="true">
       <param name="study" value="reach"/>
       <!-- closed loop: the net's goal estimate too (the open-loop net's output, reach/net_target, is its estimate) -->
       <param if="$(eval arg('loop') == 'closed')" name="node_config" value="$(find tf_node)/config/reach_node.yaml"/>

@@ -13,7 +13,7 @@
   <include file="$(find tf_node)/launch/reach_closed_loop.launch">
     <arg name="checkpoint" value="$(arg checkpoint)"/>
   </include>
-  <node pkg="tf_node" type="reach_eval_ros" name="reach_eval_ros" output="screen" required="true">
+  <node pkg="tf_node" type="reach_eval_ros" name="reach_eval_ros" output="screen" required="true" clear_params="true">
     <param name="episodes" value="$(arg episodes)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="timeout_s" value="$(arg timeout_s)"/>

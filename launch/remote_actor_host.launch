@@ -18,7 +18,7 @@
     <!-- the world, as launch/husky_world.launch starts it (written out here for the machine attribute);
          the relay sits between tf_node (cmd_vel) and the world (cmd_vel_applied), as in vdp_online.launch -->
     <node ns="husky" name="bullet_sim" pkg="tf_node" type="bullet_sim" output="screen" required="true"
-          machine="$(arg machine)">
+          machine="$(arg machine)" clear_params="true">
       <remap if="$(arg relay)" from="cmd_vel" to="cmd_vel_applied"/>
       <rosparam command="load" file="$(arg world_config)"/>
       <param name="gui" value="false"/>
@@ -31,14 +31,14 @@
       <param name="frame_prefix" value="$(arg host)/" type="str"/>
     </node>
     <node if="$(arg relay)" ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen"
-          required="true" machine="$(arg machine)">
+          required="true" machine="$(arg machine)" clear_params="true">
       <param if="$(arg explore)" name="mode" value="random"/>
       <param unless="$(arg explore)" name="mode" value="none"/>
       <param name="every_steps" value="$(arg every_steps)"/>
       <param name="seed" value="$(arg seed)"/>
       <param name="spawn_z" value="0.02"/>
     </node>
-    <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="true" machine="$(arg machine)">
+    <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="true" machine="$(arg machine)" clear_params="true">
       <rosparam command="load" file="$(arg config)"/>
       <param name="config_file" value="$(arg config)"/>
       <param name="remote/host" value="$(arg host)"/>

@@ -8,7 +8,7 @@
   <arg name="required" default="false"/>
   <arg name="ns" default="/" doc="the node's namespace: another member of a learner group (learners.group) needs its own"/>
   <group ns="$(arg ns)">
-    <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="$(arg required)" machine="$(arg machine)">
+    <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="$(arg required)" machine="$(arg machine)" clear_params="true">
       <rosparam command="load" file="$(arg config)"/>
       <param name="config_file" value="$(arg config)"/>
     </node>

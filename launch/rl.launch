@@ -9,12 +9,14 @@
   <arg name="web" default="false" doc="serve the web page (launch/web.launch; its URL with the token is in the log)"/>
   <arg name="web_port" default="8765"/>
   <arg name="web_token" default="" doc="empty: a random token printed in the log"/>
+  <arg name="world" default="$(eval {'husky_goal': 'rl_husky_world', 'ur10_reach': 'rl_ur10_world'}.get(task, 'rl_' + task + '_world'))"
+       doc="the worlds' launch file (without .launch): a task's robot's RL world, else rl_TASK_world"/>
   <param name="/use_sim_time" value="false"/>
-  <include file="$(find tf_node)/launch/rl_$(arg task)_world.launch">
+  <include file="$(find tf_node)/launch/$(arg world).launch">
     <arg name="namespace" value="world0"/>
     <arg name="seed" value="$(arg seed)"/>
   </include>
-  <include file="$(find tf_node)/launch/rl_$(arg task)_world.launch">
+  <include file="$(find tf_node)/launch/$(arg world).launch">
     <arg name="namespace" value="world1"/>
     <arg name="seed" value="$(eval arg('seed') + 1)"/>
   </include>

@@ -1,5 +1,8 @@
 <launch>
-  <!-- One Husky world of the RL study: lockstep, fast, no /clock (several run under one master). -->
+  <!-- One Husky world for RL (tf_node's RL TFs reset it through its services): lockstep, fast, no /clock
+       (several run under one master), frames prefixed with the namespace. Any Husky task's world: rl.launch
+       starts two for task:=husky_goal, and an actor host of docs/distributed.md takes its config.
+       roslaunch tf_node rl_husky_world.launch namespace:=world0 -->
   <arg name="namespace"/>
   <arg name="seed" default="0"/>
   <include file="$(find tf_node)/launch/husky_world.launch">

@@ -1,5 +1,7 @@
 <launch>
-  <!-- One UR10 world of the RL study: lockstep, fast, no /clock (several run under one master). -->
+  <!-- One UR10 world for RL (tf_node's RL TFs reset it through its services): lockstep, fast, no /clock
+       (several run under one master), no camera renders. Any UR10 task's world: rl.launch starts two for
+       task:=ur10_reach. -->
   <arg name="namespace"/>
   <arg name="seed" default="0"/>
   <include file="$(find tf_node)/launch/ur10_world.launch">

@@ -5,7 +5,7 @@
   <include file="$(find tf_node)/launch/husky_world.launch">
     <arg name="namespace" value="husky"/>
   </include>
-  <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="true">
+  <node pkg="tf_node" type="tf_node" name="tf_node" output="screen" required="true" clear_params="true">
     <rosparam command="load" file="$(arg config)"/>
     <param name="config_file" value="$(arg config)"/>
   </node>

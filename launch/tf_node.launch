@@ -1,5 +1,6 @@
 <launch>
-  <!-- tf_node with a YAML config loaded into its private parameters.
+  <!-- tf_node with a YAML config loaded into its private parameters, cleared first (clear_params): a key an
+       earlier launch on the same master set, and this config does not, is not left in force.
        roslaunch tf_node tf_node.launch config:=/abs/path.yaml tf_files:="[my_tfs.py]" ns:=robot0
        [record:=true record_bag:=/abs/run.bag]: a bag of the TF topics and the stats (docs/bags.md) -->
   <arg name="config" default="$(find tf_node)/config/demo_linear.yaml"/>
@@ -17,7 +18,7 @@
        doc="the recording (rosbag record -O): absolute, or relative to ROS_HOME (~/.ros)"/>
   <group ns="$(arg ns)">
     <node pkg="tf_node" type="tf_node" name="$(arg node_name)" output="$(arg output)" required="$(arg required)"
-          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)" clear_params="true">
       <rosparam command="load" file="$(arg config)"/>
       <param name="config_file" value="$(arg config)"/>
       <rosparam if="$(eval tf_files != '')" param="transfer/files" subst_value="true">$(arg tf_files)</rosparam>

@@ -15,7 +15,7 @@
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <group ns="$(arg namespace)">
-    <node name="bullet_sim" pkg="tf_node" type="bullet_sim" output="screen" required="true">
+    <node name="bullet_sim" pkg="tf_node" type="bullet_sim" output="screen" required="true" clear_params="true">
       <rosparam command="load" file="$(arg config)"/>
       <param name="gui" value="$(arg gui)"/>
       <param name="mode" value="$(arg mode)"/>

@@ -33,7 +33,7 @@
       <arg name="paused" value="$(arg paused)"/>
     </include>
   </group>
-  <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true">
+  <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true" clear_params="true">
     <param name="mode" value="starts"/>
     <rosparam param="starts" subst_value="true">$(arg starts)</rosparam>
     <param name="steps_per_start" value="$(arg steps_per_start)"/>
@@ -52,7 +52,7 @@
     <arg name="token" value="$(arg web_token)"/>
   </include>
   <group if="$(arg rviz)">
-    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers">
+    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers" clear_params="true">
       <param name="study" value="vdp"/>
       <param name="odom_topic" value="/husky/odom"/>
     </node>

@@ -36,7 +36,7 @@
       <arg name="paused" value="$(arg paused)"/>
     </include>
   </group>
-  <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true">
+  <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true" clear_params="true">
     <param if="$(arg explore)" name="mode" value="random"/>
     <param unless="$(arg explore)" name="mode" value="none"/>
     <param name="every_steps" value="$(arg every_steps)"/>
@@ -58,7 +58,7 @@
     <arg name="token" value="$(arg web_token)"/>
   </include>
   <group if="$(arg rviz)">
-    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers">
+    <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers" clear_params="true">
       <param name="study" value="vdp"/>
       <param name="odom_topic" value="/husky/odom"/>
     </node>

@@ -1,4 +1,6 @@
-# A transfer function that failed: to load, to declare its wiring, or at run time.
+# A transfer function that failed: to load, to declare its wiring, or at run time. On ~tf_errors, latched: a
+# subscriber that connects later gets the last one only, and a TF that is fixed publishes nothing (no "cleared"
+# message): ~status's flawed is the current list.
 Header header
 string file
 string function            # empty when the whole file failed (import or compile error)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from typing import Any, Dict, List, Mapping, Optional, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Union
 
 import yaml
 
@@ -231,7 +231,8 @@ class OfflineConfig:
     eval_every: int = 100
     """Evaluate (and log a CSV row) every this many updates."""
     log_csv: str = ""
-    """CSV of update, epoch, seconds, train_loss, test_loss; empty = no file."""
+    """CSV of update, epoch, seconds, train_loss, test_loss, relative to the config file's folder (as every path
+    here: ``checkpoint_path``); empty = no file."""
     exit_when_done: bool = False
     """Batch runs: when the offline stage has stopped, write the checkpoint (``checkpoint_path``) and exit
     (status 0) instead of starting the actors and learners, so a script can wait for the process to end."""
@@ -246,14 +247,17 @@ class EvaluationConfig:
     batch: int = 100
     """Test samples drawn at random per evaluation (the thesis: 100)."""
     log_csv: str = ""
-    """CSV of update, seconds, test_loss for the online stage; empty = no file."""
+    """CSV of update, seconds, test_loss for the online stage, relative to the config file's folder; empty = no
+    file."""
 
 
 @dataclasses.dataclass
 class EpisodeConfig:
     max_steps: int = 0
-    """RL: an episode reaching this many actor steps ends as a time limit (it bootstraps); 0 = only the
-    ``@episode_end`` TF ends episodes."""
+    """RL: an episode reaching this many actor steps ends as a time limit (it bootstraps), ``time_limit()``, so
+    with ``success=False``; checked after the ``@episode_end`` TF, whose own end at that step wins (a task whose
+    time-out is a success returns ``time_limit(success=True)`` there); 0 = only the ``@episode_end`` TF ends
+    episodes."""
     random_steps: int = -1
     """RL: actions are drawn uniformly from the bounds until the replay memory holds this many transitions
     (SB3's ``learning_starts``); -1 = ``replay.min_size``."""
@@ -262,16 +266,22 @@ class EpisodeConfig:
     runs such as ``make rl``; 0 = run until stopped."""
     eval_every_steps: int = 0
     """RL: every this many environment steps (all actors together), actor 0 runs ``eval_episodes``
-    evaluation episodes without exploration, whose transitions are not stored; 0 = no evaluation."""
+    evaluation episodes without exploration, whose transitions are not stored, from its next episode boundary
+    on; the point is at the env steps and learner updates of that start. An evaluation that lasts past two or
+    more further multiples (the other actors train on) is the only point for them, and the log says so
+    (tf_node.core.rl_actor.Schedule); 0 = no evaluation."""
     eval_episodes: int = 10
     """RL: episodes per evaluation; episode ``i`` of each evaluation has ``episode.eval_index == i``, so the
     reset TF can set up the same held-out goal each time."""
     log_csv: str = ""
-    """RL: CSV of every finished episode (actor, evaluation flag, steps, return, success); empty = none."""
+    """RL: CSV of every finished episode (actor, evaluation flag, steps, return, success), relative to the config
+    file's folder (as every path here: ``checkpoint_path``), written anew at each start; empty = none."""
     eval_csv: str = ""
-    """RL: CSV of each evaluation (env steps, updates, success rate, mean return); empty = none."""
+    """RL: CSV of each evaluation (env steps and learner updates at its start, success rate, mean return), relative
+    to the config file's folder, written anew at each start; empty = none."""
     tensorboard_dir: str = ""
-    """RL: TensorBoard event files of episode returns and evaluations (torch.utils.tensorboard); empty = none."""
+    """RL: TensorBoard event files of episode returns and evaluations (torch.utils.tensorboard), relative to the
+    config file's folder; empty = none."""
 
 
 @dataclasses.dataclass
@@ -390,7 +400,11 @@ class NodeConfig:
     ros: RosConfig = dataclasses.field(default_factory=RosConfig)
     remote: RemoteConfig = dataclasses.field(default_factory=RemoteConfig)
     checkpoint_path: str = "tf_node_checkpoint.pt"
-    """Default file for the save/load services (relative to the ROS home / working directory)."""
+    """Default file for the save/load services, the batch runs' final checkpoint and, beside it, the automatic
+    ones. Relative paths, here as everywhere in the config (data sets, ``log_csv``, ``episodes.eval_csv``,
+    ``tensorboard_dir``, ``timing_log``), resolve against the config file's folder (the ``config_file``
+    parameter the launch files set); without one, against the node's working directory (``$ROS_HOME``, by
+    default ~/.ros, under roslaunch)."""
     load_checkpoint: str = ""
     """Checkpoint loaded at start-up, after the offline stage; empty = none; ``auto`` = the newest valid one
     of the automatic checkpoints and ``checkpoint_path`` (a truncated or corrupt file is named in the log and
@@ -405,6 +419,12 @@ class NodeConfig:
     """Rate of the ~loss, ~learner_stats, ~actor_timing and ~status topics."""
     timing_log: str = ""
     """At shutdown, write every actor step's stage timings to this ``.npz`` (for the benchmark)."""
+    make_data: str = ""
+    """A Python module with its arguments (``tf_node.studies.vdp.dataset --out ../data/vdp --seed 0``) that makes
+    the ``.npz`` data sets this config names (``offline.dataset``, ``offline.test_dataset``,
+    ``evaluation.dataset``) when one is missing, as on a fresh clone (``data/`` is not in git): tf_node runs
+    ``python -m <module> <arguments>`` once, in the config file's folder, logs that it did, and checks the data
+    sets again. Empty = a missing data set stops the node at start."""
     config_dir: str = ""
     """Directory relative paths in the config resolve against (set by the loader, not by users)."""
 
@@ -570,13 +590,89 @@ def check_dataset(config: NodeConfig, key: str, value: Union[str, List[str]]) ->
         raise ConfigError(f"{key}: file not found: {config.resolve(value)}")
 
 
-def load_config(values: Optional[Mapping[str, Any]] = None, config_dir: str = "") -> NodeConfig:
-    """Build and validate a :class:`NodeConfig` from a mapping (the node's private parameters)."""
+RL_KEYS = ("action_low", "action_high", "gamma", "tau", "critic_hidden", "critic_learning_rate")
+TD3_KEYS = ("policy_delay", "target_noise", "target_noise_clip")
+SAC_KEYS = ("initial_temperature", "learn_temperature", "target_entropy_per_dim")
+IGNORED_ALGORITHM_KEYS = {
+    "supervised": RL_KEYS + TD3_KEYS + SAC_KEYS,
+    "td3": SAC_KEYS,
+    "ddpg": TD3_KEYS + SAC_KEYS,  # DDPG is TD3 with policy_delay 1 and no target smoothing, whatever they say
+    "sac": TD3_KEYS,
+}
+"""The ``algorithm`` keys each rule does not read: set in a config, they are accepted and warned about."""
+
+
+def ignored_keys(values: Mapping[str, Any]) -> List[str]:
+    """A warning for each ``algorithm`` key the config sets that its rule does not use (a TD3 config switched to
+    SAC keeps its ``target_noise``; SAC never reads it)."""
+    algorithm = values.get("algorithm") or {}
+    if not isinstance(algorithm, Mapping):
+        return []
+    name = algorithm.get("name", AlgorithmConfig.name)
+    owners = {**{k: "TD3's" for k in TD3_KEYS}, **{k: "SAC's" for k in SAC_KEYS},
+              **{k: "the RL rules'" for k in RL_KEYS}}
+    return [f"algorithm.{key}: set, but algorithm.name {name} does not use it ({owners[key]}); ignored"
+            for key in IGNORED_ALGORITHM_KEYS.get(name, ()) if key in algorithm]
+
+
+DATASET_KEYS = (("offline", "dataset"), ("offline", "test_dataset"), ("evaluation", "dataset"))
+"""The config's data-set keys that ``make_data`` may make."""
+
+
+def missing_datasets(config: NodeConfig) -> List[str]:
+    """``section.key: path`` of each ``.npz`` data set the config names (where it is used) that does not exist.
+    Bags are recordings, which nothing can make: they are left to :func:`check_dataset`."""
+    from tf_node.data.bags import is_bag_spec  # paths only
+    missing = []
+    for section, key in DATASET_KEYS:
+        if section == "offline" and not config.offline.enabled:
+            continue
+        value = getattr(getattr(config, section), key)
+        if value and not is_bag_spec(value, config.resolve) and not os.path.isfile(config.resolve(value)):
+            missing.append(f"{section}.{key}: {config.resolve(value)}")
+    return missing
+
+
+def make_missing_data(config: NodeConfig, log: Callable[[str], None] = print) -> List[str]:
+    """Run ``make_data`` when a data set the config names is missing (see its docstring); returns what was
+    missing. A command that fails raises :class:`ConfigError` with its output."""
+    import shlex
+    import subprocess
+    import sys
+
+    missing = missing_datasets(config)
+    if not missing or not config.make_data:
+        return missing
+    command = [sys.executable, "-m", *shlex.split(config.make_data)]
+    where = config.config_dir or os.getcwd()
+    log(f"tf_node: {'; '.join(missing)} missing: making it with make_data (`python -m {config.make_data}` in {where})")
+    result = subprocess.run(command, cwd=where, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise ConfigError(f"make_data: `python -m {config.make_data}` failed (exit {result.returncode}): "
+                          f"{(result.stderr or result.stdout).strip()[-2000:]}")
+    for line in result.stdout.strip().splitlines():
+        log(f"tf_node: make_data: {line}")
+    return missing
+
+
+def load_config(values: Optional[Mapping[str, Any]] = None, config_dir: str = "",
+                make_data_log: Optional[Callable[[str], None]] = None,
+                warn: Optional[Callable[[str], None]] = None) -> NodeConfig:
+    """Build and validate a :class:`NodeConfig` from a mapping (the node's private parameters).
+
+    With ``make_data_log`` (the node's log; other readers of a config leave it out) a missing data set is made
+    first by the config's ``make_data``. ``warn`` gets :func:`ignored_keys`' warnings."""
     values = dict(values or {})
     values.pop("config_dir", None)
     config = from_mapping(NodeConfig, values)
     config.config_dir = config_dir
-    return validate(config)
+    if make_data_log is not None:
+        make_missing_data(config, make_data_log)
+    config = validate(config)
+    if warn is not None:
+        for warning in ignored_keys(values):
+            warn(warning)
+    return config
 
 
 def load_config_file(path: str, overrides: Optional[Mapping[str, Any]] = None) -> NodeConfig:

@@ -224,7 +224,7 @@ class System:
         rl = self.algorithm.reinforcement
         if rl:
             episodes = config.episodes
-            self.schedule = Schedule(episodes.eval_every_steps, episodes.eval_episodes)
+            self.schedule = Schedule(episodes.eval_every_steps, episodes.eval_episodes, self.learner_updates)
             self.episode_log = EpisodeLog(config.resolve(episodes.log_csv), config.resolve(episodes.eval_csv),
                                           config.resolve(episodes.tensorboard_dir))
             low, high = action_bounds(config)
@@ -517,8 +517,7 @@ class System:
         return sum(s["updates"] for s in self.learner_stats())
 
     def _on_evaluation(self, result: EvaluationResult) -> None:
-        updates = self.learner_updates()
-        self.episode_log.evaluation(result, updates)
+        self.episode_log.evaluation(result)
         self.log(f"evaluation at {result.env_steps} env steps: success {result.success_rate:.0%}, "
                  f"return {result.mean_return:.2f} +- {result.std_return:.2f} over {result.episodes} episodes")
         for sink in self.evaluation_sinks:
@@ -540,6 +539,12 @@ class System:
 
     def shutdown(self) -> None:
         self.phase = "stopping"
+        # The actors first: no step may run from here on (Actor.stop says why), nor wait for stopping learners.
+        if getattr(self, "rate_limiter", None) is not None:
+            self.rate_limiter.stopped = True
+        for actor in getattr(self, "actors", []):
+            if not actor.stop():
+                self.warn(f"actor {actor.index}: a step still running 5 s after the stop")
         if hasattr(self, "transfer"):
             self.transfer.shutdown()
         if self.checkpointer is not None:

@@ -125,9 +125,9 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
             node.kill()
         log.close()
     bad = [c.returncode for c in clients if c.returncode]
-    if bad or not os.path.exists(timing_path):
-        raise RuntimeError(f"closed loop {name} failed (clients {bad}, timing log "
-                           f"{'present' if os.path.exists(timing_path) else 'missing'}); see {log.name}")
+    if bad or not os.path.exists(timing_path) or node.returncode != 0:
+        raise RuntimeError(f"closed loop {name} failed (clients {bad}, tf_node exit code {node.returncode}, "
+                           f"timing log {'present' if os.path.exists(timing_path) else 'missing'}); see {log.name}")
     worlds = []
     for out in outs:
         with np.load(out) as data:

@@ -128,14 +128,61 @@ class Actor:
         self._last_end: Optional[float] = None
         # One step at a time per actor: a world may publish faster than we compute.
         self._lock = threading.Lock()
+        self.stopped = False
+        """Set by :meth:`stop`: no step starts from then on (the node is shutting down)."""
+        self._active = 0
+        self._active_lock = threading.Lock()  # a plain lock, not a Condition: cheaper on every step
 
     def _reject(self, error: SampleRejected) -> None:
         self.rejects.add(error.reason)
         if self.on_reject is not None:
             self.on_reject(error)
 
+    # -- the calls from subscriber threads, and the end of them ----------------------------------------------
     def on_world_state(self, msg: Any, received: Optional[float] = None) -> Optional[torch.Tensor]:
-        """One control step; returns the model output (None when the sample was skipped or rejected)."""
+        """One control step; returns the model output (None when the sample was skipped or rejected, or the
+        actor is stopped)."""
+        with self._active_lock:  # inline, not _begin/_end: this is on every step's path (0.3 us in all)
+            if self.stopped:
+                return None
+            self._active += 1
+        try:
+            return self._step(msg, received)
+        finally:
+            with self._active_lock:
+                self._active -= 1
+
+    def stop(self, timeout: float = 5.0) -> bool:
+        """No step starts from now on; wait (at most ``timeout`` s) for the steps in progress to end, the serial
+        learner's update after a step included. True when none is left.
+
+        Why: the steps run in the subscribers' threads, which rospy makes daemon threads. One still inside a
+        torch call when the interpreter finalizes is ended by CPython with ``pthread_exit``, whose forced
+        unwinding through torch's C++ frames calls ``std::terminate``: the node aborted at exit ("terminate
+        called without an active exception", exit code -6) after writing its checkpoint (issue #28, item 12)."""
+        with self._active_lock:
+            self.stopped = True
+        deadline = time.monotonic() + timeout
+        while True:
+            with self._active_lock:
+                if not self._active:
+                    return True
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.005)
+
+    def _begin(self) -> bool:
+        with self._active_lock:
+            if self.stopped:
+                return False
+            self._active += 1
+            return True
+
+    def _end(self) -> None:
+        with self._active_lock:
+            self._active -= 1
+
+    def _step(self, msg: Any, received: Optional[float] = None) -> Optional[torch.Tensor]:
         with self._lock:
             start = received if received is not None else time.perf_counter()
             if self.realtime_priority and threading.get_ident() not in self._realtime_threads:
@@ -236,6 +283,14 @@ class Actor:
     def on_supervisor(self, msg: Any) -> None:
         """A supervising signal on its own topic: pair it with its world state, store the pair (through the
         backlog, as the control step does: this subscriber thread never waits on a learner's replay lock)."""
+        if not self._begin():
+            return
+        try:
+            self._on_supervisor(msg)
+        finally:
+            self._end()
+
+    def _on_supervisor(self, msg: Any) -> None:
         try:
             target = self.functions().to_target(msg)
         except SampleRejected as error:

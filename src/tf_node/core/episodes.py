@@ -4,7 +4,25 @@ and the statistics of finished episodes and evaluations.
 An :class:`Episode` is handed to every transfer function that has a parameter named ``episode``: the reset
 TF stores the episode's goal in ``episode.data``, and the world-state and reward TFs read it there. An
 ``@episode_end`` TF returns :func:`terminal` (the episode's last state: no bootstrap from it), :func:`time_limit`
-(the episode is cut, the state is not terminal: the learner bootstraps), or None to go on.
+(the episode is cut, the state is not terminal: the learner bootstraps), or None to go on. A TF file imports
+both with the decorators: ``from tf_node.transfer import episode_end, terminal, time_limit``.
+
+The order on one world-state message (:meth:`tf_node.core.rl_actor.RlActor.on_world_state`), which is what
+state kept in ``episode.data`` sees:
+
+1. ``@world_state`` (the observation o');
+2. unless the message is the episode's first: ``@episode_end``, then the ``episodes.max_steps`` check (only if
+   ``@episode_end`` returned None: ``time_limit()``, so ``success=False``), then ``@reward`` with the action
+   that led here; the transition goes to the replay memory;
+3. if the episode ended: ``@episode_reset`` on the same message (``episode.data`` emptied just before it, and
+   ``episode.step`` set to 0), then the neutral action through the ``@action`` TFs with ``msg=None``;
+   otherwise the policy's action through the ``@action`` TFs, and ``episode.step`` grows by one.
+
+The first message a node gets, and the one after a reset failed, only run ``@episode_reset``: its
+``@world_state`` is not called. The first state of an episode (the message after the reset) runs
+``@world_state`` and the ``@action`` TFs only. So inside ``@world_state``, ``@episode_end`` and ``@reward``,
+``episode.step`` is the number of actions taken in this episode before ``msg`` (1 at the first
+``@episode_end`` call; ``episodes.max_steps`` ends the episode at the call where it reaches that number).
 """
 from __future__ import annotations
 
@@ -34,7 +52,10 @@ def terminal(success: bool = False) -> EpisodeEnd:
 
 
 def time_limit(success: bool = False) -> EpisodeEnd:
-    """The episode is cut by a time limit: the state is not terminal, the learner bootstraps from it."""
+    """The episode is cut by a time limit: the state is not terminal, the learner bootstraps from it.
+    ``episodes.max_steps`` ends episodes with ``time_limit()``, so as failures: a task that counts reaching the
+    limit as a success returns ``time_limit(success=True)`` from its ``@episode_end`` at that step (it runs
+    before the limit is checked)."""
     return EpisodeEnd(False, bool(success))
 
 
@@ -66,7 +87,8 @@ class Episode:
     number: int = 0
     """Episodes this actor has started (the first is 1)."""
     step: int = 0
-    """Actor steps taken in this episode."""
+    """Actions taken in this episode before the current message: 0 in ``@episode_reset`` and on an episode's
+    first state, 1 at the first ``@episode_end`` and ``@reward`` call (see the module docstring)."""
     evaluation: bool = False
     """True in an evaluation episode (deterministic actions, transitions not stored)."""
     eval_index: int = -1
@@ -121,11 +143,15 @@ class EpisodeRecord:
 @dataclasses.dataclass(frozen=True)
 class EvaluationResult:
     env_steps: int
+    """Environment steps of all actors when it started: the x of its learning-curve point."""
     episodes: int
     success_rate: float
     mean_return: float
     std_return: float
     mean_steps: float
+    learner_updates: int = 0
+    """The learners' updates when it started, with ``env_steps``: the evaluated policy is the one of that moment
+    (actor 0 holds its snapshot through the evaluation while the learners go on)."""
 
 
 class EpisodeStats:
@@ -170,8 +196,8 @@ class EpisodeStats:
             }
 
 
-def evaluation_result(env_steps: int, records: List[EpisodeRecord]) -> EvaluationResult:
+def evaluation_result(env_steps: int, records: List[EpisodeRecord], learner_updates: int = 0) -> EvaluationResult:
     returns = [r.episode_return for r in records]
     return EvaluationResult(env_steps, len(records), float(np.mean([r.success for r in records])),
                             float(np.mean(returns)), float(np.std(returns)),
-                            float(np.mean([r.steps for r in records])))
+                            float(np.mean([r.steps for r in records])), int(learner_updates))

@@ -1,6 +1,7 @@
 """The RL actor: one control step with exploration, the transition it completes, and episode ends and resets.
 
-One :meth:`RlActor.on_world_state` call, in the thread that received the world-state message:
+One :meth:`RlActor.on_world_state` call (:meth:`RlActor._step`), in the thread that received the world-state
+message:
 
     receive  the world-state TF gives the observation o'
     save     if an episode is running, the reward TF and the episode-end TF read the same message, and the
@@ -49,13 +50,26 @@ class RlStepFunctions(StepFunctions, Protocol):
 
 class Schedule:
     """What all actors of a node share: the count of environment steps (training steps of all actors), and
-    when the next evaluation is due. Actor 0 runs the evaluations, at its next episode boundary."""
+    when the next evaluation is due. Actor 0 runs the evaluations, at its next episode boundary.
 
-    def __init__(self, eval_every_steps: int = 0, eval_episodes: int = 10):
+    One evaluation is run for each multiple of ``eval_every_steps`` that actor 0 reaches a boundary after; the
+    other actors train on while it evaluates, so an evaluation can last past the next multiple. Past one, the
+    next evaluation starts at once, late; past two or more, those multiples have no point of their own (the
+    learning curve's points stay where the evaluations started, as make rl's figures have them):
+    ``skipped`` counts them, and the actor logs each."""
+
+    def __init__(self, eval_every_steps: int = 0, eval_episodes: int = 10,
+                 learner_updates: Optional[Callable[[], int]] = None):
         self.eval_every_steps = int(eval_every_steps)
         self.eval_episodes = int(eval_episodes)
+        self.learner_updates = learner_updates or (lambda: 0)
+        """() -> the learners' updates so far, read when an evaluation starts (its point's updates)."""
         self.env_steps = 0
         self._next_eval = self.eval_every_steps
+        self.skipped = 0
+        """Multiples of ``eval_every_steps`` passed during an evaluation beyond the one the next evaluation takes."""
+        self.last_skipped: List[int] = []
+        """The multiples the last due evaluation stands in for besides its own."""
         self._lock = threading.Lock()
 
     def count_step(self) -> int:
@@ -68,8 +82,12 @@ class Schedule:
         with self._lock:
             if not self.eval_every_steps or self.env_steps < self._next_eval:
                 return False
+            passed = []
             while self._next_eval <= self.env_steps:
+                passed.append(self._next_eval)
                 self._next_eval += self.eval_every_steps
+            self.last_skipped = passed[:-1]
+            self.skipped += len(self.last_skipped)
             return True
 
 
@@ -88,6 +106,8 @@ class RateLimiter:
         self.ratio, self.max_lag, self.max_wait_s = float(ratio), int(max_lag), float(max_wait_s)
         self.waits = 0
         self.timeouts = 0
+        self.stopped = False
+        """Set when the node shuts down: a waiting actor goes on at once (its learners are stopping)."""
 
     def lag(self, pending: int = 0) -> float:
         """Updates the ratio allows by now (counted from the ``min_size``-th transition on, as SB3 counts from
@@ -98,7 +118,8 @@ class RateLimiter:
         """Hold the calling actor while the learners lag by more than ``max_lag``, counting its ``pending``
         held-back rows; before it waits, ``store_pending()`` puts them in (waiting for the replay's lock is
         free then), so the learners can take them into account."""
-        if not self.max_lag or not self.learning() or not self.replay.ready or self.lag(pending) <= self.max_lag:
+        if self.stopped or not self.max_lag or not self.learning() or not self.replay.ready or \
+                self.lag(pending) <= self.max_lag:
             return
         if pending and store_pending is not None:
             store_pending()
@@ -106,7 +127,7 @@ class RateLimiter:
                 return
         self.waits += 1
         deadline = time.monotonic() + self.max_wait_s
-        while self.lag() > self.max_lag:
+        while self.lag() > self.max_lag and not self.stopped:
             if time.monotonic() > deadline:
                 self.timeouts += 1
                 return
@@ -154,11 +175,11 @@ class EpisodeLog:
                 self.writer.add_scalar("rollout/episode_return", record.episode_return, env_steps)
                 self.writer.add_scalar("rollout/episode_success", float(record.success), env_steps)
 
-    def evaluation(self, result: EvaluationResult, learner_updates: int) -> None:
+    def evaluation(self, result: EvaluationResult) -> None:
         with self._lock:
             wall = round(time.monotonic() - self._started, 3)
             if self.eval_csv:
-                self._append(self.eval_csv, (wall, result.env_steps, learner_updates, result.episodes,
+                self._append(self.eval_csv, (wall, result.env_steps, result.learner_updates, result.episodes,
                                              round(result.success_rate, 4), round(result.mean_return, 5),
                                              round(result.std_return, 5), round(result.mean_steps, 2)))
             if self.writer is not None:
@@ -208,6 +229,7 @@ class RlActor(Actor):
         """The world's stamps on this process's clock: where a reset falls in a real-time world's time."""
         self._evaluation_left = 0
         self._evaluation_started_at = 0
+        self._evaluation_updates = 0
         self._evaluation_records: List[EpisodeRecord] = []
         self.transitions = 0
 
@@ -215,7 +237,8 @@ class RlActor(Actor):
         """[-1, 1] -> the declared bounds."""
         return to_bounds(action, self.low, self.high)
 
-    def on_world_state(self, msg: Any, received: Optional[float] = None) -> Optional[torch.Tensor]:
+    def _step(self, msg: Any, received: Optional[float] = None) -> Optional[torch.Tensor]:
+        """One RL step (:meth:`Actor.on_world_state` calls it; the module docstring has what it does)."""
         with self._lock:
             start = received if received is not None else time.perf_counter()
             others = start - self._last_end if self._last_end is not None else 0.0
@@ -335,7 +358,8 @@ class RlActor(Actor):
         if episode.evaluation:
             self._evaluation_records.append(record)
             if len(self._evaluation_records) >= self.schedule.eval_episodes:
-                result = evaluation_result(self._evaluation_started_at, self._evaluation_records)
+                result = evaluation_result(self._evaluation_started_at, self._evaluation_records,
+                                           self._evaluation_updates)
                 self._evaluation_records = []
                 self.episode_stats.add_evaluation(result)
                 if self.on_evaluation is not None:
@@ -350,7 +374,12 @@ class RlActor(Actor):
             if self.index == 0 and self.schedule.evaluation_due():
                 self._evaluation_left = self.schedule.eval_episodes
                 self._evaluation_started_at = self.schedule.env_steps  # the x of its learning-curve point
+                self._evaluation_updates = self.schedule.learner_updates()  # the policy's, read at the same time
                 self.parameters.refresh()  # the newest policy, then frozen for the evaluation
+                if self.schedule.last_skipped:
+                    self.log(f"actor 0: the last evaluation lasted past {len(self.schedule.last_skipped)} more "
+                             f"multiple(s) of episodes.eval_every_steps ({self.schedule.last_skipped}): this one, "
+                             f"at {self._evaluation_started_at} env steps, is their only point")
         evaluating = self._evaluation_left > 0
         episode.evaluation = evaluating
         episode.eval_index = self.schedule.eval_episodes - self._evaluation_left if evaluating else -1

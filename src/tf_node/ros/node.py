@@ -5,7 +5,8 @@ Services (in the node's private namespace): ``start_learning``, ``stop_learning`
 (tf_node/Checkpoint), ``get_status`` (tf_node/GetStatus).
 Topics: ``loss`` and ``test_loss`` (std_msgs/Float32), ``replay_size`` (std_msgs/UInt32),
 ``parameter_version`` (std_msgs/UInt64), ``status`` (tf_node/NodeStatus), ``learner_stats``
-(tf_node/LearnerStats), ``actor_timing`` (tf_node/ActorTiming), ``tf_errors`` (tf_node/TFError); with an
+(tf_node/LearnerStats), ``actor_timing`` (tf_node/ActorTiming), ``tf_errors`` (tf_node/TFError, latched: one
+message per flawed record; a fixed TF publishes nothing there, ``status``'s ``flawed`` is the current list); with an
 RL rule also ``episodes`` (tf_node/Episode, one per finished episode), ``episode_starts`` (tf_node/EpisodeStart,
 one per reset: a recording trains again through the same TFs), ``evaluation`` (tf_node/Evaluation, latched),
 ``episode_return`` and ``success_rate`` (std_msgs/Float32: the last evaluation's, for rqt_plot).
@@ -14,7 +15,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from typing import Any, Dict, Optional
 
@@ -23,6 +23,7 @@ from std_msgs.msg import Float32, UInt32, UInt64
 from std_srvs.srv import Trigger, TriggerResponse
 
 from tf_node.config import ConfigError, NodeConfig, load_config
+from tf_node.core.process_exit import exit_process
 from tf_node.core.timing import window_figures
 from tf_node.msg import ActorTiming, Episode, EpisodeStart, Evaluation, LearnerStats, NodeStatus, TFError
 from tf_node.ros import signals
@@ -98,8 +99,7 @@ class TfNode:
         self.episode_start_pub.publish(msg)
 
     def publish_evaluation(self, result) -> None:
-        msg = Evaluation(env_steps=result.env_steps,
-                         learner_updates=self.system.learner_updates(),
+        msg = Evaluation(env_steps=result.env_steps, learner_updates=result.learner_updates,
                          episodes=result.episodes, success_rate=result.success_rate,
                          mean_return=result.mean_return, std_return=result.std_return, mean_steps=result.mean_steps)
         msg.header.stamp = rospy.Time.now()
@@ -323,11 +323,14 @@ def main(argv=None) -> None:
     # would read it back as an unknown config key.
     params.pop("io_topics", None)
     try:
-        config = load_config(params, config_dir=os.path.dirname(os.path.abspath(config_file)) if config_file else "")
+        config = load_config(params, config_dir=os.path.dirname(os.path.abspath(config_file)) if config_file else "",
+                             make_data_log=rospy.loginfo, warn=rospy.logwarn)
         node = TfNode(config)
     except (ConfigError, FileNotFoundError, ValueError) as error:
         rospy.logfatal(f"tf_node: bad configuration: {error}")
-        sys.exit(2)
+        exit_process(2)
     status = node.run(stop)
     rospy.signal_shutdown("tf_node done")
-    sys.exit(status)
+    # Not sys.exit: a subscriber or service thread of rospy's still in a torch call at the interpreter's teardown
+    # aborts the process (tf_node.core.process_exit), after the checkpoint is written and with exit code -6.
+    exit_process(status)

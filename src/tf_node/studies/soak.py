@@ -37,7 +37,7 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
-from tf_node.studies.vdp.launcher import package_path
+from tf_node.studies.vdp.launcher import StageError, check_node_exit, package_path, roslaunch_log_text
 
 FLAT_SPAN = 3
 """Threads and descriptors count as flat while they stay within this many of each other after the first window:
@@ -91,9 +91,10 @@ def node_config(work: str, args, checkpoint_every_s: Optional[float] = None) -> 
     return path
 
 
-def _launched(core, work: str, config: str, body):
+def _launched(core, work: str, config: str, body, exits: Optional[List[str]] = None):
     """``body()`` while the soak's launch file (the bullet Husky and tf_node) runs on ``core``, a private
-    roscore that every run shares: this process's rospy node can only ever talk to one master."""
+    roscore that every run shares: this process's rospy node can only ever talk to one master. A tf_node that
+    did not exit 0 at the end (roslaunch exits 0 whatever it did) is said in ``exits``."""
     launch = None
     try:
         log = open(os.path.join(work, "roslaunch.log"), "w")
@@ -107,6 +108,15 @@ def _launched(core, work: str, config: str, body):
                 launch.wait(60)
             except subprocess.TimeoutExpired:
                 os.killpg(launch.pid, signal.SIGKILL)
+        if launch is not None and exits is not None:
+            log.close()
+            with open(os.path.join(work, "roslaunch.log"), errors="replace") as stream:
+                console = stream.read()
+            try:
+                check_node_exit(console, roslaunch_log_text(core.env["ROS_LOG_DIR"], launch.pid), "tf_node",
+                                os.path.join(work, "roslaunch.log"))
+            except StageError as error:
+                exits.append(str(error))
 
 
 def _wait_running() -> None:
@@ -134,7 +144,10 @@ def reference(core, args) -> List[Dict[str, Any]]:
             _wait_running()
             time.sleep(60.0 * args.reference_minutes)
 
-        _launched(core, work, config, wait)
+        exits: List[str] = []
+        _launched(core, work, config, wait, exits)
+        if exits:
+            raise StageError(f"soak reference run {index}: {exits[0]}")
         windows = loop_windows(os.path.join(work, "timing.npz"), 60.0 * args.reference_minutes + 60.0)
         if windows:
             runs.append(dict(windows[0], run=index))
@@ -150,9 +163,12 @@ def run(out: str, args) -> Dict[str, Any]:
     try:
         runs = reference(core, args)
         config = node_config(work, args)
-        summary = _launched(core, work, config, lambda: drive(work, args))
+        exits: List[str] = []
+        summary = _launched(core, work, config, lambda: drive(work, args), exits)
     finally:
         core.close()
+    # A tf_node that did not end cleanly (issue #28: an abort at exit, -6) is a crash of the soak's node.
+    summary["crashes"] += [{"t": summary.get("seconds", 0.0), "what": f"tf_node at the end: {e}"} for e in exits]
     summary["reference_runs"] = runs
     summary.update(finish(work, args, summary))
     os.makedirs(out, exist_ok=True)

@@ -24,7 +24,11 @@ For the RL rules (``algorithm.name: td3 | ddpg | sac``) three more kinds, withou
     ``action`` the action taken there (scaled to the declared bounds).
 ``@episode_end``
     ``f(msg, ...) -> terminal(success=...) | time_limit(success=...) | None``: whether ``msg`` ends the
-    episode, as a terminal state (no bootstrap) or a time limit (bootstrap).
+    episode, as a terminal state (no bootstrap) or a time limit (bootstrap); ``terminal`` and ``time_limit``
+    come from ``tf_node.transfer`` too. It runs after ``@world_state`` and before ``@reward`` on the same
+    message, never on an episode's first state (the order, and what ``episode.step`` is then:
+    :mod:`tf_node.core.episodes`). ``episodes.max_steps`` cuts an episode it lets go on as
+    ``time_limit(success=False)``.
 ``@episode_reset``
     ``f(world, episode, ...)``: set up the next episode through the world's services. After it the actor
     publishes the neutral action (the middle of the bounds) through the ``@action`` TFs with ``msg=None``, so

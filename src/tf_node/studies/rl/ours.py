@@ -31,11 +31,13 @@ def node_overrides(task: str, config: TaskConfig, seed: int, run_dir: str) -> Di
     h = config.hyper
     if config.actors != LAUNCH_ACTORS:
         raise ValueError(f"tasks.{task}.actors: launch/rl.launch starts {LAUNCH_ACTORS} worlds, got {config.actors}")
+    algorithm = {"name": h.algorithm, "gamma": h.gamma, "tau": h.tau, "critic_hidden": list(h.hidden)}
+    if h.algorithm in ("td3", "ddpg"):  # SAC does not read them (tf_node warns about keys a rule ignores)
+        algorithm.update(policy_delay=h.policy_delay, target_noise=h.target_noise,
+                         target_noise_clip=h.target_noise_clip)
     return {
         "seed": seed,
-        "algorithm": {"name": h.algorithm, "gamma": h.gamma, "tau": h.tau, "critic_hidden": list(h.hidden),
-                      "policy_delay": h.policy_delay, "target_noise": h.target_noise,
-                      "target_noise_clip": h.target_noise_clip},
+        "algorithm": algorithm,
         "model": {"hidden": list(h.hidden)},
         "learners": {"mode": "process", "count": 1, "learning_rate": h.learning_rate, "batch_size": h.batch_size,
                      "updates_per_sample": h.updates_per_step, "max_update_lag": 10},
@@ -103,6 +105,9 @@ def run_seed(task: str, config: TaskConfig, seed: int, work_dir: str,
                 time.sleep(1.0)
         finally:
             launch.stop()
+        # roslaunch exits 0 whatever tf_node did: its own exit code says whether it ended cleanly (issue #28:
+        # it had aborted at exit, -6, after writing final.pt, and this study took the run as good).
+        launch.check_exit()
     finally:
         master.close()
     checkpoint = os.path.join(run_dir, "final.pt")

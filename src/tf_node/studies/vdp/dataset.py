@@ -8,7 +8,9 @@ The ``.npz`` format is tf_node's offline format: ``input_0`` (positions, float32
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import tempfile
 from typing import Dict, Tuple
 
 import numpy as np
@@ -27,9 +29,23 @@ def sample(count: int, rng: np.random.Generator, mu: float = 1.0,
 
 
 def write(path: str, positions: np.ndarray, targets: np.ndarray) -> str:
-    """Write one data set in tf_node's offline format; returns ``path``."""
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    np.savez(path, input_0=positions.astype(np.float32), target=targets.astype(np.float32))
+    """Write one data set in tf_node's offline format; returns ``path``. Atomic (a temporary file in the same
+    folder, then a rename): two nodes making a missing data set at once (``make_data``, tf_node.config) each
+    read a whole file."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=folder)
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # as np.savez would have made it, not mkstemp's 0600
+        with os.fdopen(handle, "wb") as stream:
+            np.savez(stream, input_0=positions.astype(np.float32), target=targets.astype(np.float32))
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(temporary)
+        raise
     return path
 
 

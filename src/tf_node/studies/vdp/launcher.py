@@ -7,7 +7,9 @@ master that this process starts on a free port, so that the study never collides
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
+import re
 import signal
 import subprocess
 import tempfile
@@ -39,7 +41,8 @@ def package_path(*parts: str) -> str:
 def write_node_config(base_file: str, overrides: Mapping[str, Any], path: str) -> str:
     """The tf_node config ``base_file`` with ``overrides`` merged in, written to ``path`` (one per trial).
 
-    Relative paths of the base file are made absolute first, since the copy lives in another folder.
+    Relative paths of the base file are made absolute first, since the copy lives in another folder, and its
+    ``make_data`` is left out.
     """
     with open(base_file) as stream:
         values = yaml.safe_load(stream) or {}
@@ -52,6 +55,9 @@ def write_node_config(base_file: str, overrides: Mapping[str, Any], path: str) -
     for key in ("checkpoint_path", "load_checkpoint", "timing_log"):
         if values.get(key) and not os.path.isabs(values[key]):
             values[key] = os.path.normpath(os.path.join(base_dir, values[key]))
+    # The studies make their own data sets (into their work_dir) before any trial; a copy's make_data would
+    # make the base file's ones, relative to the copy's folder.
+    values.pop("make_data", None)
     values = merge(values, overrides)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with open(path, "w") as stream:
@@ -59,11 +65,77 @@ def write_node_config(base_file: str, overrides: Mapping[str, Any], path: str) -
     return path
 
 
+ANSI = re.compile(r"\x1b\[[0-9;]*m")
+EXIT_LINES = (
+    # roslaunch's console, for a node that ended by itself: required, or not
+    re.compile(r"REQUIRED process \[(?P<name>[^\]]+)\] has died!\s*process has (?:finished (?P<clean>cleanly)|"
+               r"died \[pid \d+, exit code (?P<code>-?\d+)|died without exit code)"),
+    re.compile(r"\[(?P<name>[^\]\s]+)\] process has (?:finished (?P<clean>cleanly)|died \[pid \d+, exit code "
+               r"(?P<code>-?\d+)|died without exit code)"),
+    # roslaunch's own log file, for a node it stopped at its shutdown
+    re.compile(r"process\[(?P<name>[^\]]+)\]: (?:SIGINT|SIGTERM) killed with return value (?P<code>-?\d+)"),
+)
+STARTED = re.compile(r"process\[(?P<name>[^\]]+)\]: started with pid \[\d+\]")
+
+
+def node_exit_codes(console: str, roslaunch_log: str = "") -> Dict[str, Optional[int]]:
+    """The exit code of each process roslaunch started (``tf_node-3``, ``husky/bullet_sim-1``: its names), from
+    its console output and its own log file; None for a process whose end neither records (roslaunch killed
+    first, or still running). roslaunch itself exits 0 whatever its nodes did, so this is where a node's
+    failure shows: a required node that ends prints ``REQUIRED process [tf_node-3] has died!`` and then
+    ``process has finished cleanly`` (exit 0, a batch run's normal end) or ``process has died [pid .., exit
+    code -6, ..]``; a node roslaunch stops at its shutdown has ``SIGINT killed with return value 0`` in the log
+    file."""
+    text = ANSI.sub("", console)
+    codes: Dict[str, Optional[int]] = {m.group("name"): None for m in STARTED.finditer(text)}
+    for source in (text, roslaunch_log):
+        for pattern in EXIT_LINES:
+            for match in pattern.finditer(source):
+                groups = match.groupdict()
+                code = 0 if groups.get("clean") else (int(groups["code"]) if groups.get("code") else None)
+                if codes.get(match.group("name")) is None:
+                    codes[match.group("name")] = code
+    return codes
+
+
+def is_node(process_name: str, node: str) -> bool:
+    """Whether roslaunch's process name (``tf_node-3``, ``robot0/tf_node-2``) is node ``node``'s."""
+    base = process_name.rsplit("-", 1)[0] if re.search(r"-\d+$", process_name) else process_name
+    return base.split("/")[-1] == node
+
+
+def roslaunch_log_text(ros_log_dir: str, pid: int) -> str:
+    """roslaunch's own log file (``ROS_LOG_DIR/<run id>/roslaunch-<host>-<pid>.log``), '' when there is none."""
+    seen, texts = set(), []
+    for path in glob.glob(os.path.join(ros_log_dir, "*", f"roslaunch-*-{pid}.log")):
+        real = os.path.realpath(path)
+        if real not in seen:
+            seen.add(real)
+            with open(real, errors="replace") as stream:
+                texts.append(stream.read())
+    return "\n".join(texts)
+
+
+def check_node_exit(console: str, roslaunch_log: str, node: str, where: str) -> Optional[int]:
+    """tf_node's (``node``'s) exit code in a launch that has ended: StageError unless every process of that node
+    exited 0; None when the launch started no such node (issue #28, item 12: roslaunch returned 0 while tf_node
+    had aborted at exit with -6, and no study noticed)."""
+    codes = {name: code for name, code in node_exit_codes(console, roslaunch_log).items() if is_node(name, node)}
+    bad = {name: code for name, code in codes.items() if code != 0}
+    if bad:
+        said = ", ".join(f"{name}: {'no exit code recorded' if code is None else f'exit code {code}'}"
+                         for name, code in sorted(bad.items()))
+        raise StageError(f"{node} did not end cleanly ({said}; {where})")
+    return 0 if codes else None
+
+
 class Launch:
     """One ``roslaunch tf_node FILE args...`` child process, its output in ``log_path``."""
 
     def __init__(self, launch_file: str, args: Mapping[str, Any], log_path: str, env: Mapping[str, str]):
         self.log_path = log_path
+        self.ros_log_dir = env.get("ROS_LOG_DIR") or (os.path.join(env["ROS_HOME"], "log") if env.get("ROS_HOME")
+                                                      else os.path.expanduser("~/.ros/log"))
         os.makedirs(os.path.dirname(os.path.abspath(log_path)), exist_ok=True)
         self._log = open(log_path, "w")
         command = ["roslaunch", "--wait", "tf_node", launch_file]
@@ -75,6 +147,14 @@ class Launch:
 
     def alive(self) -> bool:
         return self.process.poll() is None
+
+    def check_exit(self, node: str = "tf_node") -> Optional[int]:
+        """After :meth:`stop`: StageError unless ``node`` (every process of it) exited 0, see
+        :func:`check_node_exit`; None when the launch started no such node."""
+        with open(self.log_path, errors="replace") as stream:
+            console = stream.read()
+        ros_log = roslaunch_log_text(self.ros_log_dir, self.process.pid) if self.ros_log_dir else ""
+        return check_node_exit(console, ros_log, node, f"{self.log_path}:\n{self.tail()}")
 
     def stop(self, timeout: float = 15.0) -> None:
         """SIGINT (roslaunch shuts its nodes down in order), then SIGKILL of the group if it hangs."""
@@ -88,7 +168,8 @@ class Launch:
         self._log.close()
 
     def tail(self, lines: int = 25) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         with open(self.log_path, errors="replace") as stream:
             return "".join(stream.readlines()[-lines:])
 
@@ -121,15 +202,17 @@ class RosSession:
             yield running
         finally:
             running.stop()
-            self.clear_params()
+            self.clear_global_params()
+        running.check_exit()  # reached only when the stage itself went well: tf_node must have exited 0 too
 
-    def clear_params(self) -> None:
-        """Drop the parameters of the last launch so that the next one starts clean."""
+    def clear_global_params(self) -> None:
+        """Drop ``/use_sim_time`` after a stage: the world's launch files set it, but vdp_offline.launch (no world)
+        does not, and its tf_node must not wait for a /clock nobody publishes. What a stage's launch put under a
+        node's ``~`` needs no clearing: every node of launch/ has ``clear_params="true"`` (issue #28, item 10;
+        the study deleted /tf_node, /husky and /bullet_sim here before)."""
         import rosgraph
-        master = rosgraph.Master(_CALLER_ID)
-        for name in ("/tf_node", "/husky", "/bullet_sim", "/use_sim_time"):
-            with contextlib.suppress(Exception):
-                master.deleteParam(name)
+        with contextlib.suppress(Exception):
+            rosgraph.Master(_CALLER_ID).deleteParam("/use_sim_time")
 
     def close(self) -> None:
         import rospy
