@@ -8,8 +8,10 @@ turn costs: the commands taken, ``control_period_steps`` physics steps with ever
 each, then every due output (joint states, odometry, sensor readings) built. That is measured here in-process,
 ``advance()`` + ``outputs()``, without the node's rospy publishing (which is the same for every world).
 
-The generic and the class-based world of one robot alternate in rounds within one run, so that a drift of this
-shared machine's speed falls on both; the figure is the median over rounds, and the ratio is generic / class.
+The generic and the class-based world of one robot alternate in rounds within one run, the generic one timed
+right before its class, so that a drift of this shared machine's speed falls on both. Each world's figures are
+the median and the fastest of its rounds; the ratio generic / class is taken of the fastest rounds (the least
+disturbed, timeit's rule), and the median of the paired per-round ratios is written beside it.
 
 Targets (issue #26): the generic worlds no slower than today's classes (seconds per period ratio <= 1.1); a
 360-ray laser at 10 Hz costs <= 10 % of a control period.
@@ -196,7 +198,7 @@ def sensor_costs(rounds: int) -> Dict[str, dict]:
     return results
 
 
-def run(out_dir: str, rounds: int = 5, periods: int = 250, plots: bool = True) -> dict:
+def run(out_dir: str, rounds: int = 9, periods: int = 150, plots: bool = True) -> dict:
     from tqdm import tqdm
     worlds = {
         "husky (generic)": WorldCase("husky (generic)", generic_husky, _twist),
@@ -223,14 +225,21 @@ def run(out_dir: str, rounds: int = 5, periods: int = 250, plots: bool = True) -
         steps = world.config.control_period_steps
         period = world.config.control_period
         world.close()
+        best = min(values)
         figures[name] = {"ms_per_control_period": round(per_period * 1e3, 4),
+                         "ms_per_control_period_fastest_round": round(best * 1e3, 4),
                          "control_periods_per_s": round(1.0 / per_period, 1),
                          "physics_steps_per_s": round(steps / per_period, 1),
                          "real_time_factor": round(period / per_period, 2),
+                         "real_time_factor_fastest_round": round(period / best, 2),
                          "rounds_ms": [round(v * 1e3, 4) for v in values]}
-    ratios = {robot: figures[f"{robot} (generic)"]["ms_per_control_period"] /
-              figures[f"{robot} ({cls})"]["ms_per_control_period"]
-              for robot, cls in (("husky", "HuskyWorld"), ("ur10", "Ur10World"))}
+    # This machine is shared: a round's time can grow several-fold under others' load. Each generic world is
+    # timed right before its class in every round, so the paired ratios of one round share their load; the
+    # fastest round of each is the least disturbed (timeit's rule). The target is judged on the latter.
+    pairs = (("husky", "HuskyWorld"), ("ur10", "Ur10World"))
+    paired = {robot: [g / c for g, c in zip(seconds[f"{robot} (generic)"], seconds[f"{robot} ({cls})"])]
+              for robot, cls in pairs}
+    ratios = {robot: min(seconds[f"{robot} (generic)"]) / min(seconds[f"{robot} ({cls})"]) for robot, cls in pairs}
     sensors = sensor_costs(rounds=20)
     laser_share = sensors["front_laser"]["share_of_control_period"]
     summary = {
@@ -239,6 +248,9 @@ def run(out_dir: str, rounds: int = 5, periods: int = 250, plots: bool = True) -
         "rounds": rounds, "periods_per_round": periods,
         "worlds": figures,
         "generic_over_class_ratio": {k: round(v, 3) for k, v in ratios.items()},
+        "generic_over_class_ratio_how": "fastest round of the generic world / fastest round of the class",
+        "generic_over_class_paired_ratio_median": {k: round(statistics.median(v), 3) for k, v in paired.items()},
+        "generic_over_class_paired_ratios": {k: [round(x, 3) for x in v] for k, v in paired.items()},
         "sensors": sensors,
         "targets": {"generic_over_class_ratio_max": TARGET_RATIO, "laser_360_10hz_share_max": TARGET_LASER_SHARE,
                     "met": {"husky_ratio": ratios["husky"] <= TARGET_RATIO, "ur10_ratio": ratios["ur10"] <= TARGET_RATIO,
@@ -260,11 +272,11 @@ def plot(summary: dict, path: str) -> None:
     import matplotlib.pyplot as plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.2))
     names = list(summary["worlds"])
-    values = [summary["worlds"][n]["real_time_factor"] for n in names]
+    values = [summary["worlds"][n]["real_time_factor_fastest_round"] for n in names]
     colours = ["tab:blue" if "generic" in n or "(" not in n or "step" in n or "laser" in n else "tab:gray"
                for n in names]
     left.barh(names, values, color=colours)
-    left.set_xlabel("real-time factor in fast lockstep (sim s per wall s)")
+    left.set_xlabel("real-time factor in fast lockstep, fastest round (sim s per wall s)")
     left.set_title("worlds: advance + outputs per control period")
     left.invert_yaxis()
     for y, v in enumerate(values):
@@ -286,13 +298,14 @@ def plot(summary: dict, path: str) -> None:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default="results/sim")
-    parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--periods", type=int, default=250, help="control periods per world per round")
+    parser.add_argument("--rounds", type=int, default=9)
+    parser.add_argument("--periods", type=int, default=150, help="control periods per world per round")
     parser.add_argument("--no-plots", action="store_true")
     args = parser.parse_args(argv)
     summary = run(args.out, args.rounds, args.periods, not args.no_plots)
-    print(json.dumps({"worlds": {k: v["real_time_factor"] for k, v in summary["worlds"].items()},
+    print(json.dumps({"worlds": {k: v["real_time_factor_fastest_round"] for k, v in summary["worlds"].items()},
                       "generic_over_class_ratio": summary["generic_over_class_ratio"],
+                      "paired_ratio_median": summary["generic_over_class_paired_ratio_median"],
                       "laser_share": summary["sensors"]["front_laser"]["share_of_control_period"],
                       "met": summary["targets"]["met"]}, indent=2))
     return 0
