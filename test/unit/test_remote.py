@@ -223,6 +223,30 @@ def test_rows_stored_before_the_learner_host_listens_are_held_and_all_arrive_onc
     assert outbox.flush() == 120 and len(quiet.queue) == 3 and quiet.lost == 0
 
 
+def test_an_rl_actor_host_drops_and_counts_rows_while_no_learner_host_listens():
+    """An RL actor host does not hold rows for an absent learner host: its rate limiter paces the world by the
+    learner it hears, and a held backlog reaching the learner in one burst ran it past the lag the limiter keeps
+    (remote_three_hosts.test's RL phase: lag 246 against 200, and a rate timeout). Nothing is lost unseen:
+    the rows are counted as no_learner_host and left out of ``inserted``, the limiter's count."""
+    clock, link, warnings = Clock(), FakeLink(queue_size=20), []
+    outbox = wired_outbox(link, clock, warn=warnings.append)
+    outbox.hold_while_unheard = False
+    rows = random_rows(300)
+    for i, row in enumerate(rows[:200]):
+        clock.now = 0.01 * i
+        outbox.add_row(row)
+        outbox.flush(False)
+    assert outbox.held == 0 and outbox.rows_sent == 0 and link.lost == 0
+    assert outbox.rows_dropped == 200 and dict(outbox.dropped) == {"no_learner_host": 200}
+    assert outbox.inserted == 0 and len(warnings) == 1 and "does not hold" in warnings[0]
+    link.connected = True
+    for row in rows[200:]:
+        outbox.add_row(row)
+    outbox.flush()
+    link.write()
+    assert outbox.rows_sent == len(link.delivered) == 100 and outbox.inserted == 100 and outbox.rows_dropped == 200
+
+
 def test_the_hold_is_bounded_and_what_it_cannot_keep_is_counted_by_reason_in_the_stats():
     clock, link = Clock(), FakeLink(queue_size=2)
     net = model()

@@ -84,6 +84,11 @@ class ExperienceOutbox:
         self.send: Optional[Callable[[List[Row], str, int], None]] = None
         self.listening: Callable[[], bool] = lambda: True
         """Whether a learner host listens (the ROS link: the experience publisher has a subscriber)."""
+        self.hold_while_unheard = True
+        """Hold rows while no learner host listens (False: drop them at once, counted as no_learner_host). An RL
+        actor host sets False: its rate limiter paces the world by the learner it hears, and rows held for an
+        absent learner reach it as one burst when it connects, which runs it past the lag the limiter keeps
+        (remote_three_hosts.test's RL phase saw a lag of 246 against 200, and a rate-limiter timeout)."""
         self.room: Callable[[], int] = lambda: 1 << 30
         """Batches the link takes now without dropping one (the ROS link: its publisher queue's free places)."""
         self.warn = warn
@@ -134,8 +139,11 @@ class ExperienceOutbox:
     def _take(self, force: bool) -> List[Row]:
         if not self._pending:
             return []
-        if self.send is None or not self.listening():  # nobody would get them: hold the newest
-            self._bound(NO_LEARNER_HOST)
+        if self.send is None or not self.listening():  # nobody would get them: hold the newest, or drop
+            if self.hold_while_unheard:
+                self._bound(NO_LEARNER_HOST)
+            else:
+                self._drop_all(NO_LEARNER_HOST)
             return []
         due = len(self._pending) >= self.batch_rows or self.clock() - self._since >= self.batch_period_s
         if not (force or due):
@@ -143,6 +151,19 @@ class ExperienceOutbox:
         batch, self._pending = self._pending, []
         self._since = self.clock()
         return batch
+
+    def _drop_all(self, reason: str) -> None:
+        """Drop every waiting row, counted under ``reason`` (warned about once)."""
+        count = len(self._pending)
+        if not count:
+            return
+        self._pending = []
+        self.rows_dropped += count
+        first = not self.dropped[reason]
+        self.dropped[reason] += count
+        if first:
+            self.warn(f"tf_node.remote: no learner host listens on the experience topic: dropping its rows "
+                      f"(counted in ~remote_stats as {reason}; an RL actor host does not hold them)")
 
     def _bound(self, reason: str) -> None:
         over = len(self._pending) - self.capacity

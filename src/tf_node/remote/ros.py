@@ -73,6 +73,7 @@ class ActorHostLink:
         # Meanwhile the outbox holds them, bounded, counting what it cannot keep.
         self.queue_size = remote.queue_size
         self.outbox.listening = self._listening
+        self.outbox.hold_while_unheard = not system.algorithm.reinforcement
         self.outbox.room = self._room
         self.outbox.warn = rospy.logwarn
         self.outbox.send = self._send
