@@ -1,9 +1,14 @@
 # The two commands: `make demo` and `make test`. Each runs the idempotent set-up first.
 SHELL := /bin/bash
 RUN := tools/run.sh
-ROSTESTS := $(sort $(wildcard test/rostest/*.test))
+# The rostest files, the longest first (tools/rostests.sh runs two at a time in this order, so the long ones
+# do not end alone); a file left off this list still runs, last.
+ROSTESTS_FIRST := remote_three_hosts vdp_small remote_learner_group tf_node_topics web_page rl_bag \
+                  fault_tf_node_respawn robot_world rl_small sim_ur10 bag_replay reach_closed_loop sim_husky
+ROSTESTS := $(foreach t,$(ROSTESTS_FIRST),test/rostest/$(t).test) \
+            $(filter-out $(foreach t,$(ROSTESTS_FIRST),test/rostest/$(t).test),$(sort $(wildcard test/rostest/*.test)))
 
-.PHONY: setup demo demo-linear test unit rostest launches vdp vdp-bag reach rl bench bench-web web-screenshots \
+.PHONY: setup demo demo-linear test unit rostest rostest-stress launches vdp vdp-bag reach rl bench bench-web web-screenshots \
         rviz-screenshots bag-bench distributed husky-tracking sim-bench rl-panda soak checkpoint-bench clean
 
 setup:
@@ -22,9 +27,13 @@ test: setup unit rostest launches
 unit: setup
 	$(RUN) python -m pytest -q -n 2 test/unit
 
-# One rostest at a time: each starts its own master on rostest's port. The end names the failed files.
+# Two rostests at a time, each on a master of its own (tools/rostests.sh). The end names the failed files.
+# tools/rostests.sh --stress FILE... runs each file 3 times beside two busy processes (make rostest-stress).
 rostest: setup
 	@tools/rostests.sh $(ROSTESTS)
+
+rostest-stress: setup
+	@tools/rostests.sh --stress $(ROSTESTS)
 
 # Every `roslaunch tf_node ...` command of README.md and docs/*.md, started in a copy of the checkout without
 # data/ (a fresh clone), each on a master of its own, two at a time, until it is up (~2 min; issue #28).
