@@ -14,7 +14,8 @@ import time
 from typing import List, Optional
 
 from tf_node.studies.vdp.launcher import package_path
-from tf_node.studies.vdp.run_all import print_summary, run
+from tf_node.studies.vdp.evaluate import print_summary
+from tf_node.studies.vdp.run_all import run
 from tf_node.studies.vdp.study import load_study
 
 

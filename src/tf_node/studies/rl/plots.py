@@ -33,6 +33,12 @@ def _band(runs: List[Dict[str, Any]], key: str):
     return grid, values.mean(0), values.std(0)
 
 
+TITLES = {"husky_goal": "Husky to goals up to 3 m (success: within 0.2 m in 15 s)",
+          "ur10_reach": "UR10 reaching spheres (success: within 5 cm in 5 s)",
+          "panda_reach": "Franka Panda (pybullet_data) reaching goals (success: within 5 cm in 5 s)"}
+"""Each task's figure title: what success means there."""
+
+
 def learning_curves(task: str, runs: Dict[str, List[Dict[str, Any]]], path: str, title: str) -> str:
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for framework, framework_runs in runs.items():
@@ -67,8 +73,6 @@ def learning_curves(task: str, runs: Dict[str, List[Dict[str, Any]]], path: str,
 
 
 def main(argv=None) -> None:
-    from tf_node.studies.rl.run_all import TITLES
-
     parser = argparse.ArgumentParser(description="The RL study's figures again, from its summary.json.")
     parser.add_argument("summary", nargs="?", default="results/rl/summary.json")
     args = parser.parse_args(argv)

@@ -21,11 +21,6 @@ from tf_node.studies.rl import ours, plots, sb3_run
 from tf_node.studies.rl.study import StudyConfig, TaskConfig, load_study
 from tf_node.studies.vdp.evaluate import write_summary
 
-TITLES = {"husky_goal": "Husky to goals up to 3 m (success: within 0.2 m in 15 s)",
-          "ur10_reach": "UR10 reaching spheres (success: within 5 cm in 5 s)",
-          "panda_reach": "Franka Panda (pybullet_data) reaching goals (success: within 5 cm in 5 s)"}
-
-
 def steps_to(curve: List[Dict[str, Any]], rate: float = 0.8) -> Optional[int]:
     """Environment steps at the first learning-curve point with a success rate of at least ``rate``."""
     return next((int(p["env_steps"]) for p in curve if p["success_rate"] >= rate), None)
@@ -89,7 +84,7 @@ def run(study: StudyConfig, command: str = "") -> Dict[str, Any]:
         task = {f: aggregate(config, r, f) for f, r in runs.items()}
         task["comparison"] = comparison(task)
         task["figure"] = os.path.relpath(plots.learning_curves(name, runs, os.path.join(results_dir, f"{name}.png"),
-                                                                TITLES[name]), results_dir)
+                                                                plots.TITLES[name]), results_dir)
         summary["tasks"][name] = task
         write_summary(os.path.join(results_dir, "summary.json"), summary)  # after each task: nothing is lost
     summary["wall_s"] = round(time.monotonic() - started, 1)

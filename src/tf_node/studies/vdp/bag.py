@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import os
 import time
-from typing import List, Optional
+from typing import Dict, List, Optional
 
 from tf_node.studies.vdp.launcher import (RosSession, StageError, call_service, husky_loop_links,
                                           start_lockstep_world, wait_until, write_node_config)
+from tf_node.studies.vdp import offline
+from tf_node.studies.vdp.stage_cli import Trials, run_alone, stage_main
 from tf_node.studies.vdp.study import StudyConfig
 
 RECORDER = "/tf_node_record"
@@ -70,9 +72,19 @@ def record(session: RosSession, study: StudyConfig) -> str:
     return bag
 
 
+def run_trials(session: RosSession, study: StudyConfig, data: Dict[str, str]) -> Trials:
+    """Record the exact-field drive, then the offline trials from that bag (test set: the same test.npz)."""
+    print(f"record: the Husky driven by the exact field, {samples(study)} odometry messages", flush=True)
+    recording = record(session, study)
+    return offline.run_trials(session, study, {"train": recording, "test": data["test"]}, "offline_bag")
+
+
+def _run(study: StudyConfig, args) -> None:
+    run_alone(study, "offline_bag", args.trials, lambda session, data: run_trials(session, study, data))
+
+
 def main(argv: Optional[List[str]] = None) -> None:
-    from tf_node.studies.vdp.run_all import stage_main
-    stage_main("bag", argv)
+    stage_main("bag", _run, argv)
 
 
 if __name__ == "__main__":

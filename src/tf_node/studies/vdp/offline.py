@@ -11,6 +11,7 @@ import os
 from typing import Callable, Dict, List, Optional
 
 from tf_node.studies.vdp.launcher import RosSession, StageError, wait_until, write_node_config
+from tf_node.studies.vdp.stage_cli import Trials, each_trial, run_alone, stage_main
 from tf_node.studies.vdp.study import StudyConfig
 
 
@@ -55,9 +56,17 @@ def _last_update(csv_path: str) -> int:
         return 0
 
 
+def run_trials(session: RosSession, study: StudyConfig, data: Dict[str, str], name: str = "offline") -> Trials:
+    """Every trial of the stage ``name`` (``offline``, ``offline_bag``)."""
+    return each_trial(study, name, lambda trial, progress: run_trial(session, study, trial, data, progress, name))
+
+
+def _run(study: StudyConfig, args) -> None:
+    run_alone(study, "offline", args.trials, lambda session, data: run_trials(session, study, data))
+
+
 def main(argv: Optional[List[str]] = None) -> None:
-    from tf_node.studies.vdp.run_all import stage_main
-    stage_main("offline", argv)
+    stage_main("offline", _run, argv)
 
 
 if __name__ == "__main__":

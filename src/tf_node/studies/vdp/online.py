@@ -24,6 +24,7 @@ from tf_node.studies.vdp.launcher import (RosSession, StageError, call_service, 
 
 STALL_S = 30.0
 """Lockstep: a trial whose update count has not moved for this long (wall s) stopped answering: fail early."""
+from tf_node.studies.vdp.stage_cli import Trials, each_trial, run_alone, stage_main
 from tf_node.studies.vdp.study import OnlineStage, StudyConfig
 
 
@@ -97,9 +98,18 @@ def lockstep_steps(node_config: str, updates: int) -> int:
     return -(-updates // per_step) + min_size - 2
 
 
+def run_trials(session: RosSession, study: StudyConfig, data: Dict[str, str], name: str) -> Trials:
+    """Every trial of the online stage ``name`` (``online``, ``online_no_exploration``)."""
+    return each_trial(study, name, lambda trial, progress: run_trial(session, study, name, trial, data, progress))
+
+
+def _run(study: StudyConfig, args) -> None:
+    name = "online_no_exploration" if args.no_exploration else "online"
+    run_alone(study, name, args.trials, lambda session, data: run_trials(session, study, data, name))
+
+
 def main(argv: Optional[List[str]] = None) -> None:
-    from tf_node.studies.vdp.run_all import stage_main
-    stage_main("online", argv)
+    stage_main("online", _run, argv)
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from typing import Callable, List, Optional
 
 from tf_node.studies.vdp.launcher import (RosSession, husky_loop_links, start_lockstep_world, wait_until,
                                           write_node_config)
+from tf_node.studies.vdp.stage_cli import prepare_data, ros_session, stage_main
 from tf_node.studies.vdp.study import StudyConfig
 
 CONTROL_PERIOD_S = 0.02
@@ -43,9 +44,17 @@ def run(session: RosSession, study: StudyConfig, checkpoint: str,
     return record
 
 
+def _run(study: StudyConfig, args) -> None:
+    prepare_data(study)
+    with ros_session(study) as session:
+        network = study.trajectories.network
+        checkpoint = args.checkpoint or os.path.join(study.path(study.work_dir), network, "trial_0",
+                                                     f"{'offline' if network == 'offline' else 'online'}.pt")
+        print(run(session, study, checkpoint))
+
+
 def main(argv: Optional[List[str]] = None) -> None:
-    from tf_node.studies.vdp.run_all import stage_main
-    stage_main("trajectories", argv)
+    stage_main("trajectories", _run, argv)
 
 
 if __name__ == "__main__":
