@@ -402,7 +402,7 @@ class AutoCheckpointer:
         self._now.set()
 
     def _spawn(self) -> None:
-        from tf_node.core.runner import preloaded_context
+        from tf_node.core.forkserver import preloaded_context
 
         # From the learners' forkserver where there is one: its children ignore Ctrl-C from their first
         # instruction (the server does) and import nothing again. A spawned writer took SIGINT for the seconds

@@ -18,6 +18,7 @@ import torch
 
 from tf_node.algorithms.base import Algorithm
 from tf_node.config import LearnerConfig
+from tf_node.core.forkserver import preloaded_context
 from tf_node.core.learner import LEARNING, STATS_COLUMNS, STOP, UPDATES, Learner, learner_loop
 from tf_node.core.parameters import ParameterStore
 from tf_node.core.replay import ReplayMemory
@@ -327,17 +328,3 @@ class LearnerPool:
                 worker.terminate()
         self._workers.clear()
 
-
-def preloaded_context():
-    """A forkserver context whose server imports torch and the learner before it forks the first learner (None
-    where there is no forkserver)."""
-    try:
-        from multiprocessing import forkserver
-
-        context = torch.multiprocessing.get_context("forkserver")
-        # torch._dynamo: the first optimizer a process builds imports it (1.9 s here), so the server does once.
-        forkserver.set_forkserver_preload(["tf_node.core._forkserver_quiet", "torch", "torch._dynamo",
-                                          "tf_node.core.learner"])
-        return context
-    except (ValueError, ImportError, OSError):
-        return None
