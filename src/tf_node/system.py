@@ -4,7 +4,7 @@
 stage, then starts the replay memory, the parameter store, n learners and m actors wired to their
 transfer functions, and serves the commands (learning on/off, save/load, reload, status). The ROS node
 (:mod:`tf_node.ros.node`) is a thin layer of services and topics over it; unit tests drive it with the fake
-adapter of :mod:`tf_node.testing.fakes`.
+adapter of :mod:`tf_node.transfer.inprocess`.
 """
 from __future__ import annotations
 

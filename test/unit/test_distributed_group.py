@@ -9,7 +9,7 @@ import torch
 from tf_node.config import ConfigError, load_config
 from tf_node.models.mlp import MLP
 from tf_node.ros.master import free_port
-from tf_node.testing import netns
+from tf_node.bench import netns
 from tf_node.testing.group_member import member_row
 
 HIDDEN = [8, 8]

@@ -7,7 +7,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from tf_node.testing.fuzz import LONG_ARRAY, LONG_STRING, WRONG_FRAME, variants
+from tf_node.ros.fuzz import LONG_ARRAY, LONG_STRING, WRONG_FRAME, variants
 
 
 def test_every_float_of_a_twist_gets_nan_inf_and_1e38():

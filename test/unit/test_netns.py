@@ -1,4 +1,4 @@
-"""testing/netns.py: what a killed checker leaves behind."""
+"""bench/netns.py: what a killed checker leaves behind."""
 import os
 import signal
 import subprocess
@@ -8,11 +8,11 @@ import time
 
 import pytest
 
-from tf_node.testing import netns
+from tf_node.bench import netns
 
 HOLDER = textwrap.dedent("""
     import os, sys, time
-    from tf_node.testing import netns
+    from tf_node.bench import netns
     hosts = netns.NetnsHosts(1, sys.argv[1])
     # As roslaunch and roscore do, the sleeper takes SIGINT itself: a shell's background job (CI) starts with it
     # ignored, and an ignored disposition outlives exec. It says when its handler is in place.

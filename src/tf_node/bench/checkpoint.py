@@ -1,6 +1,6 @@
 """What a checkpoint costs the actor loop (issue #14: "a checkpoint save adds <= 1 ms to the actor loop max").
 
-ROS-free: a :class:`~tf_node.system.System` with the fake adapter, the benchmark's TFs (transfer_functions/
+ROS-free: a :class:`~tf_node.system.System` with the in-process adapter, the benchmark's TFs (transfer_functions/
 bench_loop.py), a 20 x 500 MLP (4.76 M parameters), one learner process learning, and a replay memory filled
 to its 100,000 samples. A driver thread plays the world at ``--rate_hz``: each message is one actor step, in
 the driver's thread, timed by the actor's own stage log (receive + compute + publish + save = the loop).
@@ -30,7 +30,7 @@ from std_msgs.msg import Float32MultiArray
 
 from tf_node.config import load_config
 from tf_node.system import System
-from tf_node.testing.fakes import FakeAdapter
+from tf_node.transfer.inprocess import InProcessAdapter
 
 
 def make_system(workdir: str, hidden: List[int], capacity: int) -> System:
@@ -46,7 +46,7 @@ def make_system(workdir: str, hidden: List[int], capacity: int) -> System:
         "checkpoint_every_s": 1e9,  # the benchmark triggers each one itself
         "checkpoint_keep": 2,
     })
-    system = System(config, FakeAdapter(), log=lambda line: None)
+    system = System(config, InProcessAdapter(), log=lambda line: None)
     system.start()
     return system
 

@@ -14,7 +14,7 @@ import threading
 import time
 from typing import Any, Dict, List, Mapping, Optional
 
-from tf_node.testing.netns import NetnsHosts
+from tf_node.bench.netns import NetnsHosts
 
 MASTER_PORT = 11311
 """Each namespace has its own ports: rostest's master on 11311 in the root namespace does not collide."""

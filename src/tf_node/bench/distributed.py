@@ -2,7 +2,7 @@
 
 python -m tf_node.bench.distributed --out results/distributed [--vdp-work-dir data/vdp/full] [--quick]
 
-Measured in one run, on hosts made of network namespaces on this machine (:mod:`tf_node.testing.netns`):
+Measured in one run, on hosts made of network namespaces on this machine (:mod:`tf_node.bench.netns`):
 
 * ``sizes``: the bytes of one experience batch (VDP rows) and of one parameter broadcast, 3 x 50 to 20 x 500
   (the serialised messages, exact);
@@ -185,7 +185,7 @@ def flood(args) -> None:
 
 # -- the measurements ---------------------------------------------------------------------------------------------
 def measure_lag(work: str, size: str, duration: float, rate: float, every: int, period: float) -> Dict[str, Any]:
-    from tf_node.testing.netns import NetnsHosts
+    from tf_node.bench.netns import NetnsHosts
 
     with NetnsHosts(2, os.path.join(work, f"lag_{size}")) as hosts:
         master = hosts.popen(0, ["roscore", "-p", "11311"], "roscore.log")
@@ -444,7 +444,7 @@ def main(argv=None) -> None:
 
 
 def run_all(args) -> None:
-    from tf_node.testing import netns
+    from tf_node.bench import netns
 
     reason = netns.unavailable()
     if reason:

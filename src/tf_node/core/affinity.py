@@ -84,7 +84,7 @@ def set_realtime(priority: int) -> str:
 
 def die_with_parent(signum: int = signal.SIGKILL) -> None:
     """The kernel sends this process ``signum`` when its parent dies, also by SIGKILL (PR_SET_PDEATHSIG): a
-    checkpoint writer or learner must not live on after its node; a test host's roslaunch (testing.netns, SIGINT)
+    checkpoint writer or learner must not live on after its node; a test host's roslaunch (bench.netns, SIGINT)
     stops its nodes then."""
     try:
         import ctypes

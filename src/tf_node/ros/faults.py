@@ -1,7 +1,7 @@
 """Fault injection over ROS, for the fault suite (test/rostest/fault_*.test) and the soak (``make soak``).
 
 What a lab would do to a running system: find a node's process through the master and ``kill -9`` it, find
-every topic a node subscribes to and publish fuzzed messages there (:mod:`tf_node.testing.fuzz`), and
+every topic a node subscribes to and publish fuzzed messages there (:mod:`tf_node.ros.fuzz`), and
 watch topics and ``~get_status`` with deadlines.
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ import genpy
 import rosgraph
 import rospy
 
-from tf_node.testing.fuzz import variants
+from tf_node.ros.fuzz import variants
 
 
 def master() -> rosgraph.Master:
@@ -163,7 +163,7 @@ def templates() -> Dict[str, Any]:
 
 def fuzz(topics: Iterable[Tuple[str, str]], rate_hz: float = 500.0, connect_timeout: float = 5.0,
          skip: Iterable[str] = ()) -> Dict[str, int]:
-    """Publish every fuzzed variant of each topic's type on it (see :mod:`tf_node.testing.fuzz`); returns
+    """Publish every fuzzed variant of each topic's type on it (see :mod:`tf_node.ros.fuzz`); returns
     the number of messages sent per topic. ``skip``: topics to leave alone (``/clock`` in the soak)."""
     import genpy.message
 

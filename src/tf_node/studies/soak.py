@@ -5,7 +5,7 @@ checkpoints every ``--checkpoint_every_s``, the TF file watched), launched by ro
 
 - edits the TF file every ``--edit_every_s``: a syntax error and the working file in turn (tf_node keeps the
   last good version running and reloads the fixed one);
-- fuzzes every topic tf_node and the world subscribe to every ``--fuzz_every_s`` (:mod:`tf_node.testing.fuzz`;
+- fuzzes every topic tf_node and the world subscribe to every ``--fuzz_every_s`` (:mod:`tf_node.ros.fuzz`;
   ``/clock`` excepted: a fuzzed clock jumps every node's time, which is the fault suite's business);
 - kills the learner process with SIGKILL every ``--kill_every_s``;
 - samples every ``--sample_s`` tf_node's resident memory, threads and open file descriptors (its own and its

@@ -5,7 +5,7 @@
 kinds on one function). :class:`TransferManager` owns the files of a node: it loads them, reloads one when
 it changes on disk or on demand, and keeps the last good version of every function running when a new
 version fails to load or raises at run time. Subscribers and publishers are created through an
-:class:`Adapter` (rospy in :mod:`tf_node.ros.adapter`, a fake in :mod:`tf_node.testing.fakes`).
+:class:`Adapter` (rospy in :mod:`tf_node.ros.adapter`, in-process in :mod:`tf_node.transfer.inprocess`).
 """
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ from typing import Dict, Optional
 
 from tf_node.config import load_config_file
 from tf_node.system import System
-from tf_node.testing.fakes import FakeAdapter
+from tf_node.transfer.inprocess import InProcessAdapter
 
 
 def train(node_config: str, train_path: str, test_path: str, checkpoint: str, log_csv: str, max_epochs: float,
@@ -34,7 +34,7 @@ def train(node_config: str, train_path: str, test_path: str, checkpoint: str, lo
     config = load_config_file(node_config, values)
     # kwargs merge: keep the file's other kwargs
     started = time.monotonic()
-    system = System(config, FakeAdapter(), log=log)
+    system = System(config, InProcessAdapter(), log=log)
     if init_checkpoint:
         import torch
 
