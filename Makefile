@@ -82,7 +82,7 @@ sim-bench: setup
 
 # Bags through the node's TFs: read speeds of both readers and the cache, results/rosbag/read.json (~2 min).
 bag-bench: setup
-	$(RUN) python -m tf_node.data.bench --out results/rosbag
+	$(RUN) python -m tf_node.bench.bags --out results/rosbag
 
 # Remote actors on network-namespace hosts (root): message sizes, parameter lag by model size, experience
 # ingest, 1/2/4 actor hosts; results/distributed/summary.json and distributed.png (~6 min).

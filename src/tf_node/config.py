@@ -12,6 +12,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Union
 
 import yaml
 
+from tf_node.data.sources import DatasetError, expand, is_bag_spec
 from tf_node.typed_config import ConfigError, from_mapping, merge  # noqa: F401 - merge is re-exported
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -580,7 +581,6 @@ def check_dataset(config: NodeConfig, key: str, value: Union[str, List[str]]) ->
     """A data-set key names an existing ``.npz`` or existing bags (a ``.bag``, a folder of them, a list)."""
     if not value:
         return
-    from tf_node.data.bags import DatasetError, expand, is_bag_spec  # no rosbag import: paths only
     if is_bag_spec(value, config.resolve):
         try:
             expand(value, config.resolve, key)
@@ -622,7 +622,6 @@ DATASET_KEYS = (("offline", "dataset"), ("offline", "test_dataset"), ("evaluatio
 def missing_datasets(config: NodeConfig) -> List[str]:
     """``section.key: path`` of each ``.npz`` data set the config names (where it is used) that does not exist.
     Bags are recordings, which nothing can make: they are left to :func:`check_dataset`."""
-    from tf_node.data.bags import is_bag_spec  # paths only
     missing = []
     for section, key in DATASET_KEYS:
         if section == "offline" and not config.offline.enabled:

@@ -3,4 +3,6 @@
 ``run``           orchestrates the sweeps on a private roscore and writes ``results/bench/actor_loop.json`` + plots
 ``world_client``  the world-state node of the closed loop (and the bare echo of the rospy floor)
 ``floors``        what the machine allows: bare forward, bare training step, bare rospy ping-pong
+``checkpoint``    what a checkpoint costs the loop; ``bags``: bags as data sets, read speeds (make bag-bench)
+``distributed``   learners and actor hosts across hosts (make distributed), on ``netns`` hosts of one machine
 """

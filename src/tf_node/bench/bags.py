@@ -1,6 +1,6 @@
 """Benchmark of bags as data sets (``make bag-bench``): read speeds, both readers, the cache.
 
-    python -m tf_node.data.bench --out results/rosbag [--odometry 50000] [--images 3000] [--repeats 5]
+    python -m tf_node.bench.bags --out results/rosbag [--odometry 50000] [--images 3000] [--repeats 5]
 
 Writes ``read.json`` (atomically) with, for each reader (Debian's rosbag Python API and the pure-Python
 rosbags, measured in the same run):
@@ -193,7 +193,7 @@ def run(out: str, odometry: int, images: int, repeats: int) -> Dict[str, Any]:
                                  results["cache"]["reach_images"]["speedup_best"]),
         }
         data = {
-            "what": "bags through the node's TFs (tf_node.data.bench); best of repeats, medians beside",
+            "what": "bags through the node's TFs (tf_node.bench.bags); best of repeats, medians beside",
             "auto_reader": chosen,
             "figures": figures,
             "targets": TARGETS,
