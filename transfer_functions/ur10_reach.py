@@ -11,11 +11,10 @@
 #   params.loop == "open":   the goal in joint space, reached after params.goal_seconds.
 # ---------------------------------------------------------------------------------------------------------
 import rospy
-import torch
 from sensor_msgs.msg import Image, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from tf_node.studies.reach.dataset import inputs_from_msgs
+from tf_node.studies.reach.dataset import net_inputs_from_msgs
 from tf_node.transfer import action, latest, world_state
 
 JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
@@ -28,11 +27,7 @@ JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wris
 def image_to_input(msg, joints, depth, params):
     """Camera image (+ latest depth image) + latest joint states -> (image (3 or 4, S, S), joints (6,));
     skipped until the joints (and the depth, with params.depth) have arrived."""
-    use_depth = bool(params.get("depth", False))
-    if joints is None or (use_depth and depth is None):
-        return None
-    image, positions = inputs_from_msgs(msg, joints, depth, int(params.get("image_size", 64)), use_depth, JOINT_NAMES)
-    return torch.from_numpy(image), torch.from_numpy(positions)
+    return net_inputs_from_msgs(msg, joints, depth, params, JOINT_NAMES)
 
 
 @action("arm_controller/command", JointTrajectory)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from tf_node.studies.reach.dataset import (FIELDS, RecorderConfig, export_offline, inputs_from_msgs, net_input,
-                                           preprocess_depth, preprocess_image, read, record, split_trajectories)
+                                           net_inputs_from_msgs, preprocess_depth, preprocess_image, read, record,
+                                           split_trajectories)
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +102,14 @@ def test_inputs_from_live_messages():
     np.testing.assert_array_equal(positions, [1.0, 2.0])
     x, _ = inputs_from_msgs(image, joints, None, 4, False, ("a", "b"))
     assert x.shape == (3, 4, 4)
+    # the tensors the TF returns and the goal estimate feeds the net: the same arrays, once everything arrived
+    params = {"image_size": 4, "depth": True}
+    tensors = net_inputs_from_msgs(image, joints, depth, params, ("a", "b"))
+    np.testing.assert_array_equal(tensors[0].numpy(), inputs_from_msgs(image, joints, depth, 4, True, ("a", "b"))[0])
+    np.testing.assert_array_equal(tensors[1].numpy(), positions)
+    assert net_inputs_from_msgs(image, None, depth, params, ("a", "b")) is None
+    assert net_inputs_from_msgs(image, joints, None, params, ("a", "b")) is None
+    assert net_inputs_from_msgs(image, joints, None, {"image_size": 4}, ("a", "b"))[0].shape == (3, 4, 4)
 
 
 def test_preprocess_and_export(tmp_path, world):

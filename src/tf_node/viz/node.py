@@ -67,8 +67,8 @@ class NetGoalEstimate:
         self.model.load_state_dict(torch.load(checkpoint, map_location="cpu", weights_only=True)["model"])
         self.model.eval()
         self.torch = torch
-        params = config.transfer.params
-        self.size, self.depth = int(params.get("image_size", 64)), bool(params.get("depth", False))
+        self.params = config.transfer.params
+        self.depth = bool(self.params.get("depth", False))
         self.on_goal = on_goal
         self.joints, self.depth_msg = None, None
         rospy.Subscriber("joint_states", JointState, self._on_joints, queue_size=1)
@@ -84,15 +84,14 @@ class NetGoalEstimate:
 
     def _on_image(self, msg) -> None:
         from tf_node.sim.ur10 import JOINT_NAMES
-        from tf_node.studies.reach.dataset import inputs_from_msgs
+        from tf_node.studies.reach.dataset import net_inputs_from_msgs
 
-        joints, depth = self.joints, self.depth_msg
-        if joints is None or (self.depth and depth is None):
+        inputs = net_inputs_from_msgs(msg, self.joints, self.depth_msg, self.params, JOINT_NAMES)
+        if inputs is None:
             return
-        image, positions = inputs_from_msgs(msg, joints, depth, self.size, self.depth, JOINT_NAMES)
+        image, positions = inputs
         with self.torch.no_grad():
-            goal = self.model.supervised(self.torch.from_numpy(image)[None],
-                                         self.torch.from_numpy(positions)[None])[0]
+            goal = self.model.supervised(image[None], positions[None])[0]
         self.on_goal([float(v) for v in goal])
 
 

@@ -103,10 +103,23 @@ def joints_from_msg(msg, names: Sequence[str]) -> np.ndarray:
 def inputs_from_msgs(image, joints, depth, size: int, use_depth: bool,
                      names: Sequence[str]) -> Tuple[np.ndarray, np.ndarray]:
     """The net's two inputs from live messages (camera Image, JointState, depth Image or None without
-    ``use_depth``): the study's ``@world_state`` TF and the rviz markers' goal estimate both prepare them here,
-    so what rviz shows is what the net in the loop sees."""
+    ``use_depth``), as arrays; :func:`net_inputs_from_msgs` is what the study's ``@world_state`` TF and the rviz
+    markers' goal estimate both call, so what rviz shows is what the net in the loop sees."""
     depth_m = depth_from_msg(depth) if use_depth else None
     return _image_input(rgb_from_msg(image), depth_m, size), joints_from_msg(joints, names)
+
+
+def net_inputs_from_msgs(image, joints, depth, params: Dict, names: Sequence[str]):
+    """The net's two inputs as tensors, (image (3 or 4, S, S), joints (6,)), from live messages and the TF's
+    ``transfer.params`` (``image_size``, ``depth``); None until the joints (and with ``depth`` the depth image)
+    have arrived. The ``@world_state`` TF returns it and the rviz goal estimate feeds it to the net."""
+    import torch  # here: the recorder and the data set tools need no torch
+
+    use_depth = bool(params.get("depth", False))
+    if joints is None or (use_depth and depth is None):
+        return None
+    x, positions = inputs_from_msgs(image, joints, depth, int(params.get("image_size", 64)), use_depth, names)
+    return torch.from_numpy(x), torch.from_numpy(positions)
 
 
 def _image_input(rgb: np.ndarray, depth_m: Optional[np.ndarray], size: int) -> np.ndarray:
