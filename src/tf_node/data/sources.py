@@ -1,6 +1,6 @@
 """Which files a data-set value names: one ``.npz``, or bags (a ``.bag``, a folder of them, a list).
 
-Paths only, nothing read: the config's checks (:func:`tf_node.config.check_dataset`) use it before anything
+Paths only, nothing read: the config's checks (:func:`tf_node.config.checks.check_dataset`) use it before anything
 loads, and the bag readers after.
 """
 from __future__ import annotations
