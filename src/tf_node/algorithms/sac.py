@@ -84,7 +84,8 @@ class SAC(TwinCritics):
     def make_optimizers(self, config) -> Dict[str, torch.optim.Optimizer]:
         optimizers = super().make_optimizers(config)
         if self.learn_temperature:
-            optimizers["temperature"] = make_optimizer(config.optimizer, [self.log_alpha], config.learning_rate)
+            optimizers["temperature"] = make_optimizer(config.optimizer, [self.log_alpha], config.learning_rate,
+                                                       fast=True)
         return optimizers
 
     def sample(self, observations: Sequence[torch.Tensor],
@@ -96,8 +97,7 @@ class SAC(TwinCritics):
                       terminal: torch.Tensor, alpha: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         with torch.no_grad():
             next_action, next_log_prob = self.sample(next_observations, generator)
-            next_q = torch.min(self.critic_1_target(next_observations, next_action),
-                               self.critic_2_target(next_observations, next_action))
+            next_q = self.min_target_q(next_observations, next_action)
             return reward + self.gamma * (1.0 - terminal) * (next_q - alpha * next_log_prob)
 
     def update(self, columns: Sequence[torch.Tensor], optimizers: Dict[str, torch.optim.Optimizer],
@@ -108,8 +108,7 @@ class SAC(TwinCritics):
             temperature_loss = -(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean()
         alpha = self.log_alpha.detach().exp()
         target = self.critic_target(reward, next_obs, terminal, alpha, generator)
-        critic_loss = 0.5 * (F.mse_loss(self.critic_1(obs, action), target)
-                             + F.mse_loss(self.critic_2(obs, action), target))
+        critic_loss = 0.5 * self.critic_loss(obs, action, target)
         value = float(critic_loss.detach())
         if not math.isfinite(value):
             return None
@@ -120,7 +119,8 @@ class SAC(TwinCritics):
         optimizers["critic"].zero_grad(set_to_none=True)
         critic_loss.backward()
         optimizers["critic"].step()
-        q_policy = torch.min(self.critic_1(obs, policy_action), self.critic_2(obs, policy_action))
+        # Through the critics' new weights without their gradients: their step above already took its own.
+        q_policy = torch.amin(self.critics(obs, policy_action, detached=True), dim=0)
         policy_loss = (alpha * log_prob - q_policy).mean()
         if math.isfinite(float(policy_loss.detach())):
             optimizers["policy"].zero_grad(set_to_none=True)

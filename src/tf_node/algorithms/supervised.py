@@ -16,6 +16,8 @@ from tf_node.algorithms.base import Algorithm, Field
 
 LOSSES: Dict[str, Callable[[], nn.Module]] = {"mse": nn.MSELoss, "l1": nn.L1Loss, "huber": nn.HuberLoss}
 OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD, "rmsprop": torch.optim.RMSprop}
+FUSED = {"adam", "sgd"}
+"""The optimizers with a fused CPU kernel in the installed PyTorch (RMSprop has none)."""
 
 
 def make_loss(name: str) -> nn.Module:
@@ -24,10 +26,15 @@ def make_loss(name: str) -> nn.Module:
     return LOSSES[name]()
 
 
-def make_optimizer(name: str, parameters, learning_rate: float) -> torch.optim.Optimizer:
+def make_optimizer(name: str, parameters, learning_rate: float, fast: bool = False) -> torch.optim.Optimizer:
+    """``learners.optimizer`` over ``parameters``. ``fast``: its fused kernel (all parameters in one kernel per
+    step; Adam's and SGD's run on the CPU), else its foreach one, where PyTorch's default on the CPU is a loop over
+    the parameters. The RL rules use it (issue #29: Adam's step was a third of a TD3 update at [64, 64]); the
+    supervised rule keeps the default, so the VDP and reaching studies' numbers stay as they were."""
     if name not in OPTIMIZERS:
         raise ValueError(f"learners.optimizer: unknown {name!r}; choose from {sorted(OPTIMIZERS)}")
-    return OPTIMIZERS[name](parameters, lr=learning_rate)
+    options = {"fused": True} if fast and name in FUSED else {"foreach": True} if fast else {}
+    return OPTIMIZERS[name](parameters, lr=learning_rate, **options)
 
 
 def supervised_forward(model: nn.Module) -> Callable[..., torch.Tensor]:
