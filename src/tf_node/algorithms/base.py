@@ -80,12 +80,10 @@ def all_finite(*values: torch.Tensor) -> bool:
 
 
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """Polyak averaging, target <- (1 - tau) target + tau source (SB3's and the TD3 paper's), all tensors in two
-    foreach kernels: the same multiply and add per number as a loop over the tensors, so the same results."""
-    targets, sources = list(target.parameters()), list(source.parameters())
+    """Polyak averaging, target <- (1 - tau) target + tau source (SB3's and the TD3 paper's)."""
     with torch.no_grad():
-        torch._foreach_mul_(targets, 1.0 - tau)
-        torch._foreach_add_(targets, sources, alpha=tau)
+        for t, s in zip(target.parameters(), source.parameters()):
+            t.mul_(1.0 - tau).add_(s, alpha=tau)
 
 
 def frozen_copy(module: nn.Module) -> nn.Module:
