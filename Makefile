@@ -4,7 +4,7 @@ RUN := tools/run.sh
 ROSTESTS := $(sort $(wildcard test/rostest/*.test))
 
 .PHONY: setup demo demo-linear test unit rostest launches vdp vdp-bag reach rl bench bench-web web-screenshots \
-        rviz-screenshots bag-bench distributed husky-tracking sim-bench rl-panda soak checkpoint-bench clean
+        rviz-screenshots bag-bench distributed husky-tracking sim-bench rl-panda rl-bench soak checkpoint-bench clean
 
 setup:
 	@bash tools/setup.sh
@@ -51,6 +51,12 @@ rl: setup
 # 3 seeds each (~15 min); results/rl_panda/summary.json and panda_reach.png
 rl-panda: setup
 	$(RUN) python -m tf_node.studies.rl.run_all --config config/rl_panda.yaml
+
+# The RL update's floor (issue #29, ~10 min): ms per gradient update of tf_node's TD3 and SAC beside SB3's
+# train(gradient_steps=1), at the study's sizes and SB3's defaults, one thread, interleaved rounds; make rl's
+# wall per 1,000 env steps as a multiple of it; results/rl/floor.json and floor.png
+rl-bench: setup
+	$(RUN) python -m tf_node.bench.rl_floor --out results/rl
 
 bench: setup
 	$(RUN) python -m tf_node.bench.run --out results/bench
