@@ -279,9 +279,14 @@ def make_rl_multiples(summary_path: str, cases: List[Dict[str, Any]]) -> Optiona
                        "sb3_wall_s_per_1k_env_steps": sb3["wall_s_per_1k_env_steps"] if sb3 else None,
                        "sb3_floor_s_per_1k_env_steps": (case["ms_per_update"]["sb3"]["median"]
                                                         * sb3["gradient_steps_per_env_step"]) if sb3 else None}
-    return {"summary": os.path.relpath(summary_path, PACKAGE_DIR), "summary_started": summary.get("started"),
+        # make rl may have run an earlier revision's update: its floor (update alone) beside, from --baseline.
+        for name, value in case["ms_per_update"].items():
+            if name.startswith("ours_") and name.endswith("_update") and name != "ours_update":
+                tasks[task][f"wall_over_{name}_floor"] = ours["wall_s_per_1k_env_steps"] / (value["median"] * per_step)
+    return {"summary": os.path.relpath(os.path.realpath(summary_path), SOURCE_DIR), "summary_started": summary.get("started"),
             "summary_command": summary.get("command"),
-            "note": "make rl ran at another time, under that run's load; the floor is this run's",
+            "note": "make rl ran at another time, under that run's load, with the algorithms of its revision; "
+                    "the floor is this run's",
             "tasks": tasks}
 
 
