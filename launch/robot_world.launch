@@ -10,6 +10,7 @@
   <arg name="controllers" default="" doc="the ros_control controller YAML, loaded into the namespace (rosparam load)"/>
   <arg name="spawn" default="" doc="controllers to start, as controller_manager spawner is given them"/>
   <arg name="sensors" default="" doc="YAML with a 'sensors:' list on this robot's links, loaded into the namespace (they come with the robot into a shared world)"/>
+  <arg name="urdf_overrides" default="" doc="YAML with 'urdf_overrides:' (links' inertial origin or mass, joints' effort or velocity limits) for a URDF you cannot edit, loaded into the namespace"/>
   <arg name="world" default="" doc="world YAML: objects and sensors (docs/worlds.md); empty: a ground plane"/>
   <arg name="namespace" default="/" doc="the robot's namespace: its topics, parameters and controllers"/>
   <arg name="model" default="" doc="its model name in the world; empty: the namespace's last part"/>
@@ -38,6 +39,7 @@
            command="$(find tf_node)/scripts/robot_description $(arg urdf) $(arg xacro_args)"/>
     <rosparam if="$(eval arg('controllers') != '')" command="load" file="$(arg controllers)"/>
     <rosparam if="$(eval arg('sensors') != '')" command="load" file="$(arg sensors)"/>
+    <rosparam if="$(eval arg('urdf_overrides') != '')" command="load" file="$(arg urdf_overrides)"/>
 
     <!-- clear_params: nothing a previous launch left under ~ (an old spawn list, a world file) stays in force -->
     <node name="bullet_world" pkg="tf_node" type="bullet_world" output="screen" required="true" clear_params="true">

@@ -2,11 +2,13 @@
 states, the forward and PID command controllers, the joint trajectory controller and its replace rules, the
 diff drive on the Husky, and the manager's configuration errors. pybullet DIRECT, short sims (no ROS master)."""
 import math
+import os
 
 import numpy as np
 import pybullet
 import pybullet_data
 import pytest
+import yaml
 from pybullet_utils.bullet_client import BulletClient
 
 from tf_node.sim.controllers import (CONTROLLER_TYPES, CommandError, ControllerError, ControllerManager,
@@ -20,6 +22,7 @@ from tf_node.sim.params import ParamError, Params
 from tf_node.sim.robot import Robot
 from tf_node.sim.trajectory import JointState, Trajectory, TrajectoryCommand, TrajectoryPoint
 
+CONFIG = os.path.join(os.path.dirname(__file__), "..", "..", "config")
 PANDA_ARM = [f"panda_joint{i}" for i in range(1, 8)]
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 IIWA = [f"lbr_iiwa_joint_{i}" for i in range(1, 8)]
@@ -37,8 +40,8 @@ class Sim:
         if plane:
             self.client.setAdditionalSearchPath(pybullet_data.getDataPath())
             self.client.loadURDF("plane.urdf")
-        self.robot = Robot.load(self.client, load_description(urdf), "robot", position=position,
-                                fixed_base=fixed_base)
+        description = load_description(urdf).with_overrides(parameters.get("urdf_overrides") or {})  # as RobotWorld
+        self.robot = Robot.load(self.client, description, "robot", position=position, fixed_base=fixed_base)
         self.manager = ControllerManager(self.robot, parameters, spawn)
         self.dt, self.steps = dt, 0
         self.manager.start(self.now)
@@ -413,7 +416,10 @@ def test_trajectory_state_publishes_at_its_rate(sims):
 
 # ----------------------------------------------------------------------------------------- diff drive
 def husky(sims, **extra):
+    overrides = extra.pop("urdf_overrides", None)  # the robot's, not the controller's
     parameters = {"base": {"type": "diff_drive_controller/DiffDriveController", **HUSKY_WHEELS, **extra}}
+    if overrides:
+        parameters["urdf_overrides"] = overrides
     sim = sims("husky/husky.urdf", parameters, ["base"], fixed_base=False, plane=True, position=(0, 0, 0.02))
     sim.run_until(0.3)  # settle on the ground
     return sim
@@ -472,10 +478,12 @@ def test_diff_drive_cmd_vel_timeout_stops(sims):
 
 
 def test_diff_drive_velocity_and_acceleration_limits(sims):
+    # bullet's own friction cannot turn a skid-steer robot (sim/husky.py): the contact friction drives it
     sim = husky(sims, cmd_vel_timeout=10.0, linear={"x": {
         "has_velocity_limits": True, "max_velocity": 0.3, "has_acceleration_limits": True,
         "max_acceleration": 0.5}}, angular={"z": {"has_velocity_limits": True, "max_velocity": 0.4,
-                                                  "min_velocity": -0.2}})
+                                                  "min_velocity": -0.2}},
+        bullet={"contact_friction": {"mu": 1.0}})
     base = sim["base"]
     start = sim.now
     sim.command("base", twist(1.0, -1.0), topic="cmd_vel")
@@ -504,8 +512,12 @@ def test_diff_drive_open_loop_odometry_and_bad_twists(sims):
 
 def test_diff_drive_contact_friction_turns_a_skid_steer_robot(sims):
     # Bullet's own friction lets the Husky turn at a third of the command (husky.py's docstring); with the
-    # calibrated contact model and its multipliers it turns within 10 % (measured: 2.10 rad for 2.0).
-    calibrated = {"wheel_separation_multiplier": 1.808, "wheel_radius_multiplier": 0.9888, "cmd_vel_timeout": 10.0}
+    # calibrated contact model and its multipliers, on the Husky they were calibrated for (the URDF's
+    # corrections), it turns within 10 % (measured: 1.98 rad for 2.0).
+    with open(os.path.join(CONFIG, "robots", "husky_urdf_overrides.yaml")) as f:
+        overrides = yaml.safe_load(f)["urdf_overrides"]
+    calibrated = {"wheel_separation_multiplier": 1.808, "wheel_radius_multiplier": 0.9888, "cmd_vel_timeout": 10.0,
+                  "urdf_overrides": overrides}
     turned = {}
     for model in ("bullet", "contact"):
         extra = {"bullet": {"contact_friction": {"mu": 1.0, "slip_velocity": 0.05}}} if model == "contact" else {}

@@ -194,3 +194,36 @@ def test_kinematic_chain_matches_pybullet_link_poses(client):
         np.testing.assert_allclose(chain.position(q), position, atol=1e-5)
     with pytest.raises(DescriptionError, match="not below"):
         KinematicChain(description, "panda_hand", "panda_link3")
+
+
+def test_urdf_overrides_move_a_centre_of_mass_and_bound_a_joint(client):
+    husky = load_description("husky/husky.urdf")
+    assert "base_footprint" in husky.frame_links and "base_link" not in husky.frame_links
+    assert husky.joints["front_left_wheel"].effort == math.inf
+    fixed = husky.with_overrides({"links": {"base_link": {"inertial_origin": [-0.00065, -0.00085, 0.09947]}},
+                                  "joints": {"front_left_wheel": {"effort": 100.0}}})
+    assert fixed.joints["front_left_wheel"].effort == 100.0
+    assert fixed.joints["front_left_wheel"].type == "continuous" and not fixed.joints["front_left_wheel"].bounded
+    assert husky.with_overrides({}) is husky
+    original, moved = (Robot.load(client, d, name) for d, name in ((husky, "a"), (fixed, "b")))
+    # pybullet's local inertial frame of the base (-1: base_footprint) is unchanged; base_link's moved
+    link = moved.link_index["base_link"]
+    assert client.getDynamicsInfo(moved.body, link)[3][0] == pytest.approx(-0.00065, abs=1e-9)
+    assert client.getDynamicsInfo(original.body, link)[3][0] == pytest.approx(-0.087, abs=1e-3)
+    # frame-only links are light, not pybullet's 1 kg
+    assert client.getDynamicsInfo(moved.body, moved.link_index["imu_link"])[0] == Robot.FRAME_LINK_MASS
+    assert client.getDynamicsInfo(moved.body, -1)[0] == Robot.FRAME_LINK_MASS
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"links": {"no_such": {"mass": 1.0}}}, "urdf_overrides/links/no_such: "),
+    ({"joints": {"front_left_wheel": {"effort": -1}}}, "urdf_overrides/joints/front_left_wheel/effort: must be > 0"),
+    ({"joints": {"front_left_wheel": {"torque": 1}}}, "urdf_overrides/joints/front_left_wheel: expected a mapping"),
+    ({"links": {"base_link": {"inertial_origin": [0, 0]}}}, "inertial_origin: expected 3 finite numbers"),
+    ({"links": {"base_footprint": {"mass": 2.0}}}, "has no <inertial>"),
+    ({"colours": {}}, "unknown key(s) ['colours']"),
+])
+def test_bad_urdf_overrides_name_the_key(overrides, message):
+    with pytest.raises(DescriptionError, match=None) as caught:
+        load_description("husky/husky.urdf").with_overrides(overrides)
+    assert message in str(caught.value)

@@ -172,3 +172,67 @@ def test_spawn_model_from_urdf_text_resolves_meshes_and_names_a_relative_one(tmp
         assert world.get_model_state("box").position[0] == pytest.approx(1.0)
     finally:
         world.close()
+
+
+def thesis_husky(world: RobotWorld) -> None:
+    """The thesis's Husky as configurations only: controllers, URDF corrections, ground-truth odometry."""
+    parameters = controllers("husky_thesis_controllers.yaml")
+    for extra in ("husky_urdf_overrides.yaml", "husky_ground_truth.yaml"):
+        parameters.update(controllers(extra))
+    world.add_robot(RobotSpec("/husky", "husky", spawn=["joint_state_controller", "husky_velocity_controller"],
+                              position=[0.0, 0.0, 0.02]), load_description("husky/husky.urdf"), parameters)
+
+
+def test_thesis_husky_from_configuration_tracks_and_reports_ground_truth_across_a_teleport():
+    from tf_node.sim.controllers import TwistCommand
+    from tf_node.sim.outputs import Odometry
+    world = RobotWorld(RobotWorldConfig(scene=load_world_file(os.path.join(CONFIG, "worlds", "empty.yaml")),
+                                        mode="lockstep", fast=True))
+    try:
+        thesis_husky(world)
+        robot = world.robots["husky"].robot
+        link = robot.link_index["base_link"]
+        assert world.client.getDynamicsInfo(robot.body, link)[3][0] == pytest.approx(-0.00065, abs=1e-9)
+        assert world.client.getDynamicsInfo(robot.body, robot.link_index["imu_link"])[0] < 0.1
+
+        def drive(v, w, periods):
+            readings = []
+            for _ in range(periods):
+                world.command("husky", "husky_velocity_controller", "cmd_vel", TwistCommand((v, 0, 0), (0, 0, w)))
+                world.advance()
+                readings += [o for _, _, o in world.outputs(observation=True)
+                             if isinstance(o, Odometry) and o.topic == "odom"]
+            return readings
+
+        odom = drive(0.5, 1.0, 100)[-1]
+        # the calibrated drive: within 10 % of the command, in base_link, as the studies read it
+        assert odom.linear[0] == pytest.approx(0.5, rel=0.1) and odom.angular[2] == pytest.approx(1.0, rel=0.1)
+        assert (odom.frame_id, odom.child_frame_id) == ("world", "base_link")
+        np.testing.assert_allclose(odom.position, world.get_link_state("husky::base_link")[0], atol=1e-9)
+        world.set_model_state("husky", (3.0, -2.0, 0.02), (0, 0, 0, 1))
+        after = drive(0.0, 0.0, 1)[0]  # a 3.6 m jump: no 180 m/s in the mean over the period
+        assert abs(after.linear[0]) < 0.6 and abs(after.linear[1]) < 0.6
+    finally:
+        world.close()
+
+
+def test_thesis_husky_through_its_handle_repeats_bit_for_bit_and_after_a_reset():
+    from tf_node.sim.husky_tracking import generic_husky
+    runs = []
+    for _ in range(2):
+        robot = generic_husky()
+        try:
+            trace = []
+            for round_ in range(2):  # the second round after reset_world
+                robot.reset()
+                for k in range(60):
+                    robot.apply_twist(0.8, 1.2 if k < 30 else -0.7)
+                    robot.advance()
+                    trace.append(robot.base_pose() + robot.odometry().linear)
+            runs.append(trace)
+        finally:
+            robot.close()
+    assert runs[0] == runs[1]
+    assert runs[0][:60] == runs[0][60:]
+    with pytest.raises(WorldError, match="twist linear.x is nan"):
+        robot.apply_twist(float("nan"), 0.0)

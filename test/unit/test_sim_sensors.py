@@ -11,7 +11,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from tf_node.sim.outputs import CameraInfo, Contacts, Image, Imu, LaserScan
 from tf_node.sim.sensors import (SENSOR_TYPES, CameraSensor, ContactSensor, DepthCameraSensor, ImuSensor, LaserSensor,
-                                 Mount, ParamError, Params, SensorError, build_sensor, sensor_rng)
+                                 Mount, P3dSensor, ParamError, Params, SensorError, build_sensor, sensor_rng)
 from tf_node.sim.sensors.camera import OPTICAL_IN_BODY
 
 STILL = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
@@ -395,8 +395,10 @@ def test_due_gives_one_reading_per_period_of_sim_time(client):
 
 
 def test_every_type_is_registered():
-    assert set(SENSOR_TYPES) == {"camera", "depth_camera", "laser", "ray", "gpu_ray", "imu", "contact", "bumper"}
+    assert set(SENSOR_TYPES) == {"camera", "depth_camera", "laser", "ray", "gpu_ray", "imu", "contact", "bumper",
+                                 "p3d", "ground_truth"}
     assert SENSOR_TYPES["gpu_ray"] is LaserSensor and SENSOR_TYPES["bumper"] is ContactSensor
+    assert SENSOR_TYPES["ground_truth"] is P3dSensor
     assert SENSOR_TYPES["depth_camera"] is DepthCameraSensor and issubclass(DepthCameraSensor, CameraSensor)
     assert SENSOR_TYPES["imu"] is ImuSensor
 
@@ -419,7 +421,7 @@ def test_every_type_is_registered():
     ("imu", {"update_rate": 10, "updateRateHZ": 20}, "sensor 'front': updateRateHZ: is an alias"),
     ("imu", {"angular_velocity": {"noise": {"stddev": -1}}}, "angular_velocity/noise/stddev: must be >= 0"),
     ("sonar", {}, r"sensor 'front': type: unknown sensor type 'sonar' \(known: bumper, camera, contact, "
-                  r"depth_camera, gpu_ray, imu, laser, ray\)"),
+                  r"depth_camera, gpu_ray, ground_truth, imu, laser, p3d, ray\)"),
 ])
 def test_bad_parameters_name_the_sensor_and_the_key(client, type_name, params, match):
     with pytest.raises(SensorError, match=match):
@@ -431,3 +433,52 @@ def test_sensors_built_directly_raise_param_errors(client):
         LaserSensor("front", Params("sensor 'front'", {"samples": -3}), in_world(client), sensor_rng(0, "front"))
     with pytest.raises(SensorError, match="sensor 'front': gravity: expected 3 finite numbers"):
         ImuSensor("front", Params("sensor 'front'", {}), in_world(client), sensor_rng(0, "front"), gravity=(0, 9.8))
+
+
+# -------------------------------------------------------------------------------------------------- p3d
+def test_p3d_gives_the_pose_and_the_instant_or_mean_twist_in_either_frame(client):
+    client.setGravity(0, 0, 0)
+    client.setTimeStep(0.005)
+    yaw = math.pi / 2
+    body = box(client, (0.1, 0.1, 0.1), (1.0, 2.0, 3.0), mass=1.0,
+               orientation=client.getQuaternionFromEuler((0, 0, yaw)))
+    client.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0)
+    client.resetBaseVelocity(body, (0.5, 0, 0), (0, 0, 0.3))  # along world x, turning left
+    gazebo = make("gt", "p3d", {"update_rate": 50, "topicName": "odom"}, on_body(client, body))
+    body_mean = make("gt2", "ground_truth", {"twist_frame": "body", "twist_mean": True, "frameName": "odom"},
+                     on_body(client, body))
+    assert gazebo.rate == 50 and gazebo.static_transforms() == []
+    first, first_mean = gazebo.sample(0.0)[0], body_mean.sample(0.0)[0]
+    assert (first.topic, first.frame_id, first.child_frame_id) == ("odom", "world", "base_link")
+    assert first_mean.frame_id == "odom"
+    np.testing.assert_allclose(first.position, (1.0, 2.0, 3.0), atol=1e-9)
+    np.testing.assert_allclose(first.linear, (0.5, 0, 0), atol=1e-9)  # Gazebo's: world frame, instant
+    # the first mean reading has no interval: the instant, turned into the body (facing +y: world x is its -y)
+    np.testing.assert_allclose(first_mean.linear, (0.0, -0.5, 0.0), atol=1e-9)
+    np.testing.assert_allclose(first_mean.angular, (0.0, 0.0, 0.3), atol=1e-9)
+    for _ in range(4):
+        client.stepSimulation()
+    later = body_mean.sample(0.02)[0]
+    speed = math.hypot(*later.linear[:2])
+    assert speed == pytest.approx(0.5, rel=1e-3) and later.angular[2] == pytest.approx(0.3, rel=1e-3)
+    # a teleport is not motion: the next mean starts at the new pose, not across the jump
+    client.resetBasePositionAndOrientation(body, (5.0, 5.0, 3.0), client.getQuaternionFromEuler((0, 0, yaw)))
+    client.resetBaseVelocity(body, (0.5, 0, 0), (0, 0, 0.3))  # as set_model_state: a pose and a twist
+    body_mean.teleported(0.02)
+    for _ in range(4):
+        client.stepSimulation()
+    after = body_mean.sample(0.04)[0]
+    assert math.hypot(*after.linear[:2]) == pytest.approx(0.5, rel=1e-2)
+
+
+def test_p3d_noise_is_on_the_twist_from_the_seed_and_bad_keys_are_named(client):
+    body = box(client, (0.1, 0.1, 0.1), (0.0, 0.0, 0.1))
+    readings = [make("gt", "p3d", {"gaussianNoise": 0.01}, on_body(client, body), seed=3).sample(0.0)[0]
+                for _ in range(2)]
+    assert readings[0].linear == readings[1].linear != (0.0, 0.0, 0.0)
+    np.testing.assert_allclose(readings[0].position, (0.0, 0.0, 0.1), atol=1e-9)  # the pose is exact
+    assert readings[0].twist_covariance[0] == pytest.approx(1e-4) and readings[0].twist_covariance[35] == pytest.approx(1e-4)
+    for params, message in (({"twist_frame": "map"}, "twist_frame"), ({"gaussianNoise": -1.0}, "gaussianNoise"),
+                            ({"updateRate": 5, "update_rate": 5}, "alias")):
+        with pytest.raises(SensorError, match=message):
+            make("gt", "p3d", params, on_body(client, body))

@@ -91,6 +91,9 @@ class RobotDescription:
     """Every link name, in file order."""
     root_link: str = ""
     """The link that is no joint's child (the base)."""
+    frame_links: List[str] = field(default_factory=list)
+    """Links without an ``<inertial>``: frames only (an IMU mount, a base_footprint). Gazebo lumps them into
+    their parent; pybullet would give each 1 kg and a unit inertia (:meth:`Robot.load` makes them light)."""
 
     @property
     def movable_joints(self) -> List[str]:
@@ -117,6 +120,8 @@ class RobotDescription:
         _check_origins(root, source)
         description = cls(ElementTree.tostring(root, encoding="unicode"), source, root.get("name", ""))
         description.links = [link.get("name", "") for link in root.findall("link")]
+        description.frame_links = [link.get("name", "") for link in root.findall("link")
+                                   if link.find("inertial") is None]
         children = set()
         for element in root.findall("joint"):
             joint = _joint_spec(element, source)
@@ -131,6 +136,80 @@ class RobotDescription:
             raise DescriptionError(f"{source}: expected one root link, found {roots or 'none'}")
         description.root_link = roots[0]
         return description
+
+    def with_overrides(self, overrides: Mapping, where: str = "urdf_overrides") -> "RobotDescription":
+        """This description with corrections of its URDF applied to the text, for a URDF one cannot edit (a
+        pybullet_data model, a vendor's package); a Gazebo user would edit the file instead::
+
+            links:  {base_link: {inertial_origin: [-0.00065, -0.00085, 0.09947], mass: 33.455}}
+            joints: {front_left_wheel: {effort: 100.0, velocity: 20.0}}
+
+        ``inertial_origin`` moves a link's centre of mass (its ``<inertial><origin xyz>``), ``mass`` sets its
+        ``<mass value>``; ``effort`` and ``velocity`` set a joint's ``<limit>``. An unknown link, joint or key, or
+        a value that is not a finite number, raises DescriptionError naming ``where`` and the key."""
+        if not overrides:
+            return self
+        if not isinstance(overrides, Mapping):
+            raise DescriptionError(f"{where}: expected a mapping with links: and joints:, got {overrides!r}")
+        unknown = sorted(set(overrides) - {"links", "joints"})
+        if unknown:
+            raise DescriptionError(f"{where}: unknown key(s) {unknown} (known: links, joints)")
+        root = ElementTree.fromstring(self.urdf)
+        for kind, keys in (("link", ("inertial_origin", "mass")), ("joint", ("effort", "velocity"))):
+            entries = overrides.get(kind + "s") or {}
+            if not isinstance(entries, Mapping):
+                raise DescriptionError(f"{where}/{kind}s: expected a mapping of {kind} names, got {entries!r}")
+            for name, values in entries.items():
+                element = root.find(f"./{kind}[@name='{name}']")
+                if element is None:
+                    raise DescriptionError(f"{where}/{kind}s/{name}: {self.source} has no {kind} {name!r}")
+                if not isinstance(values, Mapping) or set(values) - set(keys):
+                    raise DescriptionError(f"{where}/{kind}s/{name}: expected a mapping of {', '.join(keys)}, "
+                                           f"got {values!r}")
+                for key, value in values.items():
+                    _apply_override(element, kind, key, value, f"{where}/{kind}s/{name}/{key}", self.source)
+        text = ElementTree.tostring(root, encoding="unicode")
+        return RobotDescription.from_text(text, f"{self.source} (with {where})")
+
+
+def _finite_numbers(value, count: int, where: str) -> List[float]:
+    values = value if isinstance(value, (list, tuple)) else [value]
+    try:
+        numbers = [float(v) for v in values]
+    except (TypeError, ValueError):
+        numbers = []
+    if len(numbers) != count or not all(math.isfinite(v) for v in numbers) or isinstance(value, bool):
+        raise DescriptionError(f"{where}: expected {count} finite number{'s' if count > 1 else ''}, got {value!r}")
+    return numbers
+
+
+def _apply_override(element, kind: str, key: str, value, where: str, source: str) -> None:
+    """One override of :meth:`RobotDescription.with_overrides` on its ``<link>`` or ``<joint>`` element."""
+    if kind == "link":
+        inertial = element.find("inertial")
+        if inertial is None:
+            raise DescriptionError(f"{where}: link {element.get('name')!r} of {source} has no <inertial> to correct")
+        if key == "inertial_origin":
+            origin = inertial.find("origin")
+            if origin is None:
+                origin = ElementTree.SubElement(inertial, "origin")
+            origin.set("xyz", " ".join(repr(v) for v in _finite_numbers(value, 3, where)))
+        else:
+            mass = inertial.find("mass")
+            if mass is None:
+                mass = ElementTree.SubElement(inertial, "mass")
+            (number,) = _finite_numbers(value, 1, where)
+            if number <= 0:
+                raise DescriptionError(f"{where}: must be > 0, got {value!r}")
+            mass.set("value", repr(number))
+        return
+    (number,) = _finite_numbers(value, 1, where)
+    if number <= 0:
+        raise DescriptionError(f"{where}: must be > 0, got {value!r}")
+    limit = element.find("limit")
+    if limit is None:
+        limit = ElementTree.SubElement(element, "limit")
+    limit.set(key, repr(number))
 
 
 def _check_origins(root, source: str) -> None:

@@ -33,6 +33,7 @@ import pybullet
 
 from .config import HuskyConfig, ModelConfig, WorldConfig
 from .controllers.diff_drive import WheelContactFriction
+from .sensors.p3d import mean_twist  # the generic world's ground truth (p3d) computes the same mean
 from .world import Quaternion, Vector3, World, WorldError, resolve_urdf
 
 WHEEL_JOINTS = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
@@ -84,41 +85,6 @@ class Odometry:
     """Linear velocity in the base_link frame, m/s."""
     angular: Tuple[float, float, float]
     """Angular velocity in the base_link frame, rad/s."""
-
-
-def _quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of quaternions (x, y, z, w)."""
-    (ax, ay, az, aw), (bx, by, bz, bw) = a, b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-
-
-def _rotation_matrix(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = q / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def mean_twist(before: Tuple[Vector3, Quaternion], after: Tuple[Vector3, Quaternion],
-               seconds: float) -> Tuple[Vector3, Vector3]:
-    """Mean linear and angular velocity (base frame) of a frame that moved from pose ``before`` to ``after``
-    in ``seconds``: the displacement over the time, in the frame's orientation halfway between the two (exact
-    for a constant twist up to the chord of the arc, 4e-5 relative at 1.5 rad/s over 20 ms), and the rotation
-    vector of the relative rotation over the time. In float64 with atan2: a 20 ms rotation is a few 1e-4 rad,
-    which pybullet's getAxisAngleFromQuaternion (acos of w) rounds away."""
-    (p0, q0), (p1, q1) = before, after
-    q0 = np.asarray(q0, dtype=float)
-    delta = _quaternion_product(q0 * np.array([-1.0, -1.0, -1.0, 1.0]), np.asarray(q1, dtype=float))
-    if delta[3] < 0.0:  # the same rotation the short way round
-        delta = -delta
-    sine = float(np.linalg.norm(delta[:3]))
-    angle = 2.0 * math.atan2(sine, delta[3])
-    axis = delta[:3] / sine if sine > 0.0 else np.zeros(3)
-    halfway = _quaternion_product(q0, np.append(axis * math.sin(0.25 * angle), math.cos(0.25 * angle)))
-    linear = _rotation_matrix(halfway).T @ ((np.asarray(p1, dtype=float) - np.asarray(p0, dtype=float)) / seconds)
-    angular = axis * (angle / seconds)
-    return tuple(float(v) for v in linear), tuple(float(v) for v in angular)
 
 
 class HuskyWorld(World):

@@ -5,6 +5,11 @@ period), so what it measures is what a ROS user's controller gets::
 
     tools/run.sh python -m tf_node.sim.husky_tracking --out results/husky       # tracking.{json,md,png}
     tools/run.sh python -m tf_node.sim.husky_tracking --calibrate               # fit the two multipliers
+    tools/run.sh python -m tf_node.sim.husky_tracking --world generic --out results/husky/generic
+
+``--world generic`` measures the same Husky as configurations of the generic world instead of the class:
+:data:`GENERIC_FILES` (the thesis's controllers, the URDF corrections, the ground-truth p3d), driven through
+:class:`tf_node.sim.wheeled.WheeledRobot`, its odometry the p3d's.
 
 For each command the Husky starts at rest at the origin, holds the Twist for ``hold_s`` of sim time and is
 measured over the last ``window_s``, from its ``base_link`` poses at the control-period boundaries:
@@ -34,6 +39,12 @@ import numpy as np
 
 from .config import WorldConfig
 from .husky import HuskyWorld
+from .scene import PACKAGE_DIR, RobotWorldConfig, load_world_file
+
+GENERIC_FILES = tuple(os.path.join(PACKAGE_DIR, "config", "robots", name) for name in (
+    "husky_thesis_controllers.yaml", "husky_urdf_overrides.yaml", "husky_ground_truth.yaml"))
+"""The thesis's Husky as the generic world's configuration, loaded into its namespace in this order."""
+GENERIC_WORLD = os.path.join(PACKAGE_DIR, "config", "worlds", "empty.yaml")
 
 LINEAR_GRID = (-1.0, -0.5, 0.0, 0.5, 1.0)
 """Commanded linear.x values of the grid, m/s (the Husky's limit is 1 m/s)."""
@@ -122,10 +133,11 @@ def _relative_error(reported: Sequence[float], measured: Sequence[float]) -> flo
     return max(abs(r - m) / max(abs(m), ODOMETRY_FLOOR) for r, m in zip(reported, measured))
 
 
-def measure(world: HuskyWorld, linear: float, angular: float, hold_s: float = 3.0,
+def measure(world, linear: float, angular: float, hold_s: float = 3.0,
             window_s: float = 1.5) -> TrackingPoint:
     """Reset ``world``, hold the Twist (linear, angular) for ``hold_s`` sim seconds, one ``advance`` per control
-    period, and measure over the last ``window_s`` (see the module docstring)."""
+    period, and measure over the last ``window_s`` (see the module docstring). ``world`` is a HuskyWorld or a
+    :class:`WheeledRobot`: both have reset, apply_twist, advance, base_pose and odometry."""
     period = world.config.control_period
     periods, window = int(round(hold_s / period)), int(round(window_s / period))
     if not 0 < window <= periods:
@@ -154,8 +166,10 @@ def measure(world: HuskyWorld, linear: float, angular: float, hold_s: float = 3.
     return TrackingPoint(float(linear), float(angular), yaw_rate, forward, lateral, odometry_error, instant_error)
 
 
-def _instant_twist(world: HuskyWorld) -> Tuple[float, float, float]:
+def _instant_twist(world) -> Tuple[float, float, float]:
     """(forward, lateral, yaw rate) of the base at this instant: the odometry before issue #18."""
+    if hasattr(world, "instant_twist"):
+        return world.instant_twist()
     client = world.client
     linear, angular = client.getBaseVelocity(world.robot)
     rotation = np.array(client.getMatrixFromQuaternion(world.base_link_pose()[1])).reshape(3, 3)
@@ -167,11 +181,19 @@ def sweep(config: Optional[WorldConfig] = None, linear_grid: Sequence[float] = L
           angular_grid: Sequence[float] = ANGULAR_GRID, hold_s: float = 3.0,
           window_s: float = 1.5) -> List[TrackingPoint]:
     """:func:`measure` every (linear, angular) of the grid in one world (reset before each)."""
-    world = HuskyWorld(config or WorldConfig(world="husky"))
+    world = HuskyWorld(config or WorldConfig(world="husky")) if config != "generic" else generic_husky()
     try:
         return [measure(world, v, w, hold_s, window_s) for v in linear_grid for w in angular_grid]
     finally:
         world.close()
+
+
+def generic_husky():
+    """The thesis's Husky in the generic world, in fast lockstep (a :class:`WheeledRobot`)."""
+    from .robot_world import RobotWorld
+    from .wheeled import WheeledRobot
+    world = RobotWorld(RobotWorldConfig(scene=load_world_file(GENERIC_WORLD), mode="lockstep", fast=True))
+    return WheeledRobot.from_files(world, "husky", "husky/husky.urdf", GENERIC_FILES)
 
 
 def summary(points: Sequence[TrackingPoint], rel_tol: float = REL_TOL, abs_tol: float = ABS_TOL) -> Dict:
@@ -228,9 +250,22 @@ def calibrate(config: Optional[WorldConfig] = None, iterations: int = 3, hold_s:
 
 
 # ------------------------------------------------------------------------------------------------ reports
-def markdown(points: Sequence[TrackingPoint], config: WorldConfig, figures: Dict, command: str) -> str:
-    """tracking.md: the parameters, the summary and one row per command."""
+def _parameters(config) -> str:
+    """The parameters line of tracking.md: the class's ``husky.*`` or the generic world's files."""
+    if config == "generic":
+        names = ", ".join(f"`config/robots/{os.path.basename(p)}`" for p in GENERIC_FILES)
+        return (f"Configuration of the generic world (no Husky class): {names} on pybullet_data's husky.urdf, "
+                "driven through husky_velocity_controller/cmd_vel, odometry from the p3d ground truth.")
     h = config.husky
+    return (f"Parameters (`husky.*`): wheel_radius {h.wheel_radius} x multiplier {h.wheel_radius_multiplier}, "
+            f"wheel_separation {h.wheel_separation} x multiplier {h.wheel_separation_multiplier}, wheel_friction "
+            f"{h.wheel_friction}, slip_velocity {h.slip_velocity}, max_wheel_torque {h.max_wheel_torque}, "
+            f"chassis_com {h.chassis_com}; time_step {config.time_step}, control_period_steps "
+            f"{config.control_period_steps}.")
+
+
+def markdown(points: Sequence[TrackingPoint], config, figures: Dict, command: str) -> str:
+    """tracking.md: the parameters, the summary and one row per command."""
     lines = [
         "# Bullet Husky: steady-state tracking of cmd_vel",
         "",
@@ -239,11 +274,7 @@ def markdown(points: Sequence[TrackingPoint], config: WorldConfig, figures: Dict
         f"{REL_TOL:.0%} of the command and at least {ABS_TOL} (m/s, rad/s); odometry within {ODOMETRY_TOL:.0%} "
         "of the mean over each control period.",
         "",
-        f"Parameters (`husky.*`): wheel_radius {h.wheel_radius} x multiplier {h.wheel_radius_multiplier}, "
-        f"wheel_separation {h.wheel_separation} x multiplier {h.wheel_separation_multiplier}, wheel_friction "
-        f"{h.wheel_friction}, slip_velocity {h.slip_velocity}, max_wheel_torque {h.max_wheel_torque}, "
-        f"chassis_com {h.chassis_com}; time_step {config.time_step}, control_period_steps "
-        f"{config.control_period_steps}.",
+        _parameters(config),
         "",
         f"* within tolerance: **{figures['passing']} of {figures['points']}** commands",
     ]
@@ -321,16 +352,19 @@ def plot(points: Sequence[TrackingPoint], path: str) -> None:
     plt.close(fig)
 
 
-def write_results(points: Sequence[TrackingPoint], config: WorldConfig, out_dir: str, hold_s: float,
+def write_results(points: Sequence[TrackingPoint], config, out_dir: str, hold_s: float,
                   window_s: float, command: str) -> Dict:
     """tracking.json, tracking.md, tracking.png in ``out_dir``; returns the summary."""
     os.makedirs(out_dir, exist_ok=True)
     figures = summary(points)
     figures.update(hold_s=hold_s, window_s=window_s)
     with open(os.path.join(out_dir, "tracking.json"), "w") as f:
-        json.dump({"command": command, "summary": figures, "husky": dataclasses.asdict(config.husky),
-                   "time_step": config.time_step, "control_period_steps": config.control_period_steps,
-                   "points": [p.to_dict() for p in points]}, f, indent=1)
+        world = ({"world": "generic", "files": [os.path.relpath(p, PACKAGE_DIR) for p in GENERIC_FILES]}
+                 if config == "generic" else
+                 {"husky": dataclasses.asdict(config.husky), "time_step": config.time_step,
+                  "control_period_steps": config.control_period_steps})
+        json.dump(dict({"command": command, "summary": figures}, **world, points=[p.to_dict() for p in points]),
+                  f, indent=1)
     with open(os.path.join(out_dir, "tracking.md"), "w") as f:
         f.write(markdown(points, config, figures, command))
     plot(points, os.path.join(out_dir, "tracking.png"))
@@ -344,17 +378,24 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--config", help="world YAML (WorldConfig keys); default: the built-in Husky world")
     parser.add_argument("--hold", type=float, default=3.0, help="sim seconds each command is held")
     parser.add_argument("--window", type=float, default=1.5, help="sim seconds measured at the end of the hold")
+    parser.add_argument("--world", choices=("class", "generic"), default="class",
+                        help="the HuskyWorld class, or the Husky as the generic world's configuration")
     parser.add_argument("--calibrate", action="store_true",
                         help="fit wheel_radius_multiplier and wheel_separation_multiplier, print them, then sweep")
     args = parser.parse_args(argv)
-    if args.config:
+    if args.world == "generic" and (args.config or args.calibrate):
+        parser.error("--world generic takes its configuration from config/robots/ (no --config or --calibrate)")
+    if args.world == "generic":
+        config = "generic"
+    elif args.config:
         import yaml
         with open(args.config) as f:
             config = WorldConfig.from_dict(yaml.safe_load(f))
     else:
         config = WorldConfig(world="husky")
-    config.validate()
-    config.mode, config.fast = "lockstep", True  # no ROS here; only the physics matters
+    if config != "generic":
+        config.validate()
+        config.mode, config.fast = "lockstep", True  # no ROS here; only the physics matters
     if args.calibrate:
         radius, separation, history = calibrate(config, hold_s=args.hold, window_s=args.window)
         for i, step in enumerate(history):

@@ -107,7 +107,22 @@ class Robot:
             if own_folder is not None:
                 os.unlink(path)
                 os.rmdir(own_folder)
-        return cls(client, body, description, name, gains)
+        robot = cls(client, body, description, name, gains)
+        robot.lighten_frame_links()
+        return robot
+
+    FRAME_LINK_MASS = 0.01
+    """kg of a link without ``<inertial>`` (and 1e-5 kg m^2 about each axis): a frame, which Gazebo lumps into
+    its parent. pybullet gives such a link 1 kg and a unit inertia: six of them made pybullet_data's Husky 6 kg
+    heavier, with inertia high above its chassis."""
+
+    def lighten_frame_links(self) -> None:
+        """Give the description's frame-only links :attr:`FRAME_LINK_MASS` (called by :meth:`load`)."""
+        for link in self.description.frame_links:
+            index = self.link_index.get(link)
+            if index is not None:
+                self.client.changeDynamics(self.body, index, mass=self.FRAME_LINK_MASS,
+                                           localInertiaDiagonal=[1e-5] * 3)
 
     # ------------------------------------------------------------------------------------------ joints
     def joint(self, name: str) -> JointSpec:

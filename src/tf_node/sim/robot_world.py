@@ -164,6 +164,12 @@ class RobotWorld(World):
         if name in self._bodies or name in self.robots:
             raise WorldError(f"model {name!r} already exists (give the robot another namespace or model name)")
         check_finite(spec.position, f"robot {name!r} position")
+        overrides = parameters.get("urdf_overrides") if isinstance(parameters, Mapping) else None
+        if overrides:
+            try:
+                description = description.with_overrides(overrides, f"{spec.namespace.rstrip('/')}/urdf_overrides")
+            except DescriptionError as exc:
+                raise WorldError(str(exc)) from None
         entry = RobotEntry(spec, description, parameters)
         try:
             self._load_robot(entry)
@@ -449,6 +455,19 @@ class RobotWorld(World):
                     c.applyExternalTorque(w.body, w.link, w.torque, pybullet.WORLD_FRAME)
 
     # ------------------------------------------------------------------------------------ configuration
+    def set_model_state(self, name: str, position: Sequence[float], orientation: Sequence[float] = (0, 0, 0, 1),
+                        linear_velocity: Sequence[float] = (0, 0, 0),
+                        angular_velocity: Sequence[float] = (0, 0, 0)) -> None:
+        """World.set_model_state; the sensors on the model are told (a teleport is not motion: a ground-truth
+        odometry's mean twist or an IMU's acceleration starts anew from here)."""
+        super().set_model_state(name, position, orientation, linear_velocity, angular_velocity)
+        self._teleported(name)
+
+    def _teleported(self, model: str) -> None:
+        for entry in self._sensors:
+            if entry.sensor is not None and entry.sensor.mount.model == model:
+                entry.sensor.teleported(self.sim_time)
+
     def set_model_configuration(self, model: str, positions: Dict[str, float]) -> None:
         """Teleport joints of a robot to positions at rest (set_model_configuration)."""
         entry = self.robots.get(model)
@@ -459,6 +478,7 @@ class RobotWorld(World):
         except RobotError as exc:
             raise WorldError(str(exc)) from None
         entry.controllers.start(self.sim_time)  # trajectories planned from the old configuration are void
+        self._teleported(model)
 
 
 def _find_file(path: str, owner: str) -> str:

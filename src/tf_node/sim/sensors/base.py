@@ -68,6 +68,22 @@ class Mount:
         """World linear and angular velocity of the link (its centre of mass)."""
         return self._link_velocity()
 
+    def centre_of_mass(self, fallback: np.ndarray) -> np.ndarray:
+        """World position of the link's centre of mass (what :meth:`velocity` is the velocity of); ``fallback``
+        for a mount fixed in the world."""
+        if self.body < 0:
+            return fallback
+        if self.link < 0:
+            return np.asarray(self.client.getBasePositionAndOrientation(self.body)[0])
+        return np.asarray(self.client.getLinkState(self.body, self.link, computeForwardKinematics=True)[0])
+
+    def point_velocity(self, point: Sequence[float]) -> Tuple[np.ndarray, np.ndarray]:
+        """World linear velocity of the material point of the link now at ``point`` (the rigid-body rule
+        ``v_com + w x (p - com)``), and the link's angular velocity."""
+        point = np.asarray(point, dtype=np.float64)
+        linear, angular = (np.asarray(v, dtype=np.float64) for v in self.velocity())
+        return linear + np.cross(angular, point - self.centre_of_mass(point)), angular
+
 
 class Sensor:
     """Base class: ``rate`` (Hz of sim time; 0: every control period), ``frame_id``, ``topic``."""
@@ -87,6 +103,17 @@ class Sensor:
         self.topic = params.get("topicName", str, self.default_topic or name)
         self._next = -math.inf
 
+    def rate_alias(self, key: str) -> None:
+        """Take ``update_rate`` from ``key`` (a plugin's own name for it, e.g. ``updateRateHZ``) when given; both
+        at once is an error naming the alias."""
+        if not self.params.has(key):
+            return
+        if self.params.has("update_rate"):
+            raise self.params.error(key, "is an alias of update_rate: give one of them")
+        self.rate = self.params.get(key, float)
+        if not self.rate >= 0:
+            raise self.params.error(key, f"must be >= 0, got {self.rate}")
+
     def due(self, now: float) -> bool:
         """True when a reading is due at sim time ``now`` (then the next one is scheduled a period on)."""
         if self.rate == 0:
@@ -101,6 +128,10 @@ class Sensor:
         """After a world reset: a fresh generator from the seed, the schedule from now."""
         self.rng = rng
         self._next = -math.inf
+
+    def teleported(self, now: float) -> None:
+        """The model it is on was moved by a service (set_model_state), not by physics, at sim time ``now``: a
+        sensor that differences its readings over time starts anew."""
 
     def sample(self, now: float) -> List[Output]:
         """The readings at sim time ``now``."""
@@ -125,7 +156,7 @@ def sensor_rng(seed: int, name: str) -> np.random.Generator:
 
 
 SENSOR_TYPES: Dict[str, Type[Sensor]] = {}
-"""Sensor type name (``camera``, ``depth_camera``, ``laser``, ``imu``, ``contact``) -> class."""
+"""Sensor type name (``camera``, ``depth_camera``, ``laser``, ``imu``, ``contact``, ``p3d``) -> class."""
 
 
 def register(*type_names: str):

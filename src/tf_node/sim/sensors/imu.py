@@ -49,12 +49,7 @@ class ImuSensor(Sensor):
     def __init__(self, name: str, params: Params, mount: Mount, rng: np.random.Generator, *,
                  gravity: Sequence[float] = (0.0, 0.0, -9.81)):
         super().__init__(name, params, mount, rng)
-        if params.has("updateRateHZ"):
-            if params.has("update_rate"):
-                raise params.error("updateRateHZ", "is an alias of update_rate: give one of them")
-            self.rate = params.get("updateRateHZ", float)
-            if not self.rate >= 0:
-                raise params.error("updateRateHZ", f"must be >= 0, got {self.rate}")
+        self.rate_alias("updateRateHZ")
         stddev = params.get("gaussianNoise", float, 0.0)
         if not stddev >= 0.0:
             raise params.error("gaussianNoise", f"must be >= 0, got {stddev}")
@@ -75,22 +70,15 @@ class ImuSensor(Sensor):
         self._previous = None
         self._acceleration = np.zeros(3)
 
-    def _centre_of_mass(self, fallback: np.ndarray) -> np.ndarray:
-        """World position of the link's centre of mass (what ``Mount.velocity`` is the velocity of); the mount
-        point itself for a sensor fixed in the world."""
-        m, c = self.mount, self.mount.client
-        if m.body < 0:
-            return fallback
-        if m.link < 0:
-            return np.asarray(c.getBasePositionAndOrientation(m.body)[0])
-        return np.asarray(c.getLinkState(m.body, m.link, computeForwardKinematics=True)[0])
+    def teleported(self, now: float) -> None:
+        """A teleport is no acceleration: the next reading starts the difference anew (as after a reset)."""
+        self._previous = None
+        self._acceleration = np.zeros(3)
 
     def sample(self, now: float) -> List[Output]:
         c = self.mount.client
         position, orientation = self.mount.pose()
-        point = np.asarray(position)
-        linear, angular = (np.asarray(v, dtype=np.float64) for v in self.mount.velocity())
-        velocity = linear + np.cross(angular, point - self._centre_of_mass(point))
+        velocity, angular = self.mount.point_velocity(position)
         if self._previous is not None and now > self._previous[0]:
             self._acceleration = (velocity - self._previous[1]) / (now - self._previous[0])
         self._previous = (now, velocity)
