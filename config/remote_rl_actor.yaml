@@ -2,7 +2,7 @@
 # the learner host broadcasts (config/remote_rl_learner.yaml) with this host's exploration, its transitions
 # sent there. Every key: src/tf_node/config.py.
 # roslaunch tf_node remote_actor_host.launch host:=host1 relay:=false \
-#     config:=$(rospack find tf_node)/config/remote_rl_actor.yaml world_config:=$(rospack find tf_node)/config/rl_husky_world.yaml
+#     config:=$(rospack find tf_node)/config/remote_rl_actor.yaml world_config:=$(rospack find tf_node)/config/worlds/husky_rl.yaml
 seed: 0                    # the learner host's: version 0 is the same network
 algorithm:                 # the learner host's rule and bounds (the action selector acts here)
   name: td3

@@ -5,7 +5,7 @@ results_dir: data/vdp/demo/results   # git-ignored; make vdp writes the committe
 work_dir: data/vdp/demo
 mode: lockstep
 fast: true
-world_config: config/vdp_world.yaml
+world_config: config/worlds/empty.yaml
 data: {train: 5000, test: 2000}
 offline: {trials: 1, updates: 3000, eval_every: 100}
 online: {trials: 1, updates: 3000, eval_every: 100, respawn_every_steps: 10}

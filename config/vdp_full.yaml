@@ -7,7 +7,7 @@ results_dir: results/vdp     # figures + summary.json (committed)
 work_dir: data/vdp/full      # data sets, per-trial configs, CSVs, checkpoints, ROS logs (git-ignored)
 mode: lockstep               # lockstep (repeatable for a seed) | realtime
 fast: true                   # no wall-clock pacing
-world_config: config/vdp_world.yaml
+world_config: config/worlds/empty.yaml
 data: {train: 5000, test: 2000}              # thesis: 5,000 training, 2,000 test samples
 offline: {trials: 6, updates: 5000, eval_every: 100}
 online: {trials: 6, updates: 5000, eval_every: 100, respawn_every_steps: 10}   # with exploration

@@ -32,6 +32,8 @@
   <arg name="lockstep_resend_s" default="1.0" doc="lockstep: republish an unanswered observation after this many s; 0 = never"/>
   <arg name="joint_positions" default="{}" doc="start positions, a YAML mapping {joint: rad} (spawn_model's -J)"/>
   <arg name="robot_state_publisher" default="true" doc="start Debian's robot_state_publisher for the links' tf"/>
+  <arg name="node_name" default="bullet_world" doc="the world node's name (husky_world.launch keeps the thesis's bullet_sim)"/>
+  <arg name="respawn" default="false" doc="roslaunch starts the world again when it dies (then it is not required)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <group ns="$(arg namespace)">
@@ -42,7 +44,8 @@
     <rosparam if="$(eval arg('urdf_overrides') != '')" command="load" file="$(arg urdf_overrides)"/>
 
     <!-- clear_params: nothing a previous launch left under ~ (an old spawn list, a world file) stays in force -->
-    <node name="bullet_world" pkg="tf_node" type="bullet_world" output="screen" required="true" clear_params="true">
+    <node name="$(arg node_name)" pkg="tf_node" type="bullet_world" output="screen" required="$(eval not respawn)"
+          respawn="$(arg respawn)" clear_params="true">
       <param name="world" value="$(arg world)" type="str"/>
       <param name="world_name" value="$(arg world_name)" type="str"/>
       <param name="world_role" value="$(arg world_role)" type="str"/>

@@ -2,7 +2,7 @@
   <!-- VDP study, drive stage: the trained network (checkpoint) steers the Husky from each start pose for
        steps_per_start control periods; the relay records the poses into record_csv. -->
   <arg name="config" default="$(find tf_node)/config/vdp_drive.yaml" doc="tf_node YAML (load_checkpoint)"/>
-  <arg name="world_config" default="$(find tf_node)/config/vdp_world.yaml"/>
+  <arg name="world_config" default="$(find tf_node)/config/worlds/empty.yaml" doc="world YAML of the generic world (config/worlds/)"/>
   <arg name="mode" default="lockstep"/>
   <arg name="fast" default="true"/>
   <arg name="gui" default="false"/>
@@ -20,10 +20,12 @@
   <arg name="steps_per_start" default="3000" doc="control periods per start (20 ms each)"/>
   <arg name="record_csv" default="$(env PWD)/vdp_trajectories.csv"/>
 
-  <group>
-    <remap from="cmd_vel" to="cmd_vel_applied"/>
-    <include file="$(find tf_node)/launch/husky_world.launch">
-      <arg name="config" value="$(arg world_config)"/>
+  <!-- the relay sits between tf_node (cmd_vel) and the world, which listens on cmd_vel_applied -->
+  <include file="$(find tf_node)/launch/husky_world.launch">
+      <arg name="world" value="$(arg world_config)"/>
+      <arg name="cmd_vel" value="cmd_vel_applied"/>
+      <!-- never publish a state twice: a run repeats bit for bit even where tf_node takes over a second -->
+      <arg name="lockstep_resend_s" value="0.0"/>
       <arg name="namespace" value="husky"/>
       <arg name="mode" value="$(arg mode)"/>
       <arg name="fast" value="$(arg fast)"/>
@@ -31,8 +33,7 @@
       <arg name="seed" value="$(arg seed)"/>
       <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
       <arg name="paused" value="$(arg paused)"/>
-    </include>
-  </group>
+  </include>
   <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true" clear_params="true">
     <param name="mode" value="starts"/>
     <rosparam param="starts" subst_value="true">$(arg starts)</rosparam>

@@ -2,7 +2,7 @@
   <!-- VDP study, online stage: the Husky world, tf_node learning online, and the relay between them
        (explore:=true: it respawns the Husky at random poses every every_steps commands; false: it only forwards). -->
   <arg name="config" default="$(find tf_node)/config/vdp_online.yaml" doc="tf_node YAML"/>
-  <arg name="world_config" default="$(find tf_node)/config/vdp_world.yaml" doc="bullet world YAML"/>
+  <arg name="world_config" default="$(find tf_node)/config/worlds/empty.yaml" doc="world YAML of the generic world (config/worlds/)"/>
   <arg name="mode" default="lockstep" doc="lockstep | realtime"/>
   <arg name="fast" default="true" doc="no pacing to the wall clock"/>
   <arg name="gui" default="false"/>
@@ -22,11 +22,12 @@
   <arg name="max_steps" default="0"
        doc="the relay forwards this many commands, then no more: the lockstep world stops there (0 = no end)"/>
 
-  <group>
-    <!-- the relay sits between tf_node (cmd_vel) and the world, which listens on cmd_vel_applied -->
-    <remap from="cmd_vel" to="cmd_vel_applied"/>
-    <include file="$(find tf_node)/launch/husky_world.launch">
-      <arg name="config" value="$(arg world_config)"/>
+  <!-- the relay sits between tf_node (cmd_vel) and the world, which listens on cmd_vel_applied -->
+  <include file="$(find tf_node)/launch/husky_world.launch">
+      <arg name="world" value="$(arg world_config)"/>
+      <arg name="cmd_vel" value="cmd_vel_applied"/>
+      <!-- never publish a state twice: a run repeats bit for bit even where tf_node takes over a second -->
+      <arg name="lockstep_resend_s" value="0.0"/>
       <arg name="namespace" value="husky"/>
       <arg name="mode" value="$(arg mode)"/>
       <arg name="fast" value="$(arg fast)"/>
@@ -34,8 +35,7 @@
       <arg name="seed" value="$(arg seed)"/>
       <arg name="lockstep_timeout" value="$(arg lockstep_timeout)"/>
       <arg name="paused" value="$(arg paused)"/>
-    </include>
-  </group>
+  </include>
   <node ns="husky" name="vdp_explorer" pkg="tf_node" type="vdp_explorer" output="screen" required="true" clear_params="true">
     <param if="$(arg explore)" name="mode" value="random"/>
     <param unless="$(arg explore)" name="mode" value="none"/>

@@ -37,7 +37,7 @@ def new_goal(world, episode, params):
     task_params = HuskyGoalParams.from_mapping(params.get("husky_goal"))
     task = HuskyGoalTask.start(task_params, episode.rng, episode.eval_index)
     pose = Pose()
-    pose.position.z = params.get("start_z", 0.02)  # the Husky's spawn height (config/rl_husky_world.yaml)
+    pose.position.z = params.get("start_z", 0.02)  # the Husky's spawn height (husky_world.launch's z)
     pose.orientation = Quaternion(0.0, 0.0, *_half_turn(task.heading))
     response = world.call("set_model_state", SetModelState, model_name="husky", pose=pose, twist=Twist(),
                           reference_frame="world")

@@ -68,7 +68,8 @@ class HuskyChecks(unittest.TestCase):
     def test_1_odom_frames_and_sim_time(self):
         self.assertIsNotNone(self.odom)
         self.assertEqual(self.odom.header.frame_id, "odom")
-        self.assertEqual(self.odom.child_frame_id, "base_link")
+        # the URDF's root (base_link's x, y, yaw), as robot_state_publisher's tree hangs from it
+        self.assertEqual(self.odom.child_frame_id, "base_footprint")
         self.assertGreater(self.odom.header.stamp.to_sec(), 0.0)
 
     def test_2_twist_moves_forward_and_turns_left(self):
@@ -101,7 +102,8 @@ class HuskyChecks(unittest.TestCase):
         self.assertIn("boat", bad.status_message)
         self.assertFalse(self.set_state("boat", Pose(), Twist(), "world").success)
         self.assertFalse(self.delete("boat").success)
-        self.assertFalse(self.delete("husky").success)
+        # (delete_model of the Husky itself succeeds, as in Gazebo: the generic world's robots can leave;
+        # robot_world.test checks that; here it would end the file's other checks)
         pose = Pose()
         pose.position.x, pose.position.z, pose.orientation.w = 3.0, 0.5, 1.0
         spawned = self.spawn("crate", "", "cube_small.urdf", pose, False)

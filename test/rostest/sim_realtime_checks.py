@@ -24,7 +24,7 @@ PKG = "tf_node"
 # Wide bands on purpose: the test machines are shared and noisy; the bug this guards against ran sim time
 # at about 3.8x the wall clock during a flood and 0x after it.
 RATE_BAND = (0.8, 1.2)
-ODOM_RATE_HZ = 50.0  # publish_rate in config/husky_world.yaml
+ODOM_RATE_HZ = 50.0  # the p3d's rate: every 20 ms control period (config/robots/husky_ground_truth.yaml)
 
 
 class Recorder:

@@ -17,7 +17,7 @@ def test_package_yaml_files_load(name):
     assert config.control_period == pytest.approx(0.02)
 
 
-@pytest.mark.parametrize("name", ["husky_world.yaml", "vdp_world.yaml"])
+@pytest.mark.parametrize("name", ["husky_world.yaml"])
 def test_husky_yaml_files_carry_the_calibrated_drive(name):
     # The YAMLs spell out every husky key; a stale copy of a calibrated value would undo the calibration.
     with open(os.path.join(ROOT, "config", name)) as f:

@@ -207,8 +207,10 @@ def test_thesis_husky_from_configuration_tracks_and_reports_ground_truth_across_
         odom = drive(0.5, 1.0, 100)[-1]
         # the calibrated drive: within 10 % of the command, in base_link, as the studies read it
         assert odom.linear[0] == pytest.approx(0.5, rel=0.1) and odom.angular[2] == pytest.approx(1.0, rel=0.1)
-        assert (odom.frame_id, odom.child_frame_id) == ("world", "base_link")
-        np.testing.assert_allclose(odom.position, world.get_link_state("husky::base_link")[0], atol=1e-9)
+        assert (odom.frame_id, odom.child_frame_id) == ("odom", "base_footprint")
+        np.testing.assert_allclose(odom.position, world.get_link_state("husky::base_footprint")[0], atol=1e-9)
+        tf = [o for _, _, o in world.outputs(observation=True) if getattr(o, "topic", "") == "tf"]
+        assert [(t.frame_id, t.child_frame_id) for t in tf] == [("odom", "base_footprint")]  # the wheels' is off
         world.set_model_state("husky", (3.0, -2.0, 0.02), (0, 0, 0, 1))
         after = drive(0.0, 0.0, 1)[0]  # a 3.6 m jump: no 180 m/s in the mean over the period
         assert abs(after.linear[0]) < 0.6 and abs(after.linear[1]) < 0.6
@@ -217,10 +219,10 @@ def test_thesis_husky_from_configuration_tracks_and_reports_ground_truth_across_
 
 
 def test_thesis_husky_through_its_handle_repeats_bit_for_bit_and_after_a_reset():
-    from tf_node.sim.husky_tracking import generic_husky
+    from tf_node.sim.thesis_husky import thesis_husky
     runs = []
     for _ in range(2):
-        robot = generic_husky()
+        robot = thesis_husky()
         try:
             trace = []
             for round_ in range(2):  # the second round after reset_world

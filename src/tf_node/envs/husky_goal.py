@@ -6,15 +6,24 @@ from typing import Any, Dict, Optional
 import gymnasium
 import numpy as np
 
-from tf_node.envs.common import rl_world_config
-from tf_node.sim.config import WorldConfig
-from tf_node.sim.husky import HuskyWorld
+from tf_node.sim.thesis_husky import thesis_husky
+from tf_node.sim.wheeled import WheeledRobot
 from tf_node.tasks.husky_goal import ACTION_SIZE, OBSERVATION_SIZE, HuskyGoalParams, HuskyGoalTask, yaw_of
 
 
-def husky_rl_world_config(params: HuskyGoalParams, seed: int = 0) -> WorldConfig:
-    """The world of config/rl_*_world.yaml for this task (its control period)."""
-    return rl_world_config("husky", params.control_period, seed)
+RL_WORLD = "config/worlds/husky_rl.yaml"
+"""The world rl_husky_world.launch starts for tf_node: a ground plane, one control period per action."""
+
+
+def husky_rl_world(params: HuskyGoalParams, seed: int = 0) -> WheeledRobot:
+    """The thesis's Husky in :data:`RL_WORLD`, in fast lockstep, as the bullet node runs it for tf_node; the
+    world file's control period must be the task's."""
+    robot = thesis_husky(RL_WORLD, seed=seed)
+    if abs(robot.config.control_period - params.control_period) > 1e-9:
+        robot.close()
+        raise ValueError(f"{RL_WORLD}: control period {robot.config.control_period} s, the task's is "
+                         f"{params.control_period} s")
+    return robot
 
 
 class HuskyGoalEnv(gymnasium.Env):
@@ -24,9 +33,9 @@ class HuskyGoalEnv(gymnasium.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, params: Optional[Dict[str, Any]] = None, world_config: Optional[WorldConfig] = None):
+    def __init__(self, params: Optional[Dict[str, Any]] = None):
         self.params = HuskyGoalParams.from_mapping(params)
-        self.world = HuskyWorld(world_config or husky_rl_world_config(self.params))
+        self.world = husky_rl_world(self.params)
         self.action_space = gymnasium.spaces.Box(np.array([-self.params.max_linear, -self.params.max_angular],
                                                           dtype=np.float32),
                                                  np.array([self.params.max_linear, self.params.max_angular],

@@ -4,12 +4,12 @@ ROS-free; drives a HuskyWorld the way bullet_sim does (``apply_twist``, then one
 period), so what it measures is what a ROS user's controller gets::
 
     tools/run.sh python -m tf_node.sim.husky_tracking --out results/husky       # tracking.{json,md,png}
-    tools/run.sh python -m tf_node.sim.husky_tracking --calibrate               # fit the two multipliers
-    tools/run.sh python -m tf_node.sim.husky_tracking --world generic --out results/husky/generic
+    tools/run.sh python -m tf_node.sim.husky_tracking --world class --calibrate # fit the two multipliers
 
-``--world generic`` measures the same Husky as configurations of the generic world instead of the class:
-:data:`GENERIC_FILES` (the thesis's controllers, the URDF corrections, the ground-truth p3d), driven through
-:class:`tf_node.sim.wheeled.WheeledRobot`, its odometry the p3d's.
+By default it measures the Husky as husky_world.launch and the studies run it: configurations of the generic
+world, :data:`GENERIC_FILES` (the thesis's controllers, the URDF corrections, the ground-truth p3d), driven
+through :class:`tf_node.sim.wheeled.WheeledRobot`, its odometry the p3d's. ``--world class`` measures the
+HuskyWorld class it replaced (the multipliers were calibrated on it, with the same physics).
 
 For each command the Husky starts at rest at the origin, holds the Twist for ``hold_s`` of sim time and is
 measured over the last ``window_s``, from its ``base_link`` poses at the control-period boundaries:
@@ -39,12 +39,9 @@ import numpy as np
 
 from .config import WorldConfig
 from .husky import HuskyWorld
-from .scene import PACKAGE_DIR, RobotWorldConfig, load_world_file
-
-GENERIC_FILES = tuple(os.path.join(PACKAGE_DIR, "config", "robots", name) for name in (
-    "husky_thesis_controllers.yaml", "husky_urdf_overrides.yaml", "husky_ground_truth.yaml"))
-"""The thesis's Husky as the generic world's configuration, loaded into its namespace in this order."""
-GENERIC_WORLD = os.path.join(PACKAGE_DIR, "config", "worlds", "empty.yaml")
+from .scene import PACKAGE_DIR
+from .thesis_husky import FILES as GENERIC_FILES
+from .thesis_husky import thesis_husky
 
 LINEAR_GRID = (-1.0, -0.5, 0.0, 0.5, 1.0)
 """Commanded linear.x values of the grid, m/s (the Husky's limit is 1 m/s)."""
@@ -181,19 +178,11 @@ def sweep(config: Optional[WorldConfig] = None, linear_grid: Sequence[float] = L
           angular_grid: Sequence[float] = ANGULAR_GRID, hold_s: float = 3.0,
           window_s: float = 1.5) -> List[TrackingPoint]:
     """:func:`measure` every (linear, angular) of the grid in one world (reset before each)."""
-    world = HuskyWorld(config or WorldConfig(world="husky")) if config != "generic" else generic_husky()
+    world = HuskyWorld(config or WorldConfig(world="husky")) if config != "generic" else thesis_husky()
     try:
         return [measure(world, v, w, hold_s, window_s) for v in linear_grid for w in angular_grid]
     finally:
         world.close()
-
-
-def generic_husky():
-    """The thesis's Husky in the generic world, in fast lockstep (a :class:`WheeledRobot`)."""
-    from .robot_world import RobotWorld
-    from .wheeled import WheeledRobot
-    world = RobotWorld(RobotWorldConfig(scene=load_world_file(GENERIC_WORLD), mode="lockstep", fast=True))
-    return WheeledRobot.from_files(world, "husky", "husky/husky.urdf", GENERIC_FILES)
 
 
 def summary(points: Sequence[TrackingPoint], rel_tol: float = REL_TOL, abs_tol: float = ABS_TOL) -> Dict:
@@ -378,8 +367,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--config", help="world YAML (WorldConfig keys); default: the built-in Husky world")
     parser.add_argument("--hold", type=float, default=3.0, help="sim seconds each command is held")
     parser.add_argument("--window", type=float, default=1.5, help="sim seconds measured at the end of the hold")
-    parser.add_argument("--world", choices=("class", "generic"), default="class",
-                        help="the HuskyWorld class, or the Husky as the generic world's configuration")
+    parser.add_argument("--world", choices=("class", "generic"), default="generic",
+                        help="the Husky as the generic world's configuration (what husky_world.launch and the "
+                             "studies run), or the HuskyWorld class it replaced (kept as make sim-bench's baseline)")
     parser.add_argument("--calibrate", action="store_true",
                         help="fit wheel_radius_multiplier and wheel_separation_multiplier, print them, then sweep")
     args = parser.parse_args(argv)

@@ -163,6 +163,7 @@ class RobotWorldNode:
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if self.config.publish_clock else None
         for name in world.robots:
             self._subscribe(name)
+        self._advertise()
         self._send_static()
         ns = services_ns.rstrip("/") + "/"
         for name, srv, handler in (
@@ -258,6 +259,17 @@ class RobotWorldNode:
                                         subscriber_listener=_LatestToNewcomers(self, name))
             self._publishers[name] = publisher
         return publisher
+
+    def _advertise(self) -> None:
+        """Register every topic the world will publish before its first publish, then start the world again.
+        A world that starts paused publishes nothing until unpause_physics, and a study unpauses it only once
+        every subscriber's connection is up (a recorder's, the controller's): they cannot connect to a topic
+        nobody has advertised yet. One full set of outputs names the topics; the reset puts the sensors'
+        schedules, differences and noise back to where they start, so the run is the one it would have been."""
+        for namespace, prefix, output in self.world.outputs(observation=True):
+            if not isinstance(output, out.Transform):
+                self._publisher(namespace, output.topic, to_message(output, prefix, rospy.Time(0))[0])
+        self.world.reset()
 
     def publish(self, observation: bool) -> None:
         """/clock always; what the controllers and sensors have due (everything, with ``observation``)."""

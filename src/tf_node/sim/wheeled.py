@@ -100,6 +100,20 @@ class WheeledRobot:
             self._latest = self._sensor.sample(self.world.sim_time)[0]
         return self._latest
 
+    def set_model_state(self, name: str, position, orientation=(0, 0, 0, 1), linear_velocity=(0, 0, 0),
+                        angular_velocity=(0, 0, 0)) -> None:
+        """The world's set_model_state (the service a TF resets an episode with)."""
+        self.world.set_model_state(name, position, orientation, linear_velocity, angular_velocity)
+        self._latest = None
+
+    def set_base_pose(self, x: float, y: float, yaw: float, z: Optional[float] = None) -> None:
+        """Teleport the robot's base to (x, y, yaw) at rest, at height ``z`` (default: where it was spawned),
+        as set_model_state does; the Twist stays in force."""
+        spec = self.world.robots[self.model].spec
+        quat = self.world.client.getQuaternionFromEuler([0.0, 0.0, yaw])
+        self.world.set_model_state(self.model, (x, y, spec.position[2] if z is None else z), quat)
+        self._latest = None
+
     def base_link_pose(self) -> Tuple[Tuple[float, float, float], Tuple[float, float, float, float]]:
         """World pose of the ground truth's link."""
         return self._sensor.mount.pose()

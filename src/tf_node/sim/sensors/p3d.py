@@ -19,7 +19,9 @@ What it reads, for the mount (the link's frame composed with ``xyz``/``rpy``, Ga
   instant; a teleport (set_model_state) starts the interval anew.
 
 ``gaussianNoise`` (stddev, m/s and rad/s) is added to the twist, as Gazebo's p3d adds it, and is the twist's
-covariance diagonal. ``updateRate`` (Gazebo's name) is an alias of ``update_rate``; ``child_frame_id`` is the
+covariance diagonal. ``publish_tf: true`` (this simulator's) also sends the pose as the tf ``frameName`` ->
+the link, for a robot whose odom frame is the ground truth (then switch its diff drive's ``enable_odom_tf``
+off, or the link has two parents). ``updateRate`` (Gazebo's name) is an alias of ``update_rate``; ``child_frame_id`` is the
 link's frame (Gazebo's ``bodyName``).
 """
 from __future__ import annotations
@@ -89,6 +91,7 @@ class P3dSensor(Sensor):
         if self.twist_frame not in TWIST_FRAMES:
             raise params.error("twist_frame", f"must be one of {TWIST_FRAMES}, got {self.twist_frame!r}")
         self.twist_mean = params.get("twist_mean", bool, False)
+        self.publish_tf = params.get("publish_tf", bool, False)
         self._previous: Optional[Tuple[float, Tuple[Vector3, Quaternion]]] = None
         """(sim time, mount pose) of the last reading or teleport: where the mean twist's interval starts."""
 
@@ -130,10 +133,15 @@ class P3dSensor(Sensor):
         twist_covariance = [0.0] * 36
         for i in range(6):
             twist_covariance[7 * i] = variance
-        return [Odometry(topic=self.topic, stamp=now, frame_id=self.frame_id, child_frame_id=self.child_frame_id,
-                         position=tuple(float(v) for v in pose[0]), orientation=tuple(float(v) for v in pose[1]),
-                         linear=tuple(float(v) for v in linear), angular=tuple(float(v) for v in angular),
-                         twist_covariance=twist_covariance)]
+        position, orientation = tuple(float(v) for v in pose[0]), tuple(float(v) for v in pose[1])
+        readings: List[Output] = [Odometry(
+            topic=self.topic, stamp=now, frame_id=self.frame_id, child_frame_id=self.child_frame_id,
+            position=position, orientation=orientation, linear=tuple(float(v) for v in linear),
+            angular=tuple(float(v) for v in angular), twist_covariance=twist_covariance)]
+        if self.publish_tf:
+            readings.append(Transform(topic="tf", stamp=now, frame_id=self.frame_id,
+                                      child_frame_id=self.child_frame_id, position=position, orientation=orientation))
+        return readings
 
 
 def _halfway(q0: Quaternion, rotation_vector) -> np.ndarray:

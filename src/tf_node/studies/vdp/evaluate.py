@@ -100,18 +100,11 @@ def read_trajectories(record_csv: str, count: int) -> List[np.ndarray]:
 
 def reference_trajectories(starts: Sequence[Sequence[float]], mu: float, duration: float,
                            constants: SteeringConstants, world_config: Optional[str] = None) -> List[np.ndarray]:
-    """Figure 9's references: the Husky (ROS-free HuskyWorld) steered by the exact field (3.1)."""
-    import yaml
+    """Figure 9's references: the Husky (ROS-free, the same configuration of the generic world as
+    husky_world.launch's, in ``world_config``) steered by the exact field (3.1)."""
+    from tf_node.sim.thesis_husky import thesis_husky
 
-    from tf_node.sim.config import WorldConfig
-    from tf_node.sim.husky import HuskyWorld
-
-    values = {"world": "husky"}
-    if world_config:
-        with open(world_config) as stream:
-            values = yaml.safe_load(stream)
-    values.update(mode="lockstep", gui=False)
-    world = HuskyWorld(WorldConfig.from_dict(values))
+    world = thesis_husky(world_config)
     result = []
     try:
         steps = int(round(duration / world.config.control_period))

@@ -90,7 +90,8 @@ class StudyConfig:
     """World mode: ``lockstep`` (repeatable for a seed) or ``realtime``."""
     fast: bool = True
     """No wall-clock pacing of the world."""
-    world_config: str = "config/vdp_world.yaml"
+    world_config: str = "config/worlds/empty.yaml"
+    """The world file of the generic world the Husky drives in (husky_world.launch's ``world``)."""
     data: DataConfig = dataclasses.field(default_factory=DataConfig)
     offline: OfflineStage = dataclasses.field(default_factory=OfflineStage)
     online: OnlineStage = dataclasses.field(default_factory=OnlineStage)

@@ -16,7 +16,7 @@ from tf_node.studies.vdp.stage_cli import prepare_data, ros_session, stage_main
 from tf_node.studies.vdp.study import StudyConfig
 
 CONTROL_PERIOD_S = 0.02
-"""The world's control period (config/vdp_world.yaml: 5 steps of 4 ms)."""
+"""The world's control period (config/worlds/empty.yaml: 5 steps of 4 ms)."""
 
 
 def run(session: RosSession, study: StudyConfig, checkpoint: str,
