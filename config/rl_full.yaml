@@ -1,5 +1,5 @@
-# Case study 3 in full (make rl): tf_node over ROS against Stable-Baselines3 2.9.2, three seeds each, the
-# same hyperparameters and environment-step budget. Schema: tf_node.studies.rl.study.StudyConfig.
+# Case study 3 in full (make rl): tf_node over ROS against Stable-Baselines3 2.9.2, TD3 and SAC, three seeds
+# each, the same hyperparameters and environment-step budget. Schema: tf_node.studies.rl.study.StudyConfig.
 seeds: [0, 1, 2]
 frameworks: [ours, sb3]
 results_dir: results/rl
@@ -12,7 +12,8 @@ tasks:
     final_eval_episodes: 100
     actors: 2
     actor_exploration: [0.1, 0.2]
-    hyper: {algorithm: td3, learning_rate: 0.001, batch_size: 128, hidden: [64, 64], learning_starts: 1000,
+    algorithms: [td3, sac]
+    hyper: {learning_rate: 0.001, batch_size: 128, hidden: [64, 64], learning_starts: 1000,
             exploration: 0.1}
   ur10_reach:
     env_steps: 12000
@@ -21,5 +22,6 @@ tasks:
     final_eval_episodes: 100
     actors: 2
     actor_exploration: [0.1, 0.2]
-    hyper: {algorithm: td3, learning_rate: 0.001, batch_size: 128, hidden: [64, 64], learning_starts: 1000,
+    algorithms: [td3, sac]
+    hyper: {learning_rate: 0.001, batch_size: 128, hidden: [64, 64], learning_starts: 1000,
             exploration: 0.1}

@@ -15,5 +15,6 @@ tasks:
     final_eval_episodes: 100
     actors: 2
     actor_exploration: [0.1, 0.2]
-    hyper: {algorithm: td3, learning_rate: 0.001, batch_size: 128, hidden: [64, 64], learning_starts: 1000,
+    algorithms: [td3]
+    hyper: {learning_rate: 0.001, batch_size: 128, hidden: [64, 64], learning_starts: 1000,
             exploration: 0.1}

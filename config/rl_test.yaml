@@ -1,5 +1,5 @@
 # The tiny version of case study 3 that make test runs (test/unit/test_rl_study_tiny.py): one seed, a few
-# hundred steps of each framework on the UR10 task, through the same code as make rl.
+# hundred steps of each framework and algorithm (TD3, SAC) on the UR10 task, through the same code as make rl.
 seeds: [0]
 frameworks: [ours, sb3]
 results_dir: data/rl/test/results
@@ -12,4 +12,5 @@ tasks:
     final_eval_episodes: 5
     actors: 2
     timeout_s: 300
-    hyper: {algorithm: td3, learning_starts: 200, batch_size: 32, hidden: [32, 32]}
+    algorithms: [td3, sac]
+    hyper: {learning_starts: 200, batch_size: 32, hidden: [32, 32]}
