@@ -80,7 +80,7 @@ def policy_actor(node_config_path: str, checkpoint: str) -> Callable[[np.ndarray
 
 def run_seed(task: str, config: TaskConfig, seed: int, work_dir: str,
              progress: Optional[Callable[[int], None]] = None) -> Dict[str, Any]:
-    run_dir = os.path.join(work_dir, task, f"ours_seed{seed}")
+    run_dir = os.path.join(work_dir, task, config.hyper.algorithm, f"ours_seed{seed}")
     os.makedirs(run_dir, exist_ok=True)
     # A rerun starts clean: an old CSV row, checkpoint or TensorBoard event file would mix into this run's.
     for name in ("eval.csv", "episodes.csv", "final.pt"):

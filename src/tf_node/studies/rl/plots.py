@@ -1,5 +1,6 @@
 """Learning curves of the RL study: success rate and return against environment steps, tf_node's and
-SB3's, mean +- std over seeds, with each framework's final evaluation (100 held-out episodes) at its budget.
+SB3's, mean +- std over seeds, with each framework's final evaluation (100 held-out episodes) at its budget;
+one row per algorithm of the task (TD3, SAC), so the two frameworks compare within a row.
 
 python -m tf_node.studies.rl.plots results/rl/summary.json   # the figures again from a run's summary
 """
@@ -15,6 +16,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from tf_node.studies.rl.report import algorithms_of  # noqa: E402
 
 LABELS = {"ours": "tf_node over ROS (2 actors)", "sb3": "Stable-Baselines3 (gymnasium env)"}
 COLOURS = {"ours": "tab:blue", "sb3": "tab:orange"}
@@ -39,31 +42,37 @@ TITLES = {"husky_goal": "Husky to goals up to 3 m (success: within 0.2 m in 15 s
 """Each task's figure title: what success means there."""
 
 
-def learning_curves(task: str, runs: Dict[str, List[Dict[str, Any]]], path: str, title: str) -> str:
-    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for framework, framework_runs in runs.items():
-        for axis, key, name in ((axes[0], "success_rate", "success rate"), (axes[1], "mean_return", "return")):
-            band = _band(framework_runs, key)
-            if band is None:
-                continue
-            grid, mean, std = band
-            axis.plot(grid, mean, color=COLOURS[framework], label=f"{LABELS[framework]}, {len(framework_runs)} seeds")
-            axis.fill_between(grid, mean - std, mean + std, color=COLOURS[framework], alpha=0.2)
-            # The curves are the in-loop evaluations (20 episodes); the final one is separate and larger. tf_node's
-            # last in-loop point is its last episode boundary before the budget, so without this marker its
-            # curve would seem to stop short of SB3's.
-            finals = [(r["env_steps"], r["final"][key]) for r in framework_runs if r.get("final")]
-            if finals:
-                steps, values = np.array(finals, dtype=float).T
-                axis.errorbar([steps.mean() * (1.0 + DODGE[framework])], [values.mean()], yerr=[values.std()],
-                              color=COLOURS[framework], marker="D", markersize=5, capsize=3, linestyle="none",
-                              label=f"{SHORT[framework]} final evaluation, "
-                                    f"{framework_runs[0]['final']['episodes']} episodes")
-            axis.set_xlabel("environment steps")
-            axis.set_ylabel(f"held-out {name}")
-    axes[0].axhline(0.8, color="grey", linestyle=":", linewidth=1)
-    axes[0].set_ylim(-0.02, 1.02)
-    axes[0].legend(loc="lower right", fontsize=8)
+def learning_curves(task: str, runs: Dict[str, Dict[str, List[Dict[str, Any]]]], path: str, title: str) -> str:
+    """``runs``: algorithm -> framework -> that framework's seeds (each with ``curve`` and ``final``)."""
+    if not runs:
+        raise ValueError(f"{task}: no algorithm's runs to plot")
+    figure, grid = plt.subplots(len(runs), 2, figsize=(11, 4 * len(runs)), squeeze=False)
+    for row, (algorithm, frameworks) in zip(grid, runs.items()):
+        for framework, framework_runs in frameworks.items():
+            for axis, key, name in ((row[0], "success_rate", "success rate"), (row[1], "mean_return", "return")):
+                band = _band(framework_runs, key)
+                if band is None:
+                    continue
+                steps, mean, std = band
+                axis.plot(steps, mean, color=COLOURS[framework],
+                          label=f"{LABELS[framework]}, {len(framework_runs)} seeds")
+                axis.fill_between(steps, mean - std, mean + std, color=COLOURS[framework], alpha=0.2)
+                # The curves are the in-loop evaluations (20 episodes); the final one is separate and larger.
+                # tf_node's last in-loop point is its last episode boundary before the budget, so without this
+                # marker its curve would seem to stop short of SB3's.
+                finals = [(r["env_steps"], r["final"][key]) for r in framework_runs if r.get("final")]
+                if finals:
+                    at, values = np.array(finals, dtype=float).T
+                    axis.errorbar([at.mean() * (1.0 + DODGE[framework])], [values.mean()], yerr=[values.std()],
+                                  color=COLOURS[framework], marker="D", markersize=5, capsize=3, linestyle="none",
+                                  label=f"{SHORT[framework]} final evaluation, "
+                                        f"{framework_runs[0]['final']['episodes']} episodes")
+                axis.set_xlabel("environment steps")
+                axis.set_ylabel(f"held-out {name}")
+                axis.set_title(f"{algorithm.upper()}: {name}", fontsize=10)
+        row[0].axhline(0.8, color="grey", linestyle=":", linewidth=1)
+        row[0].set_ylim(-0.02, 1.02)
+        row[0].legend(loc="lower right", fontsize=8)
     figure.suptitle(title)
     figure.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
@@ -80,7 +89,8 @@ def main(argv=None) -> None:
         summary = json.load(stream)
     folder = os.path.dirname(os.path.abspath(args.summary))
     for name, task in summary["tasks"].items():
-        runs = {f: task[f]["runs"] for f in LABELS if f in task}
+        runs = {algorithm: {f: entry[f]["runs"] for f in LABELS if f in entry}
+                for algorithm, entry in algorithms_of(task).items()}
         print(learning_curves(name, runs, os.path.join(folder, task.get("figure", f"{name}.png")), TITLES[name]))
 
 
