@@ -18,7 +18,8 @@ the order reversed every other round), so that the machine's noise reaches all o
 median over the rounds of a round's mean. The target (the issue's) is ``ours_sampled / sb3 <= 0.6``.
 
 With ``results/rl/summary.json`` (the last ``make rl``), it reports that run's wall per 1,000 env steps as a
-multiple of the floor: the floor being ``ours_learner`` x that run's gradient steps per env step x 1,000.
+multiple of the floor, per task and algorithm (``make_rl.tasks.TASK.ALGORITHM``): the floor being
+``ours_learner`` x that run's gradient steps per env step x 1,000.
 
 python -m tf_node.bench.rl_floor --out results/rl                 # make rl-bench (~10 min here)
 python -m tf_node.bench.rl_floor --out /tmp/floor --quick         # a smoke run
@@ -261,28 +262,30 @@ def make_rl_multiples(summary_path: str, cases: List[Dict[str, Any]]) -> Optiona
         return None
     with open(summary_path) as stream:
         summary = json.load(stream)
+    from tf_node.studies.rl.report import algorithms_of
+
     by_name = {case["name"]: case for case in cases}
-    tasks = {}
-    for task, frameworks in summary.get("tasks", {}).items():
-        ours, sb3 = frameworks.get("ours"), frameworks.get("sb3")
-        if not ours:
-            continue
-        case = by_name.get(f"{ours['algorithm']}_{task}")
-        if case is None:
-            continue
-        floor_ms = case["ms_per_update"]["ours_learner"]["median"]
-        per_step = ours["gradient_steps_per_env_step"]
-        floor_s = floor_ms * per_step  # ms per update x updates per env step x 1,000 steps / 1,000 ms per s
-        tasks[task] = {"algorithm": ours["algorithm"], "wall_s_per_1k_env_steps": ours["wall_s_per_1k_env_steps"],
-                       "gradient_steps_per_env_step": per_step, "floor_s_per_1k_env_steps": floor_s,
-                       "wall_over_floor": ours["wall_s_per_1k_env_steps"] / floor_s,
-                       "sb3_wall_s_per_1k_env_steps": sb3["wall_s_per_1k_env_steps"] if sb3 else None,
-                       "sb3_floor_s_per_1k_env_steps": (case["ms_per_update"]["sb3"]["median"]
-                                                        * sb3["gradient_steps_per_env_step"]) if sb3 else None}
-        # make rl may have run an earlier revision's update: its floor (update alone) beside, from --baseline.
-        for name, value in case["ms_per_update"].items():
-            if name.startswith("ours_") and name.endswith("_update") and name != "ours_update":
-                tasks[task][f"wall_over_{name}_floor"] = ours["wall_s_per_1k_env_steps"] / (value["median"] * per_step)
+    tasks: Dict[str, Dict[str, Any]] = {}
+    for task, entry in summary.get("tasks", {}).items():
+        for algorithm, frameworks in algorithms_of(entry).items():
+            ours, sb3 = frameworks.get("ours"), frameworks.get("sb3")
+            case = by_name.get(f"{algorithm}_{task}")
+            if not ours or case is None:
+                continue
+            floor_ms = case["ms_per_update"]["ours_learner"]["median"]
+            per_step = ours["gradient_steps_per_env_step"]
+            floor_s = floor_ms * per_step  # ms per update x updates per env step x 1,000 steps / 1,000 ms per s
+            row = {"algorithm": algorithm, "wall_s_per_1k_env_steps": ours["wall_s_per_1k_env_steps"],
+                   "gradient_steps_per_env_step": per_step, "floor_s_per_1k_env_steps": floor_s,
+                   "wall_over_floor": ours["wall_s_per_1k_env_steps"] / floor_s,
+                   "sb3_wall_s_per_1k_env_steps": sb3["wall_s_per_1k_env_steps"] if sb3 else None,
+                   "sb3_floor_s_per_1k_env_steps": (case["ms_per_update"]["sb3"]["median"]
+                                                    * sb3["gradient_steps_per_env_step"]) if sb3 else None}
+            # make rl may have run an earlier revision's update: its floor (update alone) beside, from --baseline.
+            for name, value in case["ms_per_update"].items():
+                if name.startswith("ours_") and name.endswith("_update") and name != "ours_update":
+                    row[f"wall_over_{name}_floor"] = ours["wall_s_per_1k_env_steps"] / (value["median"] * per_step)
+            tasks.setdefault(task, {})[algorithm] = row
     return {"summary": os.path.relpath(os.path.realpath(summary_path), SOURCE_DIR), "summary_started": summary.get("started"),
             "summary_command": summary.get("command"),
             "note": "make rl ran at another time, under that run's load, with the algorithms of its revision; "
@@ -392,10 +395,11 @@ def main(argv: Optional[List[str]] = None) -> int:
               + "  ".join(f"{name} {value['median']:.3f}" for name, value in ms.items())
               + f"  ours_sampled/sb3 {case['ratios']['ours_sampled/sb3']:.2f}")
     if result["make_rl"]:
-        for task, row in result["make_rl"]["tasks"].items():
-            print(f"make rl {task}: {row['wall_s_per_1k_env_steps']:.2f} s per 1,000 env steps = "
-                  f"{row['wall_over_floor']:.2f}x the floor {row['floor_s_per_1k_env_steps']:.2f} s "
-                  f"({result['make_rl']['summary']})")
+        for task, rows in result["make_rl"]["tasks"].items():
+            for algorithm, row in rows.items():
+                print(f"make rl {task} {algorithm}: {row['wall_s_per_1k_env_steps']:.2f} s per 1,000 env steps = "
+                      f"{row['wall_over_floor']:.2f}x the floor {row['floor_s_per_1k_env_steps']:.2f} s "
+                      f"({result['make_rl']['summary']})")
     return 0
 
 
