@@ -25,3 +25,6 @@ string checkpoint_last       # the newest automatic checkpoint written
 string checkpoint_loaded     # the checkpoint loaded at start (with load_checkpoint: auto, the one chosen)
 uint32[] learner_pids        # process mode: each learner process's pid (0 for a thread), e.g. for the fault suite
 string[] checkpoints_skipped # load_checkpoint: auto: each newer checkpoint it skipped (truncated, corrupt), with why
+uint64 actor_waits           # RL: times an actor waited on the rate limiter (learners lagging by more than max_update_lag)
+uint64 actor_wait_timeouts   # RL: waits given up after learners.max_wait_s
+float64 actor_wait_s         # RL: seconds the actors spent waiting there, all together

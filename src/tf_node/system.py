@@ -26,7 +26,7 @@ from tf_node.core.affinity import pin_to_cpus
 from tf_node.core.checkpoints import (CHECKPOINT_FORMAT, AutoCheckpointer, WriterSpec, check_file,
                                       checkpoint_state, load_newest, shared_copy,
                                       write_atomically)
-from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, SKIPPED, TEST_LOSS, UPDATES, VERSION,
+from tf_node.core.learner import (EVALS, LOSS, LOSS_EMA, SKIPPED, TEST_LOSS, TIMING_COLUMNS, UPDATES, VERSION,
                                   dataset_tensors, load_dataset)
 from tf_node.core.offline import OfflineReport, OfflineTrainer, load_transitions, offline_rl, transition_columns
 from tf_node.core.pairing import Pairer
@@ -438,7 +438,8 @@ class System:
         return [{"learner": i, "updates": int(row[UPDATES]), "loss": float(row[LOSS]),
                  "loss_ema": float(row[LOSS_EMA]), "test_loss": float(row[TEST_LOSS]),
                  "evaluations": int(row[EVALS]), "parameter_version": int(row[VERSION]),
-                 "skipped_updates": int(row[SKIPPED])}
+                 "skipped_updates": int(row[SKIPPED]),
+                 **{name: float(row[column]) for name, column in TIMING_COLUMNS.items()}}
                 for i, row in enumerate(stats[:self.learners.count])]
 
     def status(self) -> Dict[str, Any]:
@@ -499,6 +500,7 @@ class System:
             summary["env_steps"] = self.schedule.env_steps
             summary["actor_waits"] = self.rate_limiter.waits
             summary["actor_wait_timeouts"] = self.rate_limiter.timeouts
+            summary["actor_wait_s"] = self.rate_limiter.wait_s
         return summary
 
     def _on_episode(self, record: EpisodeRecord) -> None:

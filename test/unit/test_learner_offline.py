@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from tf_node.config import LearnerConfig, OfflineConfig
-from tf_node.core.learner import (LEARNING, LOSS, MAX_CONSECUTIVE_FAILURES, SKIPPED, STOP, UPDATES, VERSION,
-                                  Evaluator, Learner, dataset_tensors, learner_loop, load_dataset, make_loss,
+from tf_node.core.learner import (IDLE_S, LEARNING, LOOP_S, LOSS, MAX_CONSECUTIVE_FAILURES, PACED_S, PUBLISH_S,
+                                  SAMPLE_S, SKIPPED, STATS_COLUMNS, STOP, UPDATE_S, UPDATES, VERSION, Evaluator, Learner, dataset_tensors, learner_loop, load_dataset, make_loss,
                                   make_optimizer)
 from tf_node.core.offline import OfflineTrainer
 from tf_node.core.parameters import ParameterStore
@@ -87,13 +87,13 @@ class _FailingModel(torch.nn.Module):
         return self.inner(x)
 
 
-def _run_loop(model, until, timeout=20.0):
+def _run_loop(model, until, timeout=20.0, replay=None, config=None):
     import multiprocessing
     import threading
     import time
 
-    replay = _filled_replay(32)
-    stats = torch.zeros(1, 7, dtype=torch.float64)
+    replay = replay if replay is not None else _filled_replay(32)
+    stats = torch.zeros(1, STATS_COLUMNS, dtype=torch.float64)
     control = torch.zeros(2, dtype=torch.int64)
     control[LEARNING] = 1
     ours, theirs = multiprocessing.Pipe()
@@ -101,8 +101,8 @@ def _run_loop(model, until, timeout=20.0):
 
     def body():
         try:
-            learner_loop(0, model, replay, ParameterStore(model), LearnerConfig(batch_size=4), 0, stats, control,
-                         theirs)
+            learner_loop(0, model, replay, ParameterStore(model), config or LearnerConfig(batch_size=4), 0, stats,
+                         control, theirs)
         except Exception as error:  # noqa: BLE001 - the test looks at it
             errors.append(error)
 
@@ -127,6 +127,33 @@ def test_learner_loop_stops_when_every_update_raises():
     stats, errors = _run_loop(_FailingModel(10 ** 9), until=lambda s: False, timeout=20.0)
     assert len(errors) == 1 and "out of memory" in str(errors[0])
     assert int(stats[0, SKIPPED]) == MAX_CONSECUTIVE_FAILURES and int(stats[0, UPDATES]) == 0
+
+
+def test_a_step_sums_its_sampling_update_and_publish_times():
+    model = _model()
+    learner = Learner(0, model, _filled_replay(16), ParameterStore(model), LearnerConfig(batch_size=4, publish_every=2),
+                      seed=0)
+    row = learner.stats[0]
+    learner.step()
+    assert row[SAMPLE_S] > 0 and row[UPDATE_S] > 0 and row[PUBLISH_S] == 0  # not published at update 1
+    sample_s, update_s = float(row[SAMPLE_S]), float(row[UPDATE_S])
+    learner.step()
+    assert row[SAMPLE_S] > sample_s and row[UPDATE_S] > update_s and row[PUBLISH_S] > 0
+    assert row[PACED_S] == row[IDLE_S] == row[LOOP_S] == 0  # the loop's columns: no loop ran
+
+
+def test_the_loop_counts_paced_and_idle_time_apart():
+    """updates_per_sample 1 on a replay that stops growing: after its allowance the learner only waits (paced);
+    a replay below min_size is idle time, not paced."""
+    stats, errors = _run_loop(_model(), until=lambda s: s[0, PACED_S] > 0.05, config=LearnerConfig(
+        batch_size=4, updates_per_sample=1.0))
+    assert not errors
+    assert int(stats[0, UPDATES]) == 33  # (inserted 32 - min_size 0 + 1) x ratio 1: then paced
+    assert stats[0, PACED_S] > 0.05 and stats[0, IDLE_S] == 0
+    parts = stats[0, SAMPLE_S] + stats[0, UPDATE_S] + stats[0, PUBLISH_S] + stats[0, PACED_S] + stats[0, IDLE_S]
+    assert stats[0, LOOP_S] >= parts  # the loop has ended: its last turn is in LOOP_S too
+    stats, errors = _run_loop(_model(), until=lambda s: s[0, IDLE_S] > 0.05, replay=_filled_replay(8, min_size=9))
+    assert not errors and stats[0, IDLE_S] > 0.05 and stats[0, PACED_S] == 0 and int(stats[0, UPDATES]) == 0
 
 
 def test_loss_falls_on_a_learnable_linear_problem():

@@ -603,6 +603,7 @@ def test_remote_rate_limiter_waits_until_a_report_shows_the_learners_caught_up()
     limiter.wait()
     waited = time.monotonic() - started
     assert limiter.waits == 1 and limiter.timeouts == 0 and 0.15 < waited < 1.5
+    assert 0.15 < limiter.wait_s <= waited  # the seconds it waited, summed
     pace.report(report(10, 40, min_size=10))
     short = RemoteRateLimiter(pace, max_lag=4, max_wait_s=0.1)
     short.wait()

@@ -326,8 +326,34 @@ def test_rate_limiter_holds_one_update_per_transition_from_both_sides(tmp_path):
         assert system.status()["episodes"]["actor_wait_timeouts"] == 0
         assert inserted > 200
         assert inserted - 50 - 4 - 1 <= updates <= inserted - 50 + 1
+        # where the learner's time went, as ~learner_stats publishes it (idle until min_size; paced or not,
+        # as the thread's share of the interpreter lock has it)
+        (stats,) = system.learner_stats()
+        assert stats["update_s"] > 0 and stats["sample_s"] > 0 and stats["publish_s"] > 0 and stats["idle_s"] > 0
+        parts = sum(stats[k] for k in ("sample_s", "update_s", "publish_s", "paced_s", "idle_s"))
+        # LOOP_S is set at the top of each turn: a running learner's current turn is not in it yet
+        assert stats["loop_s"] >= parts - 0.5
+        assert system.status()["episodes"]["actor_wait_s"] >= 0.0
     finally:
         system.shutdown()
+
+
+def test_rate_limiter_sums_the_seconds_actors_waited():
+    """A wait that the learners never end lasts max_wait_s and counts a timeout; one they end at once adds
+    next to nothing; a lag within max_lag is no wait."""
+    from types import SimpleNamespace
+
+    from tf_node.core.rl_actor import RateLimiter
+
+    replay = SimpleNamespace(inserted=100, min_size=10, ready=True)
+    updates = [0]
+    limiter = RateLimiter(replay, lambda: updates[0], lambda: True, ratio=1.0, max_lag=4, max_wait_s=0.05)
+    limiter.wait()  # lag 90
+    assert (limiter.waits, limiter.timeouts) == (1, 1) and limiter.wait_s >= 0.05
+    first = limiter.wait_s
+    updates[0] = 88  # lag 2: no wait
+    limiter.wait()
+    assert (limiter.waits, limiter.wait_s) == (1, first)
 
 
 def test_rate_limiter_counts_the_rows_a_busy_replay_held_back(tmp_path):

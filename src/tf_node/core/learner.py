@@ -27,7 +27,16 @@ from tf_node.core.replay import ReplayMemory
 
 # Columns of the shared stats tensor, one row per learner (shared memory in process mode).
 UPDATES, LOSS, LOSS_EMA, TEST_LOSS, VERSION, EVALS, SKIPPED = range(7)
-STATS_COLUMNS = 7
+# Where a learner's time goes, seconds summed since its first start (time.perf_counter; a restart adds on):
+# SAMPLE_S the mini-batches' sampling, UPDATE_S algorithm.update (its lock included), PUBLISH_S the parameter
+# publish; in learner_loop, PACED_S idle because the rate limit allowed no update (learners.updates_per_sample,
+# max_updates_per_s), IDLE_S idle for any other reason (held, not learning, the replay below min_size, a group
+# not stepping), LOOP_S the loop's whole time. LOOP_S minus the others: commands, stats, the loop's own checks.
+SAMPLE_S, UPDATE_S, PUBLISH_S, PACED_S, IDLE_S, LOOP_S = range(7, 13)
+STATS_COLUMNS = 13
+TIMING_COLUMNS = {"sample_s": SAMPLE_S, "update_s": UPDATE_S, "publish_s": PUBLISH_S, "paced_s": PACED_S,
+                  "idle_s": IDLE_S, "loop_s": LOOP_S}
+"""The timing columns by the names ``~learner_stats`` and :meth:`tf_node.system.System.learner_stats` give them."""
 MAX_CONSECUTIVE_FAILURES = 100
 """A learner whose update raises this many times in a row stops (the node reports it); fewer are skipped."""
 # Control flags, one shared int tensor for all learners.
@@ -165,14 +174,19 @@ class Learner:
         """One update; None (and nothing changes) while the replay memory is below ``min_size``."""
         if not self.replay.ready:
             return None
+        clock = time.perf_counter
+        started = clock()
         columns = self.replay.sample_columns(self.config.batch_size, self.generator)
         if self.device.type != "cpu":
             columns = [x.to(self.device) for x in columns]
+        sampled = clock()
         row = self._row
+        row[SAMPLE_S] += sampled - started
         with self.update_lock:
             if not self.algorithm.training:  # train() visits every submodule: 15 us per update for a 3x50 MLP
                 self.algorithm.train()
             value = self.algorithm.update(columns, self.optimizers, self.updates + 1, self.generator)
+            row[UPDATE_S] += clock() - sampled
             if value is None:
                 # A diverging batch must not write NaN into the shared weights every actor runs: skipped.
                 row[SKIPPED] += 1
@@ -182,8 +196,10 @@ class Learner:
         row[LOSS] = value
         row[LOSS_EMA] = value if self.updates == 1 else 0.95 * float(row[LOSS_EMA]) + 0.05 * value
         if self.updates % max(1, self.config.publish_every) == 0:
+            publishing = clock()
             with self.update_lock:  # a whole update of every thread learner, never half of one
                 row[VERSION] = self.store.publish(self.model)
+            row[PUBLISH_S] += clock() - publishing
         if self.evaluator is not None and self.updates % self.evaluate_every == 0:
             with self.update_lock:
                 test_loss = self.evaluator.evaluate(self.model)
@@ -232,7 +248,17 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
     held = False
     failures = 0
     next_time = time.monotonic()
+    row, clock = learner._row, time.perf_counter
+    loop_started = clock() - float(row[LOOP_S])  # a restarted learner's loop time adds on
+
+    def idle(timeout: float, column: int) -> None:
+        """Wait for a command at most ``timeout`` s (idle without spinning, but wake at once for a command)."""
+        waiting = clock()
+        connection.poll(timeout)
+        row[column] += clock() - waiting
+
     while not int(control[STOP]):
+        row[LOOP_S] = clock() - loop_started
         if connection.poll():
             # Each command carries a sequence number that the reply repeats, so the pool can tell a late
             # reply to an earlier, timed-out command from the answer it waits for.
@@ -268,15 +294,18 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
             continue
         if group is not None:  # a learner group steps together or not at all; every turn votes
             if not group.vote(not (held or not int(control[LEARNING]) or not replay.ready or learner.paced)):
-                connection.poll(0.002)
+                idle(0.002, IDLE_S)
                 continue
-        elif held or not int(control[LEARNING]) or not replay.ready or learner.paced:
-            connection.poll(0.002)  # idle without spinning, but wake at once for a command
+        elif held or not int(control[LEARNING]) or not replay.ready:
+            idle(0.002, IDLE_S)
+            continue
+        elif learner.paced:
+            idle(0.002, PACED_S)
             continue
         if min_interval:
             now = time.monotonic()
             if now < next_time:
-                connection.poll(next_time - now)
+                idle(next_time - now, PACED_S)
                 continue
             next_time = max(next_time + min_interval, now - min_interval)
         try:
@@ -289,3 +318,4 @@ def learner_loop(index: int, algorithm: Algorithm, replay: ReplayMemory, store: 
             learner.stats[learner.row, SKIPPED] += 1
             if failures >= MAX_CONSECUTIVE_FAILURES:
                 raise  # not a passing fault: stop, and the node reports the learner as stopped
+    row[LOOP_S] = clock() - loop_started  # the last turn's time too

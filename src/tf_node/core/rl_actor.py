@@ -106,6 +106,8 @@ class RateLimiter:
         self.ratio, self.max_lag, self.max_wait_s = float(ratio), int(max_lag), float(max_wait_s)
         self.waits = 0
         self.timeouts = 0
+        self.wait_s = 0.0
+        """Seconds the actors spent waiting here, all together."""
         self.stopped = False
         """Set when the node shuts down: a waiting actor goes on at once (its learners are stopping)."""
 
@@ -126,12 +128,16 @@ class RateLimiter:
             if self.lag() <= self.max_lag:
                 return
         self.waits += 1
-        deadline = time.monotonic() + self.max_wait_s
-        while self.lag() > self.max_lag and not self.stopped:
-            if time.monotonic() > deadline:
-                self.timeouts += 1
-                return
-            time.sleep(0.0002)
+        started = time.monotonic()
+        deadline = started + self.max_wait_s
+        try:
+            while self.lag() > self.max_lag and not self.stopped:
+                if time.monotonic() > deadline:
+                    self.timeouts += 1
+                    return
+                time.sleep(0.0002)
+        finally:
+            self.wait_s += time.monotonic() - started  # actors wait one at a time or together: a sum of both
 
 
 class EpisodeLog:

@@ -492,14 +492,18 @@ class RemoteRateLimiter(RateLimiter):
         if not self.max_lag or not pace.learning() or not pace.ready or pace.lag() <= self.max_lag:
             return
         self.waits += 1
-        deadline = time.monotonic() + self.max_wait_s
-        with pace.changed:
-            while pace.lag() > self.max_lag and pace.learning():
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    self.timeouts += 1
-                    return
-                pace.changed.wait(left)
+        started = time.monotonic()
+        deadline = started + self.max_wait_s
+        try:
+            with pace.changed:
+                while pace.lag() > self.max_lag and pace.learning():
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        self.timeouts += 1
+                        return
+                    pace.changed.wait(left)
+        finally:
+            self.wait_s += time.monotonic() - started
 
 
 class ActorHost:

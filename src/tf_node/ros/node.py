@@ -23,6 +23,7 @@ from std_msgs.msg import Float32, UInt32, UInt64
 from std_srvs.srv import Trigger, TriggerResponse
 
 from tf_node.config import ConfigError, NodeConfig, load_config
+from tf_node.core.learner import TIMING_COLUMNS
 from tf_node.core.process_exit import exit_process
 from tf_node.core.timing import window_figures
 from tf_node.msg import ActorTiming, Episode, EpisodeStart, Evaluation, LearnerStats, NodeStatus, TFError
@@ -156,6 +157,7 @@ class TfNode:
     def status_message(self) -> NodeStatus:
         status = self.system.status()
         replay = status["replay"] or {}
+        episodes = status["episodes"] or {}
         msg = NodeStatus(phase=status["phase"], learning=status["learning"],
                          parameter_version=status["parameter_version"], actors=status["actors"],
                          learners=status["learners"], actor_steps=status["actor_steps"],
@@ -172,7 +174,10 @@ class TfNode:
                          checkpoint_last=status["checkpoints"].get("last_path", ""),
                          checkpoint_loaded=status["checkpoints"]["loaded_path"],
                          learner_pids=status["learner_pids"],
-                         checkpoints_skipped=status["checkpoints"]["skipped"])
+                         checkpoints_skipped=status["checkpoints"]["skipped"],
+                         actor_waits=episodes.get("actor_waits", 0),
+                         actor_wait_timeouts=episodes.get("actor_wait_timeouts", 0),
+                         actor_wait_s=episodes.get("actor_wait_s", 0.0))
         msg.header.stamp = rospy.Time.now()
         return msg
 
@@ -201,7 +206,8 @@ class TfNode:
             msg = LearnerStats(learner=stats["learner"], updates=stats["updates"], loss=_finite(stats["loss"]),
                                loss_ema=_finite(stats["loss_ema"]), updates_per_s=(stats["updates"] - previous) / elapsed,
                                parameter_version=stats["parameter_version"],
-                               skipped_updates=stats["skipped_updates"])
+                               skipped_updates=stats["skipped_updates"],
+                               **{name: stats[name] for name in TIMING_COLUMNS})
             msg.header.stamp = stamp
             self.learner_pub.publish(msg)
         if learners and learners[0]["updates"]:
