@@ -9,7 +9,7 @@ ROSTESTS := $(foreach t,$(ROSTESTS_FIRST),test/rostest/$(t).test) \
             $(filter-out $(foreach t,$(ROSTESTS_FIRST),test/rostest/$(t).test),$(sort $(wildcard test/rostest/*.test)))
 
 .PHONY: setup demo demo-linear test unit rostest rostest-stress launches vdp vdp-bag reach rl bench bench-web web-screenshots \
-        rviz-screenshots bag-bench distributed husky-tracking sim-bench rl-panda rl-bench soak checkpoint-bench clean
+        rviz-screenshots bag-bench distributed husky-tracking sim-bench rl-panda rl-bench rl-profile soak checkpoint-bench clean
 
 setup:
 	@bash tools/setup.sh
@@ -52,7 +52,8 @@ vdp-bag: setup
 reach: setup
 	$(RUN) python -m tf_node.studies.reach.run_all --config config/reach_full.yaml
 
-# Case study 3: TD3 in tf_node over ROS (2 worlds, one replay) beside Stable-Baselines3, 3 seeds per task.
+# Case study 3: TD3 and SAC in tf_node over ROS (2 worlds, one replay) beside Stable-Baselines3's, 3 seeds per task
+# and algorithm; results/rl/summary.json, summary.md (the README's tables), husky_goal.png and ur10_reach.png
 rl: setup
 	$(RUN) python -m tf_node.studies.rl.run_all --config config/rl_full.yaml
 
@@ -66,6 +67,11 @@ rl-panda: setup
 # wall per 1,000 env steps as a multiple of it; results/rl/floor.json and floor.png
 rl-bench: setup
 	$(RUN) python -m tf_node.bench.rl_floor --out results/rl
+
+# Where make rl's time goes (issue #29, ~1 min): one husky_goal TD3 seed of 3,000 env steps over ROS, each process's
+# CPU from /proc and the learner's and actors' counters; results/rl/profile.json and profile.png
+rl-profile: setup
+	$(RUN) python -m tf_node.bench.rl_profile --out results/rl
 
 bench: setup
 	$(RUN) python -m tf_node.bench.run --out results/bench

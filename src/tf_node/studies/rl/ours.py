@@ -79,7 +79,10 @@ def policy_actor(node_config_path: str, checkpoint: str) -> Callable[[np.ndarray
 
 
 def run_seed(task: str, config: TaskConfig, seed: int, work_dir: str,
-             progress: Optional[Callable[[int], None]] = None) -> Dict[str, Any]:
+             progress: Optional[Callable[[int], None]] = None,
+             on_launch: Optional[Callable[[Launch, PrivateMaster], None]] = None) -> Dict[str, Any]:
+    """One seed end to end; ``on_launch(launch, master)`` is called once roslaunch has been started (a profile
+    watches its processes from there)."""
     run_dir = os.path.join(work_dir, task, config.hyper.algorithm, f"ours_seed{seed}")
     os.makedirs(run_dir, exist_ok=True)
     # A rerun starts clean: an old CSV row, checkpoint or TensorBoard event file would mix into this run's.
@@ -95,6 +98,8 @@ def run_seed(task: str, config: TaskConfig, seed: int, work_dir: str,
         launch = Launch("rl.launch", {"task": task, "config": node_config, "seed": seed, "output": "log"},
                         os.path.join(run_dir, "roslaunch.log"), master.env)
         try:
+            if on_launch is not None:
+                on_launch(launch, master)
             while launch.alive():
                 if time.monotonic() - started > config.timeout_s:
                     raise StageError(f"{task} seed {seed}: not done after {config.timeout_s:.0f} s "
