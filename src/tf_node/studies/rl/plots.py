@@ -6,8 +6,6 @@ python -m tf_node.studies.rl.plots results/rl/summary.json   # the figures again
 """
 from __future__ import annotations
 
-import argparse
-import json
 import os
 from typing import Any, Dict, List
 
@@ -17,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from tf_node.studies.rl.report import algorithms_of  # noqa: E402
+from tf_node.studies.rl.report import algorithms_of, summary_argument  # noqa: E402
 
 LABELS = {"ours": "tf_node over ROS (2 actors)", "sb3": "Stable-Baselines3 (gymnasium env)"}
 COLOURS = {"ours": "tab:blue", "sb3": "tab:orange"}
@@ -82,12 +80,7 @@ def learning_curves(task: str, runs: Dict[str, Dict[str, List[Dict[str, Any]]]],
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description="The RL study's figures again, from its summary.json.")
-    parser.add_argument("summary", nargs="?", default="results/rl/summary.json")
-    args = parser.parse_args(argv)
-    with open(args.summary) as stream:
-        summary = json.load(stream)
-    folder = os.path.dirname(os.path.abspath(args.summary))
+    summary, folder = summary_argument("The RL study's figures again, from its summary.json.", argv)
     for name, task in summary["tasks"].items():
         runs = {algorithm: {f: entry[f]["runs"] for f in LABELS if f in entry}
                 for algorithm, entry in algorithms_of(task).items()}

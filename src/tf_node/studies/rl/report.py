@@ -14,7 +14,7 @@ import argparse
 import json
 import os
 import statistics
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from tf_node.studies.rl.study import TaskConfig
 
@@ -183,13 +183,18 @@ def write_markdown(summary: Dict[str, Any], path: str) -> str:
     return path
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description="The RL study's tables (summary.md) again, from its summary.json.")
+def summary_argument(description: str, argv=None) -> Tuple[Dict[str, Any], str]:
+    """The command line of a module that redraws from a run's summary.json: (the summary, its folder)."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("summary", nargs="?", default="results/rl/summary.json")
     args = parser.parse_args(argv)
     with open(args.summary) as stream:
-        summary = json.load(stream)
-    print(write_markdown(summary, os.path.join(os.path.dirname(os.path.abspath(args.summary)), "summary.md")))
+        return json.load(stream), os.path.dirname(os.path.abspath(args.summary))
+
+
+def main(argv=None) -> None:
+    summary, folder = summary_argument("The RL study's tables (summary.md) again, from its summary.json.", argv)
+    print(write_markdown(summary, os.path.join(folder, "summary.md")))
 
 
 if __name__ == "__main__":
