@@ -44,7 +44,8 @@ def learning_curves(task: str, runs: Dict[str, Dict[str, List[Dict[str, Any]]]],
     """``runs``: algorithm -> framework -> that framework's seeds (each with ``curve`` and ``final``)."""
     if not runs:
         raise ValueError(f"{task}: no algorithm's runs to plot")
-    figure, grid = plt.subplots(len(runs), 2, figsize=(11, 4 * len(runs)), squeeze=False)
+    # sharey by column: TD3's and SAC's returns on one scale, so the rows compare too
+    figure, grid = plt.subplots(len(runs), 2, figsize=(11, 4 * len(runs)), squeeze=False, sharey="col")
     for row, (algorithm, frameworks) in zip(grid, runs.items()):
         for framework, framework_runs in frameworks.items():
             for axis, key, name in ((row[0], "success_rate", "success rate"), (row[1], "mean_return", "return")):
@@ -52,7 +53,7 @@ def learning_curves(task: str, runs: Dict[str, Dict[str, List[Dict[str, Any]]]],
                 if band is None:
                     continue
                 steps, mean, std = band
-                axis.plot(steps, mean, color=COLOURS[framework],
+                axis.plot(steps, mean, color=COLOURS[framework], marker="o", markersize=3,  # one point shows too
                           label=f"{LABELS[framework]}, {len(framework_runs)} seeds")
                 axis.fill_between(steps, mean - std, mean + std, color=COLOURS[framework], alpha=0.2)
                 # The curves are the in-loop evaluations (20 episodes); the final one is separate and larger.

@@ -118,6 +118,8 @@ def _steps(entry: Dict[str, Any]) -> str:
 def _lowest(entry: Dict[str, Any]) -> str:
     # A summary from before these keys has the runs' curves and finals: the same figures from them.
     values = entry.get("lowest_after_80pct_per_seed") or [lowest_after(r["curve"]) for r in entry["runs"]]
+    if all(v is None for v in values):
+        return "never at 80 %"
     return "/".join("–" if v is None else f"{100 * v:.0f}" for v in values) + " %"
 
 
