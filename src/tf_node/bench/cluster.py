@@ -15,6 +15,7 @@ import time
 from typing import Any, Dict, List, Mapping, Optional
 
 from tf_node.bench.netns import NetnsHosts
+from tf_node.processes import stop_group
 
 MASTER_PORT = 11311
 """Each namespace has its own ports: rostest's master on 11311 in the root namespace does not collide."""
@@ -71,7 +72,7 @@ class Cluster:
 
     def stop_learner(self) -> None:
         if self.learner is not None:
-            NetnsHosts.stop(self.learner)
+            stop_group(self.learner, 15.0)
             self.learner = None
 
     def start_actor_host(self, host: int, config: str, seed: int, **args: Any) -> subprocess.Popen:
@@ -84,7 +85,7 @@ class Cluster:
     def stop_actor_host(self, host: int) -> None:
         process = self.actor_hosts.pop(host, None)
         if process is not None:
-            NetnsHosts.stop(process)
+            stop_group(process, 15.0)
 
     # -- watching -------------------------------------------------------------------------------------------
     def watch(self, topic: str) -> None:
@@ -145,7 +146,7 @@ class Cluster:
             subscriber.unregister()
         self.stop_learner()
         for process in self.actor_hosts.values():
-            NetnsHosts.stop(process)
+            stop_group(process, 15.0)
         rospy.signal_shutdown("cluster closed")
         self.hosts.close()
 

@@ -24,6 +24,7 @@ import time
 from typing import Dict, List, Mapping, Optional, Sequence
 
 from tf_node.core.affinity import die_with_parent
+from tf_node.processes import stop_group
 
 PREFIX = "tfn"
 INSIDE_IFNAME = "eth0"
@@ -166,20 +167,6 @@ class NetnsHosts:
         return subprocess.run(["ip", "netns", "exec", self.names[host], *command], capture_output=True, text=True,
                               timeout=timeout, env=self.env(host))
 
-    @staticmethod
-    def stop(process: subprocess.Popen, timeout: float = 15.0) -> None:
-        """SIGINT to the process's session (roslaunch shuts its nodes down in order), then SIGKILL."""
-        if process.poll() is not None:
-            return
-        try:
-            os.killpg(process.pid, signal.SIGINT)
-            process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait(5)
-        except ProcessLookupError:
-            pass
-
     # -- faults -------------------------------------------------------------------------------------------
     def link_down(self, host: int) -> None:
         _ip("link", "set", self.outside[host], "down")
@@ -204,7 +191,7 @@ class NetnsHosts:
             # More than roslaunch's own escalation (SIGINT, 15 s, SIGTERM, 2 s, SIGKILL): roslaunch starts each
             # node in a session of its own, so a SIGKILL to roslaunch's session before it escalated left a node
             # that hung in its shutdown running (a bullet_sim after remote_three_hosts.test, seen in CI).
-            self.stop(process, timeout=20.0)
+            stop_group(process, 20.0)
         for log in self._logs:
             log.close()
         for name in self.names:

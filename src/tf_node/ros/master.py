@@ -7,10 +7,11 @@ rostest running beside them) and leave nothing behind when they end.
 from __future__ import annotations
 
 import os
-import signal
 import socket
 import subprocess
 import time
+
+from tf_node.processes import stop_group
 
 
 def free_port() -> int:
@@ -50,12 +51,6 @@ class PrivateMaster:
 
     def close(self) -> None:
         """Stop roscore and its rosmaster and rosout (its own session); idempotent."""
-        if self.process.poll() is None:
-            os.killpg(self.process.pid, signal.SIGINT)
-            try:
-                self.process.wait(15)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(5)
+        stop_group(self.process, 15.0)
         if not self._log.closed:
             self._log.close()

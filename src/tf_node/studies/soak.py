@@ -26,7 +26,6 @@ import json
 import os
 import platform
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -37,6 +36,7 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
+from tf_node.processes import stop_group
 from tf_node.studies.vdp.launcher import StageError, check_node_exit, package_path, roslaunch_log_text
 
 FLAT_SPAN = 3
@@ -102,12 +102,8 @@ def _launched(core, work: str, config: str, body, exits: Optional[List[str]] = N
                                   env=core.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         return body()
     finally:
-        if launch is not None and launch.poll() is None:
-            os.killpg(launch.pid, signal.SIGINT)
-            try:
-                launch.wait(60)
-            except subprocess.TimeoutExpired:
-                os.killpg(launch.pid, signal.SIGKILL)
+        if launch is not None:
+            stop_group(launch, 60.0)
         if launch is not None and exits is not None:
             log.close()
             with open(os.path.join(work, "roslaunch.log"), errors="replace") as stream:

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
-import contextlib
 import dataclasses
 import glob
 import os
@@ -50,6 +49,7 @@ import time
 import xmlrpc.client
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
+from tf_node.processes import stop_group, stop_groups
 from tf_node.studies.vdp.launcher import StageError, check_node_exit, roslaunch_log_text
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__)))))
@@ -497,13 +497,7 @@ class Launched:
 
     def stop(self) -> None:
         self.stopping = True
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(STOP_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(5)
+        stop_group(self.process, STOP_TIMEOUT_S)
         self._log.close()
         with _LIVE_LOCK:
             _LIVE.discard(self)
@@ -517,15 +511,7 @@ _LIVE_LOCK = threading.Lock()
 def stop_all() -> None:
     with _LIVE_LOCK:
         live = list(_LIVE)
-    for item in live:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(item.process.pid, signal.SIGINT)
-    for item in live:
-        try:
-            item.process.wait(STOP_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(item.process.pid, signal.SIGKILL)
+    stop_groups([item.process for item in live], STOP_TIMEOUT_S)
 
 
 def _registered(uri: str) -> Tuple[set, Dict[str, List[str]]]:

@@ -10,7 +10,6 @@ import contextlib
 import glob
 import os
 import re
-import signal
 import subprocess
 import tempfile
 import time
@@ -19,6 +18,7 @@ from typing import Any, Callable, Dict, Iterator, Mapping, Optional
 import yaml
 
 from tf_node.config import merge
+from tf_node.processes import stop_group
 from tf_node.ros.master import PrivateMaster
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
@@ -158,13 +158,7 @@ class Launch:
 
     def stop(self, timeout: float = 15.0) -> None:
         """SIGINT (roslaunch shuts its nodes down in order), then SIGKILL of the group if it hangs."""
-        if self.alive():
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(5)
+        stop_group(self.process, timeout)
         self._log.close()
 
     def tail(self, lines: int = 25) -> str:
