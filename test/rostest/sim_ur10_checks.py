@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
-"""Checks of the UR10 bullet world over ROS (see sim_ur10.test): camera image and info, a JointTrajectory reaching
-its goal, bad trajectories ignored, the sphere moved through set_model_state, tf frames, reset."""
+"""Checks of the UR10 bullet world over ROS (see sim_ur10.test): the rates of joint_states and both camera images
+(hztest's checks, measured first, side by side, on the untouched world), camera image and info, a
+JointTrajectory reaching its goal, bad trajectories ignored, the sphere moved through set_model_state, tf frames,
+reset."""
 import sys
 import time
 import unittest
@@ -16,6 +18,7 @@ from std_srvs.srv import Empty
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from tf_node.srv import GetModelState, SetModelConfiguration, SetModelState
+from tf_node.testing.topics import RateCheck
 
 PKG = "tf_node"
 JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
@@ -34,6 +37,14 @@ class Ur10Checks(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("sim_ur10_checks")
+        # hztest's parameters as the three hztest elements had them; watched from here on, read by test_0_*
+        # (typed: the checks below subscribe to the same topics, and rospy gives them all the first one's type)
+        cls.rates = {"joint_states": RateCheck("joint_states", hz=50.0, hzerror=10.0, test_duration=3.0,
+                                               wait_time=15.0, data_class=JointState),
+                     "image": RateCheck("camera/image_raw", hz=10.0, hzerror=3.0, test_duration=2.0, wait_time=15.0,
+                                        data_class=Image),
+                     "depth": RateCheck("camera/depth/image_raw", hz=10.0, hzerror=3.0, test_duration=2.0,
+                                        wait_time=15.0, data_class=Image)}
         for name in ("reset_world", "get_model_state", "set_model_state", "set_model_configuration"):
             rospy.wait_for_service(name, timeout=20.0)
         cls.reset = rospy.ServiceProxy("reset_world", Empty)
@@ -56,6 +67,15 @@ class Ur10Checks(unittest.TestCase):
     def positions(self):
         by_name = dict(zip(self.joints.name, self.joints.position))
         return np.array([by_name[n] for n in JOINTS])
+
+    def test_0_joint_states_hz(self):
+        self.assertEqual(self.rates["joint_states"].failure(), "")
+
+    def test_0_image_hz(self):
+        self.assertEqual(self.rates["image"].failure(), "")
+
+    def test_0_depth_hz(self):
+        self.assertEqual(self.rates["depth"].failure(), "")
 
     def test_1_image_and_camera_info(self):
         image = rospy.wait_for_message("camera/image_raw", Image, timeout=10.0)
