@@ -3,8 +3,9 @@ SHELL := /bin/bash
 RUN := tools/run.sh
 # The rostest files, the longest first (tools/rostests.sh runs two at a time in this order, so the long ones
 # do not end alone); a file left off this list still runs, last.
-ROSTESTS_FIRST := remote_three_hosts vdp_small remote_learner_group tf_node_topics web_page rl_bag \
-                  fault_tf_node_respawn robot_world rl_small sim_ur10 bag_replay reach_closed_loop sim_husky
+ROSTESTS_FIRST := remote_three_hosts vdp_small remote_learner_group rl_bag rl_small fault_tf_node_respawn \
+                  robot_world web_page fault_world_respawn bag_replay sim_husky reach_closed_loop tf_node_topics \
+                  fault_learner_kill markers tf_node_closed_loop fault_fuzz sim_ur10 sim_realtime
 ROSTESTS := $(foreach t,$(ROSTESTS_FIRST),test/rostest/$(t).test) \
             $(filter-out $(foreach t,$(ROSTESTS_FIRST),test/rostest/$(t).test),$(sort $(wildcard test/rostest/*.test)))
 
