@@ -9,3 +9,15 @@ actors set their thread counts from the config in the processes they start; this
 import torch
 
 torch.set_num_threads(1)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "long: a test of tens of seconds (a whole tiny run); started first")
+
+
+def pytest_collection_modifyitems(items):
+    """The ``long`` tests first (a stable sort keeps every other test's order): pytest-xdist hands tests out in
+    this order, so the tier's three tiny runs (the soak, the benchmark and the RL study, about 2 min between
+    them) start at once on both workers and the short tests fill in around them, instead of one of them
+    starting near the end and running on while the other worker has nothing left."""
+    items.sort(key=lambda item: item.get_closest_marker("long") is None)

@@ -69,6 +69,7 @@ def test_long_steps_says_what_the_long_steps_did():
     assert long_steps(rows[:, :5], list(STAGES)) == {"threshold_ms": 1.0, "count": 3}  # without the detail
 
 
+@pytest.mark.long
 @pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
 def test_tiny_sweep_writes_the_json(tmp_path):
     out = tmp_path / "bench"

@@ -23,6 +23,7 @@ def test_steps_to_finds_the_first_point_at_the_rate():
     assert steps_to(curve) == 200 and steps_to(curve, 0.9) is None
 
 
+@pytest.mark.long
 @pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
 def test_tiny_study_writes_the_summary(tmp_path):
     with open(f"{PACKAGE_DIR}/config/rl_test.yaml") as stream:

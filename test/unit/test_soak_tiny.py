@@ -1,5 +1,8 @@
-"""A 33-second soak (after a 6-second fault-free reference run) (python -m tf_node.studies.soak with every period scaled down): it runs every fault and
-writes the summary and the plot. No speed assertions: this checks the soak's machinery, not the figures."""
+"""A 21-second soak (after a 6-second fault-free reference run) (python -m tf_node.studies.soak with every period
+scaled down): it runs every fault and writes the summary and the plot. No speed assertions: this checks the
+soak's machinery, not the figures. The periods give each count its bound with room: 8 edits (>= 7), kills at 7
+and 14 s (>= 2; the last one's learner has 7 s to restart before the final status, 3 s at the 33 s soak this
+was), checkpoints every 6 s (>= 2), fuzz bursts at 10 and 20 s, 10 s windows over a log of 25 s and more (>= 2)"""
 import json
 import shutil
 import subprocess
@@ -8,12 +11,13 @@ import sys
 import pytest
 
 
+@pytest.mark.long
 @pytest.mark.skipif(shutil.which("roscore") is None, reason="needs ROS (run through tools/run.sh)")
 def test_a_short_soak_runs_every_fault_and_writes_the_summary(tmp_path):
     out = tmp_path / "soak"
-    subprocess.run([sys.executable, "-m", "tf_node.studies.soak", "--out", str(out), "--minutes", "0.55",
-                    "--edit_every_s", "4", "--fuzz_every_s", "20", "--kill_every_s", "10",
-                    "--checkpoint_every_s", "10", "--sample_s", "2", "--window_s", "15",
+    subprocess.run([sys.executable, "-m", "tf_node.studies.soak", "--out", str(out), "--minutes", "0.35",
+                    "--edit_every_s", "2.5", "--fuzz_every_s", "10", "--kill_every_s", "7",
+                    "--checkpoint_every_s", "6", "--sample_s", "2", "--window_s", "10",
                     "--reference_runs", "1", "--reference_minutes", "0.1"], check=True, timeout=300)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["crashes"] == []
