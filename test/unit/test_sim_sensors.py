@@ -447,8 +447,10 @@ def test_p3d_gives_the_pose_and_the_instant_or_mean_twist_in_either_frame(client
     gazebo = make("gt", "p3d", {"update_rate": 50, "topicName": "odom"}, on_body(client, body))
     body_mean = make("gt2", "ground_truth", {"twist_frame": "body", "twist_mean": True, "frameName": "odom"},
                      on_body(client, body))
+    world_mean = make("gt3", "p3d", {"twist_mean": True}, on_body(client, body))
     assert gazebo.rate == 50 and gazebo.static_transforms() == []
     first, first_mean = gazebo.sample(0.0)[0], body_mean.sample(0.0)[0]
+    world_mean.sample(0.0)
     assert (first.topic, first.frame_id, first.child_frame_id) == ("odom", "world", "base_link")
     assert first_mean.frame_id == "odom"
     np.testing.assert_allclose(first.position, (1.0, 2.0, 3.0), atol=1e-9)
@@ -459,6 +461,8 @@ def test_p3d_gives_the_pose_and_the_instant_or_mean_twist_in_either_frame(client
     for _ in range(4):
         client.stepSimulation()
     later = body_mean.sample(0.02)[0]
+    # the world frame's mean: the body's straight path along world x, whatever it turned meanwhile
+    np.testing.assert_allclose(world_mean.sample(0.02)[0].linear, (0.5, 0.0, 0.0), atol=1e-4)
     speed = math.hypot(*later.linear[:2])
     assert speed == pytest.approx(0.5, rel=1e-3) and later.angular[2] == pytest.approx(0.3, rel=1e-3)
     # a teleport is not motion: the next mean starts at the new pose, not across the jump

@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from .controllers import TwistCommand
+from .controllers.diff_drive import DiffDriveController
 from .description import load_description
 from .outputs import Odometry
 from .robot_world import RobotWorld
@@ -36,8 +37,7 @@ class WheeledRobot:
         entry = world.robots.get(model)
         if entry is None:
             raise WorldError(f"no robot {model!r} (robots: {', '.join(world.robots) or 'none'})")
-        drives = [name for name, c in entry.controllers.controllers.items()
-                  if type(c).__name__ == "DiffDriveController"]
+        drives = [name for name, c in entry.controllers.controllers.items() if isinstance(c, DiffDriveController)]
         self.controller = controller or (drives[0] if len(drives) == 1 else "")
         if self.controller not in drives:
             raise WorldError(f"robot {model!r}: no diff drive {controller!r} among its running controllers "
@@ -48,7 +48,8 @@ class WheeledRobot:
         if len(found) != 1:
             raise WorldError(f"robot {model!r}: expected one p3d sensor{f' {ground_truth!r}' if ground_truth else ''}"
                              f", found {[s.config['name'] for s in sensors]}")
-        self._sensor_name = found[0].config["name"]
+        self._entry = found[0]
+        """The world's entry of the sensor: it stays across resets, which mount a new sensor in it."""
         self.twist = (0.0, 0.0)
         self._latest: Optional[Odometry] = None
 
@@ -72,7 +73,7 @@ class WheeledRobot:
 
     @property
     def _sensor(self):
-        return next(s.sensor for s in self.world._sensors if s.config["name"] == self._sensor_name)
+        return self._entry.sensor
 
     def reset(self) -> None:
         """The world's reset_world; the Twist is zero again."""

@@ -52,13 +52,10 @@ def rotation_matrix(q) -> np.ndarray:
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
-def mean_twist(before: Tuple[Vector3, Quaternion], after: Tuple[Vector3, Quaternion],
-               seconds: float) -> Tuple[Vector3, Vector3]:
-    """Mean linear and angular velocity (body frame) of a frame that moved from pose ``before`` to ``after``
-    in ``seconds``: the displacement over the time, in the frame's orientation halfway between the two (exact
-    for a constant twist up to the chord of the arc, 4e-5 relative at 1.5 rad/s over 20 ms), and the rotation
-    vector of the relative rotation over the time. In float64 with atan2: a 20 ms rotation is a few 1e-4 rad,
-    which pybullet's getAxisAngleFromQuaternion (acos of w) rounds away."""
+def _mean_motion(before: Tuple[Vector3, Quaternion], after: Tuple[Vector3, Quaternion],
+                 seconds: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`mean_twist` as arrays, with the orientation halfway between the two poses (the frame the linear
+    part is in), so a caller wanting the world frame turns it back without computing the rotation again."""
     (p0, q0), (p1, q1) = before, after
     q0 = np.asarray(q0, dtype=float)
     delta = _quaternion_product(q0 * np.array([-1.0, -1.0, -1.0, 1.0]), np.asarray(q1, dtype=float))
@@ -69,7 +66,17 @@ def mean_twist(before: Tuple[Vector3, Quaternion], after: Tuple[Vector3, Quatern
     axis = delta[:3] / sine if sine > 0.0 else np.zeros(3)
     halfway = _quaternion_product(q0, np.append(axis * math.sin(0.25 * angle), math.cos(0.25 * angle)))
     linear = rotation_matrix(halfway).T @ ((np.asarray(p1, dtype=float) - np.asarray(p0, dtype=float)) / seconds)
-    angular = axis * (angle / seconds)
+    return linear, axis * (angle / seconds), halfway
+
+
+def mean_twist(before: Tuple[Vector3, Quaternion], after: Tuple[Vector3, Quaternion],
+               seconds: float) -> Tuple[Vector3, Vector3]:
+    """Mean linear and angular velocity (body frame) of a frame that moved from pose ``before`` to ``after``
+    in ``seconds``: the displacement over the time, in the frame's orientation halfway between the two (exact
+    for a constant twist up to the chord of the arc, 4e-5 relative at 1.5 rad/s over 20 ms), and the rotation
+    vector of the relative rotation over the time. In float64 with atan2: a 20 ms rotation is a few 1e-4 rad,
+    which pybullet's getAxisAngleFromQuaternion (acos of w) rounds away."""
+    linear, angular, _ = _mean_motion(before, after, seconds)
     return tuple(float(v) for v in linear), tuple(float(v) for v in angular)
 
 
@@ -109,13 +116,11 @@ class P3dSensor(Sensor):
         """(linear, angular) in the world frame, or in the body frame with twist_frame: body."""
         previous = self._previous
         if self.twist_mean and previous is not None and now > previous[0]:
-            linear, angular = (np.asarray(v) for v in mean_twist(previous[1], pose, now - previous[0]))
+            linear, angular, halfway = _mean_motion(previous[1], pose, now - previous[0])
             if self.twist_frame == "body":
                 return linear, angular
-            # the mean's linear part is in the orientation halfway; its rotation axis is the same in both frames
-            halfway = mean_twist(previous[1], pose, 1.0)[1]
-            return (rotation_matrix(_halfway(previous[1][1], halfway)) @ linear,
-                    rotation_matrix(pose[1]) @ angular)
+            # the linear part is in the orientation halfway; the rotation's axis is the same in both end frames
+            return rotation_matrix(halfway) @ linear, rotation_matrix(pose[1]) @ angular
         linear, angular = self.mount.point_velocity(pose[0])
         if self.twist_frame == "body":
             rotation = rotation_matrix(pose[1])
@@ -142,15 +147,6 @@ class P3dSensor(Sensor):
             readings.append(Transform(topic="tf", stamp=now, frame_id=self.frame_id,
                                       child_frame_id=self.child_frame_id, position=position, orientation=orientation))
         return readings
-
-
-def _halfway(q0: Quaternion, rotation_vector) -> np.ndarray:
-    """``q0`` turned by half of the body-frame rotation vector (the orientation halfway through the interval)."""
-    vector = np.asarray(rotation_vector, dtype=float)
-    angle = float(np.linalg.norm(vector))
-    axis = vector / angle if angle > 0.0 else np.zeros(3)
-    return _quaternion_product(np.asarray(q0, dtype=float), np.append(axis * math.sin(0.5 * angle),
-                                                                       math.cos(0.5 * angle)))
 
 
 __all__ = ["P3dSensor", "mean_twist", "rotation_matrix"]
