@@ -47,7 +47,6 @@ catkin_install_python(PROGRAMS
   scripts/tf_node
   scripts/tf_node_record
   scripts/demo_world
-  scripts/bullet_sim
   scripts/bullet_world
   scripts/spawn_model
   scripts/robot_description

@@ -30,6 +30,7 @@
   <arg name="lockstep_timeout" default="0.0" doc="lockstep: seconds to wait for a command; 0 = forever"/>
   <arg name="lockstep_start_timeout" default="0.0" doc="lockstep: republish the first observation every this many s until the first answer, never advancing; 0 = off"/>
   <arg name="lockstep_resend_s" default="1.0" doc="lockstep: republish an unanswered observation after this many s; 0 = never"/>
+  <arg name="sensor_rates" default="{}" doc="update_rate of world-file sensors by name, a YAML mapping {sensor: Hz} (0: every control period, as in Gazebo)"/>
   <arg name="joint_positions" default="{}" doc="start positions, a YAML mapping {joint: rad} (spawn_model's -J)"/>
   <arg name="robot_state_publisher" default="true" doc="start Debian's robot_state_publisher for the links' tf"/>
   <arg name="node_name" default="bullet_world" doc="the world node's name (husky_world.launch keeps the thesis's bullet_sim)"/>
@@ -65,12 +66,14 @@
       <param name="lockstep_resend_s" value="$(arg lockstep_resend_s)"/>
       <param name="lockstep_start_timeout" value="$(arg lockstep_start_timeout)"/>
       <rosparam param="joint_positions" subst_value="true">$(arg joint_positions)</rosparam>
+      <rosparam param="sensor_rates" subst_value="true">$(arg sensor_rates)</rosparam>
     </node>
 
     <node if="$(arg robot_state_publisher)" name="robot_state_publisher" pkg="robot_state_publisher"
           type="robot_state_publisher" clear_params="true">
       <param name="publish_frequency" value="50.0"/>
-      <param name="tf_prefix" value="$(arg frame_prefix)" type="str"/>
+      <!-- robot_state_publisher joins tf_prefix and the link with a '/' of its own: robot1/ would give robot1//link -->
+      <param name="tf_prefix" value="$(eval arg('frame_prefix').rstrip('/'))" type="str"/>
     </node>
   </group>
 </launch>

@@ -17,7 +17,7 @@ from geometry_msgs.msg import Pose
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from tf_node.sim.ur10 import JOINT_NAMES
+from tf_node.sim.thesis_ur10 import JOINT_NAMES
 from tf_node.srv import SetModelConfiguration, SetModelState
 from tf_node.tasks.ur10_reach import ACTED_JOINTS, Ur10ReachParams, Ur10ReachTask
 from tf_node.transfer import action, episode_end, episode_reset, latest, recorded_action, reward, world_state

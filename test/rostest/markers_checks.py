@@ -13,7 +13,7 @@ from nav_msgs.msg import Odometry
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
-from tf_node.sim.ur10 import JOINT_NAMES
+from tf_node.sim.thesis_ur10 import JOINT_NAMES
 from tf_node.studies.vdp.oscillator import distance_to_polyline, field, limit_cycle
 from tf_node.testing.waiting import wait_for
 
@@ -111,11 +111,11 @@ class Markers(unittest.TestCase):
         time.sleep(2.5)  # the arm is there
         markers = by_ns(self.fresh("reach"))
         ball, = markers["reach/sphere"]
-        self.assertEqual((ball.type, ball.header.frame_id), (Marker.SPHERE, "arm/world"))
+        self.assertEqual((ball.type, ball.header.frame_id), (Marker.SPHERE, "world"))
         np.testing.assert_allclose([ball.pose.position.x, ball.pose.position.y, ball.pose.position.z],
                                    [sphere.x, sphere.y, sphere.z], atol=1e-6)
         self.assertAlmostEqual(ball.scale.x, 0.08)  # sphere.urdf: radius 0.04
-        ee = self.buffer.lookup_transform("arm/world", "arm/ee_link", rospy.Time(0), rospy.Duration(2)).transform
+        ee = self.buffer.lookup_transform("world", "arm/ee_link", rospy.Time(0), rospy.Duration(2)).transform
         ee = np.array([ee.translation.x, ee.translation.y, ee.translation.z])
         target, = markers["reach/net_target"]
         target = np.array([target.pose.position.x, target.pose.position.y, target.pose.position.z])

@@ -32,7 +32,7 @@ def test_round_trip_and_sample_contents(tmp_path, world):
     assert data["depth"].dtype == np.uint16 and data["depth"].shape[1:] == (64, 64)
     assert 500 < np.median(data["depth"]) < 5000  # millimetres: the scene lies 0.5 to 5 m from the camera
     first = data["trajectory"] == 0
-    home = np.asarray(world.config.ur10.home_positions)
+    home = np.asarray(world.home)
     np.testing.assert_allclose(data["joints"][first][0], home, atol=1e-4)  # same-start: from home
     np.testing.assert_allclose(data["next_waypoint"][first][-1], data["goal_joints"][first][-1])
     np.testing.assert_allclose(data["joints"][first][1:], data["next_waypoint"][first][:-1], atol=1e-4)

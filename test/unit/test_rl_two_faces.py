@@ -13,7 +13,7 @@ from sensor_msgs.msg import JointState
 from tf_node.core.episodes import Episode
 from tf_node.envs.husky_goal import HuskyGoalEnv
 from tf_node.envs.ur10_reach import Ur10ReachEnv
-from tf_node.sim.node import command_from_msg
+from tf_node.sim.ros_messages import command_from_msg
 from tf_node.system import TRANSFER_DIR
 from tf_node.testing.fakes import FakeAdapter
 from tf_node.transfer.loader import load_file
@@ -34,11 +34,6 @@ def odometry(world):
     t.linear.x, t.linear.y, t.linear.z = state.linear
     t.angular.x, t.angular.y, t.angular.z = state.angular
     return msg
-
-
-def joint_states(world):
-    positions, velocities, efforts = world.joint_states()
-    return JointState(name=world.joint_names(), position=positions, velocity=velocities, effort=efforts)
 
 
 def _act(function, action, msg, episode):
@@ -100,21 +95,27 @@ def test_husky_goal_faces_agree():
 
 
 def test_ur10_reach_faces_agree():
-    def services(world):
+    """The generic world's UR10 (as rl_ur10_world.launch runs it): the commands go through arm_controller."""
+    def services(arm):
         def set_model_configuration(model_name, joint_names, joint_positions):
-            world.set_joint_positions(joint_positions)
+            arm.world.set_model_configuration(model_name, dict(zip(joint_names, joint_positions)))
             return Response()
 
         def set_model_state(model_name, pose, reference_frame):
-            world.set_model_state(model_name, (pose.position.x, pose.position.y, pose.position.z))
+            arm.world.set_model_state(model_name, (pose.position.x, pose.position.y, pose.position.z))
             return Response()
         return {"set_model_configuration": set_model_configuration, "set_model_state": set_model_state}
 
-    def apply(world, trajectory):
-        world.execute_trajectory(command_from_msg(trajectory))
+    def apply(arm, trajectory):
+        arm.execute_trajectory(command_from_msg(trajectory))
+
+    def arm_joint_states(arm):
+        positions, velocities, efforts = arm.joint_states()
+        return JointState(name=list(arm.joint_names), position=positions, velocity=velocities, effort=efforts)
 
     actions = [[0.1, -0.05, 0.08], [0.0, 0.1, -0.1], [-0.1, 0.02, 0.0], [0.05, 0.05, 0.05]] * 4
-    ros, env, ros_r, env_r = _faces("rl_ur10_reach.py", Ur10ReachEnv(), joint_states, apply, services, {}, actions)
+    ros, env, ros_r, env_r = _faces("rl_ur10_reach.py", Ur10ReachEnv(), arm_joint_states, apply, services, {},
+                                    actions)
     np.testing.assert_allclose(ros, env, atol=1e-5)
     np.testing.assert_allclose(ros_r, env_r, atol=1e-5)
 

@@ -1,28 +1,7 @@
-"""WorldConfig loading: defaults, YAML files of the package, clear errors."""
-import os
-
+"""WorldConfig (the classes HuskyWorld and Ur10World, make sim-bench's baseline): defaults, clear errors."""
 import pytest
-import yaml
 
 from tf_node.sim.config import ConfigError, WorldConfig
-
-ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
-
-
-@pytest.mark.parametrize("name", ["husky_world.yaml", "ur10_world.yaml"])
-def test_package_yaml_files_load(name):
-    with open(os.path.join(ROOT, "config", name)) as f:
-        config = WorldConfig.from_dict(yaml.safe_load(f))
-    assert config.world in name and config.robot_model == config.world
-    assert config.control_period == pytest.approx(0.02)
-
-
-@pytest.mark.parametrize("name", ["husky_world.yaml"])
-def test_husky_yaml_files_carry_the_calibrated_drive(name):
-    # The YAMLs spell out every husky key; a stale copy of a calibrated value would undo the calibration.
-    with open(os.path.join(ROOT, "config", name)) as f:
-        config = WorldConfig.from_dict(yaml.safe_load(f))
-    assert config.husky == WorldConfig().husky
 
 
 def test_defaults_fill_models_per_kind():

@@ -396,7 +396,7 @@ def test_due_gives_one_reading_per_period_of_sim_time(client):
 
 def test_every_type_is_registered():
     assert set(SENSOR_TYPES) == {"camera", "depth_camera", "laser", "ray", "gpu_ray", "imu", "contact", "bumper",
-                                 "p3d", "ground_truth"}
+                                 "p3d", "ground_truth", "pose"}
     assert SENSOR_TYPES["gpu_ray"] is LaserSensor and SENSOR_TYPES["bumper"] is ContactSensor
     assert SENSOR_TYPES["ground_truth"] is P3dSensor
     assert SENSOR_TYPES["depth_camera"] is DepthCameraSensor and issubclass(DepthCameraSensor, CameraSensor)
@@ -421,7 +421,7 @@ def test_every_type_is_registered():
     ("imu", {"update_rate": 10, "updateRateHZ": 20}, "sensor 'front': updateRateHZ: is an alias"),
     ("imu", {"angular_velocity": {"noise": {"stddev": -1}}}, "angular_velocity/noise/stddev: must be >= 0"),
     ("sonar", {}, r"sensor 'front': type: unknown sensor type 'sonar' \(known: bumper, camera, contact, "
-                  r"depth_camera, gpu_ray, ground_truth, imu, laser, p3d, ray\)"),
+                  r"depth_camera, gpu_ray, ground_truth, imu, laser, p3d, pose, ray\)"),
 ])
 def test_bad_parameters_name_the_sensor_and_the_key(client, type_name, params, match):
     with pytest.raises(SensorError, match=match):

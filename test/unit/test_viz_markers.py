@@ -4,8 +4,7 @@ import pytest
 from geometry_msgs.msg import Quaternion, Vector3
 from visualization_msgs.msg import Marker
 
-from tf_node.sim.config import WorldConfig
-from tf_node.sim.ur10 import Ur10World, dh_forward_kinematics
+from tf_node.sim.thesis_ur10 import dh_forward_kinematics, thesis_ur10
 from tf_node.studies.vdp.oscillator import field, limit_cycle
 from tf_node.viz import markers
 
@@ -46,26 +45,27 @@ def test_path_trace_keeps_steps_and_breaks_at_jumps():
 
 
 def test_net_target_is_the_worlds_forward_kinematics():
-    """The markers node composes tf's world -> base_link with the DH chain; the bullet world's own FK agrees."""
-    world = Ur10World(WorldConfig(world="ur10"))
+    """The markers node composes tf's world -> base_link with the DH chain; the URDF's chain in the bullet world
+    (robot_state_publisher's computation) agrees."""
+    arm = thesis_ur10()
     try:
         q = [0.3, -1.2, 1.4, -1.8, -1.57, 0.2]
         # a base that is neither at the origin nor unrotated, so the composition is really checked
-        world.set_model_state("ur10", (0.1, -0.2, 0.3), (0.0, 0.0, np.sin(0.35), np.cos(0.35)))
-        position, orientation = world.base_frame(world.robot)
+        arm.world.set_model_state("ur10", (0.1, -0.2, 0.3), (0.0, 0.0, np.sin(0.35), np.cos(0.35)))
+        position, orientation = arm.robot.link_pose("base_link")
         assert abs(orientation[2]) > 0.3
         base = markers.transform_matrix(Vector3(*position), Quaternion(*orientation))
-        expected, _ = world.forward_kinematics(q)
+        expected, _ = arm.forward_kinematics(q)
         np.testing.assert_allclose((base @ dh_forward_kinematics(q))[:3, 3], expected, atol=1e-9)
     finally:
-        world.close()
+        arm.close()
 
 
 def test_markers_config_names_the_culprit_and_resolves_the_frame():
     from tf_node.typed_config import ConfigError
 
     assert markers.load_markers_config({}).resolved_frame() == "odom"
-    assert markers.load_markers_config({"study": "reach", "frame_prefix": "arm/"}).resolved_frame() == "arm/world"
+    assert markers.load_markers_config({"study": "reach", "frame_prefix": "arm/"}).resolved_frame() == "world"
     with pytest.raises(ConfigError, match="study"):
         markers.load_markers_config({"study": "gazebo"})
     with pytest.raises(ConfigError, match="unknown key perod_s"):

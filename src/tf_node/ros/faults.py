@@ -154,7 +154,7 @@ def templates() -> Dict[str, Any]:
     """Valid messages to fuzz from, for types whose default message is refused before the field checks."""
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from tf_node.sim.ur10 import JOINT_NAMES
+    from tf_node.sim.thesis_ur10 import JOINT_NAMES
 
     trajectory = JointTrajectory(joint_names=list(JOINT_NAMES), points=[JointTrajectoryPoint(
         positions=[0.0] * 6, velocities=[0.0] * 6, time_from_start=genpy.Duration(1.0))])

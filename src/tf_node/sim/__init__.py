@@ -1,24 +1,16 @@
-"""The bullet robot worlds that stand in for Gazebo (Husky, UR10).
+"""bullet_sim: the pybullet world that stands in for Gazebo, for any robot (docs/worlds.md).
 
-Everything here is ROS-free except ``node.py`` (the rospy wrapper, imported only by scripts/bullet_sim):
-``config`` (typed dataclasses from YAML), ``world`` (pybullet world: models, stepping, model state, reset),
-``husky`` (diff drive, wheel friction, odometry), ``husky_tracking`` (how well it follows cmd_vel), ``ur10``
-(arm, kinematics, camera), ``trajectory`` (joint_trajectory_controller interpolation), ``lockstep`` (when the
-world advances: real time or lockstep).
+ROS-free except ``robot_node.py`` (the world node, scripts/bullet_world), ``ros_messages.py`` (its message
+conversions) and ``spawn.py`` (scripts/spawn_model). The rooms, by what they do:
+
+- the world: ``world`` (pybullet client, models, stepping, reset), ``robot_world`` (robots, controllers and
+  sensors in one world), ``scene`` (the world YAML and the robots' specs), ``lockstep`` (when it advances);
+- a robot: ``description`` (URDF and xacro), ``robot`` (joints' interfaces and state), ``kinematics``;
+- ``controllers/`` (ros_control's controllers), ``sensors/`` (Gazebo's sensor plugins), ``outputs`` (what both
+  hand the node to publish), ``trajectory`` (joint trajectories);
+- handles for ROS-free code: ``arm`` (a robot under a trajectory controller), ``wheeled`` (under a diff drive);
+- the thesis's robots as configuration: ``thesis_husky``, ``thesis_ur10``;
+- measurements: ``husky_tracking``, ``bench``; and the classes they compare against, ``husky`` (HuskyWorld) and
+  ``ur10`` (Ur10World), with their ``config`` (WorldConfig): the worlds before the generic one, kept as
+  ``make sim-bench``'s baseline only.
 """
-from .config import CameraConfig, ConfigError, HuskyConfig, ModelConfig, Ur10Config, WorldConfig
-from .husky import HuskyWorld, wheel_velocities
-from .trajectory import Trajectory, TrajectoryCommand, TrajectoryError, TrajectoryPoint
-from .ur10 import JOINT_NAMES, Camera, Ur10World, dh_forward_kinematics
-from .world import ModelState, World, WorldError
-
-
-def make_world(config: WorldConfig) -> World:
-    """The world class for ``config.world`` (``husky`` or ``ur10``), built from ``config``."""
-    config.validate()
-    return HuskyWorld(config) if config.world == "husky" else Ur10World(config)
-
-
-__all__ = ["CameraConfig", "ConfigError", "HuskyConfig", "ModelConfig", "Ur10Config", "WorldConfig", "HuskyWorld",
-           "wheel_velocities", "Trajectory", "TrajectoryCommand", "TrajectoryError", "TrajectoryPoint", "JOINT_NAMES",
-           "Camera", "Ur10World", "dh_forward_kinematics", "ModelState", "World", "WorldError", "make_world"]

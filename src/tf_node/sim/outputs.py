@@ -59,6 +59,14 @@ class Odometry(Output):
 
 
 @dataclass
+class Pose(Output):
+    """geometry_msgs/PoseStamped: a frame's pose in ``frame_id``."""
+
+    position: Vector3 = (0.0, 0.0, 0.0)
+    orientation: Quaternion = (0.0, 0.0, 0.0, 1.0)
+
+
+@dataclass
 class TrajectoryState(Output):
     """A JointTrajectoryController's ``state`` (the fields of control_msgs/JointTrajectoryControllerState,
     published as tf_node/JointTrajectoryControllerState: control_msgs is not in Debian)."""
@@ -143,5 +151,5 @@ def stamped(outputs: Sequence[Output], stamp: float) -> Sequence[Output]:
     return outputs
 
 
-__all__ = ["Output", "JointStates", "Transform", "Odometry", "TrajectoryState", "Image", "CameraInfo", "LaserScan",
+__all__ = ["Output", "JointStates", "Transform", "Odometry", "Pose", "TrajectoryState", "Image", "CameraInfo", "LaserScan",
            "Imu", "Contact", "Contacts", "stamped", "Optional"]

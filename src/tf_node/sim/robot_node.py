@@ -13,21 +13,17 @@ import collections
 import sys
 import threading
 import time
-from typing import Any, Deque, Dict, List, Optional, Tuple
+from typing import Any, Deque, Dict, List, Tuple
 
-import numpy as np
 import pybullet
 import rospy
 import tf2_ros
-from geometry_msgs.msg import TransformStamped, Twist, Vector3
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import TransformStamped
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, LaserScan
-from std_msgs.msg import Float64, Float64MultiArray
+from sensor_msgs.msg import Image
 from std_srvs.srv import Empty, EmptyResponse
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from tf_node.msg import ContactState, ContactsState, JointTrajectoryControllerState, LinkState
+from tf_node.msg import LinkState
 from tf_node.ros import signals
 from tf_node.srv import (ApplyBodyWrench, ApplyBodyWrenchResponse, DeleteModel, DeleteModelResponse, GetLinkState,
                          GetLinkStateResponse, GetModelState, GetModelStateResponse, SetLinkState,
@@ -36,10 +32,10 @@ from tf_node.srv import (ApplyBodyWrench, ApplyBodyWrenchResponse, DeleteModel, 
                          SpawnRobotResponse, StepWorld, StepWorldResponse)
 
 from . import outputs as out
-from .controllers import CommandError, ControllerError, TwistCommand
+from .controllers import CommandError, ControllerError
 from .description import DescriptionError, RobotDescription
 from .lockstep import SimLoop
-from .node import _LatestToNewcomers, _pose_msg, _transform, command_from_msg
+from .ros_messages import COMMAND_TYPES, command_value, pose_msg, to_message, transform_msg, vector_msg
 from .params import ParamError
 from .robot import RobotError
 from .robot_world import WORLD_FRAME, RobotWorld
@@ -52,90 +48,22 @@ from tf_node.typed_config import ConfigError
 START_ERRORS = (ConfigError, ControllerError, DescriptionError, ParamError, RobotError, SensorError, WorldError)
 """What a bad world file, URDF or controller YAML raises at start: the node logs it and exits 2."""
 
-COMMAND_TYPES = {"joint_trajectory": JointTrajectory, "float64_array": Float64MultiArray, "float64": Float64,
-                 "twist": Twist}
 
+class _LatestToNewcomers(rospy.SubscribeListener):
+    """Lockstep: a subscriber that connects while the world waits for an answer gets the latest message of the
+    topic, on its connection only (the others have it already). Without it a lockstep world and a controller
+    that restarted (either of them) would each wait for the other forever."""
 
-def command_value(kind: str, msg) -> Any:
-    """A command message as the plain value its controller takes (controllers.base.COMMAND_KINDS)."""
-    if kind == "joint_trajectory":
-        return command_from_msg(msg)
-    if kind == "float64_array":
-        return list(msg.data)
-    if kind == "float64":
-        return float(msg.data)
-    return TwistCommand((msg.linear.x, msg.linear.y, msg.linear.z), (msg.angular.x, msg.angular.y, msg.angular.z))
+    def __init__(self, node: "RobotWorldNode", topic: str):
+        super().__init__()
+        self.node = node
+        self.topic = topic
 
-
-def _vector(values) -> Vector3:
-    return Vector3(*(float(v) for v in values))
-
-
-def _point(positions, velocities) -> JointTrajectoryPoint:
-    return JointTrajectoryPoint(positions=list(positions), velocities=list(velocities))
-
-
-def to_message(output: out.Output, prefix: str, stamp) -> Tuple[type, Any]:
-    """(message type, message) of one output; frame ids get the robot's tf prefix."""
-    def frame(name: str) -> str:
-        return prefix + name if name and name != WORLD_FRAME else name
-
-    if isinstance(output, out.JointStates):
-        msg = JointState(name=output.name, position=output.position, velocity=output.velocity, effort=output.effort)
-    elif isinstance(output, out.Odometry):
-        msg = Odometry()
-        msg.child_frame_id = frame(output.child_frame_id)
-        msg.pose.pose = _pose_msg(output.position, output.orientation)
-        msg.pose.covariance = list(output.pose_covariance)
-        msg.twist.twist.linear, msg.twist.twist.angular = _vector(output.linear), _vector(output.angular)
-        msg.twist.covariance = list(output.twist_covariance)
-    elif isinstance(output, out.TrajectoryState):
-        error_q = np.subtract(output.desired_positions, output.actual_positions)
-        error_v = np.subtract(output.desired_velocities, output.actual_velocities)
-        msg = JointTrajectoryControllerState(
-            joint_names=output.joint_names,
-            desired=_point(output.desired_positions, output.desired_velocities),
-            actual=_point(output.actual_positions, output.actual_velocities), error=_point(error_q, error_v))
-    elif isinstance(output, out.Image):
-        pixels = np.ascontiguousarray(output.pixels)
-        height, width = pixels.shape[:2]
-        if output.encoding == "32FC1":
-            pixels = pixels.astype(np.float32, copy=False)
-            msg = Image(height=height, width=width, encoding="32FC1", is_bigendian=int(sys.byteorder != "little"),
-                        step=4 * width, data=pixels.tobytes())
-        else:
-            msg = Image(height=height, width=width, encoding=output.encoding, is_bigendian=0,
-                        step=pixels.shape[2] * width if pixels.ndim == 3 else width, data=pixels.tobytes())
-    elif isinstance(output, out.CameraInfo):
-        msg = CameraInfo(height=output.height, width=output.width, distortion_model="plumb_bob", D=[0.0] * 5,
-                         K=list(output.K), R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], P=list(output.P))
-    elif isinstance(output, out.LaserScan):
-        msg = LaserScan(angle_min=output.angle_min, angle_max=output.angle_max,
-                        angle_increment=output.angle_increment, time_increment=output.time_increment,
-                        scan_time=output.scan_time, range_min=output.range_min, range_max=output.range_max,
-                        ranges=list(output.ranges), intensities=list(output.intensities))
-    elif isinstance(output, out.Imu):
-        msg = Imu()
-        msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = output.orientation
-        msg.angular_velocity = _vector(output.angular_velocity)
-        msg.linear_acceleration = _vector(output.linear_acceleration)
-        msg.orientation_covariance = list(output.orientation_covariance)
-        msg.angular_velocity_covariance = list(output.angular_velocity_covariance)
-        msg.linear_acceleration_covariance = list(output.linear_acceleration_covariance)
-    elif isinstance(output, out.Contacts):
-        msg = ContactsState()
-        for contact in output.states:
-            state = ContactState(info=f"{contact.collision1_name} touches {contact.collision2_name}",
-                                 collision1_name=contact.collision1_name, collision2_name=contact.collision2_name,
-                                 contact_positions=[_vector(p) for p in contact.positions],
-                                 contact_normals=[_vector(n) for n in contact.normals], depths=list(contact.depths))
-            state.total_wrench.force = _vector(contact.total_force)
-            msg.states.append(state)
-    else:
-        raise TypeError(f"no message for {type(output).__name__}")
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame(output.frame_id)
-    return type(msg), msg
+    def peer_subscribe(self, topic_name, topic_publish, peer_publish):
+        msg = self.node.latest.get(self.topic)
+        if msg is not None and self.node.loop.awaiting_answer:
+            peer_publish(msg)
+            self.node.handed_to_newcomers += 1
 
 
 class RobotWorldNode:
@@ -286,7 +214,7 @@ class RobotWorldNode:
         static_changed = False
         for namespace, prefix, output in self.world.outputs(observation):
             if isinstance(output, out.Transform):
-                t_msg = _transform(_prefixed(prefix, output.frame_id), _prefixed(prefix, output.child_frame_id),
+                t_msg = transform_msg(_prefixed(prefix, output.frame_id), _prefixed(prefix, output.child_frame_id),
                                    stamp, output.position, output.orientation)
                 if output.static:
                     self._static[(t_msg.header.frame_id, t_msg.child_frame_id)] = t_msg
@@ -309,7 +237,7 @@ class RobotWorldNode:
 
     def _send_static(self) -> None:
         for namespace, prefix, output in self.world.static_transforms():
-            t_msg = _transform(_prefixed(prefix, output.frame_id), _prefixed(prefix, output.child_frame_id),
+            t_msg = transform_msg(_prefixed(prefix, output.frame_id), _prefixed(prefix, output.child_frame_id),
                                rospy.Time(0), output.position, output.orientation)
             self._static[(t_msg.header.frame_id, t_msg.child_frame_id)] = t_msg
         if self._static:
@@ -348,8 +276,8 @@ class RobotWorldNode:
                 return res
             res.header.stamp = rospy.Time.from_sec(self.world.sim_time)
         res.header.frame_id = WORLD_FRAME
-        res.pose = _pose_msg(state.position, state.orientation)
-        res.twist.linear, res.twist.angular = _vector(state.linear_velocity), _vector(state.angular_velocity)
+        res.pose = pose_msg(state.position, state.orientation)
+        res.twist.linear, res.twist.angular = vector_msg(state.linear_velocity), vector_msg(state.angular_velocity)
         res.success, res.status_message = True, "GetModelState: got properties"
         return res
 
@@ -388,9 +316,9 @@ class RobotWorldNode:
             except WorldError as exc:
                 res.status_message = str(exc)
                 return res
-        res.link_state = LinkState(link_name=req.link_name, pose=_pose_msg(position, orientation),
+        res.link_state = LinkState(link_name=req.link_name, pose=pose_msg(position, orientation),
                                    reference_frame=WORLD_FRAME)
-        res.link_state.twist.linear, res.link_state.twist.angular = _vector(linear), _vector(angular)
+        res.link_state.twist.linear, res.link_state.twist.angular = vector_msg(linear), vector_msg(angular)
         res.success, res.status_message = True, "GetLinkState: got state"
         return res
 
@@ -529,8 +457,31 @@ def config_from_params(params: Dict[str, Any], namespace: str) -> RobotWorldConf
             if key in params}
     config = RobotWorldConfig.from_dict(data)
     config.world_file, config.scene = world_file, scene
+    apply_sensor_rates(scene, params.get("sensor_rates", {}) or {}, world_file)
     config.validate()
     return config
+
+
+def apply_sensor_rates(scene: WorldFile, rates: Dict[str, Any], world_file: str) -> None:
+    """Set the ``update_rate`` of world-file sensors by name (the launch's ``sensor_rates``, e.g. a test that
+    needs the camera at 1 Hz), so a launch can slow a sensor without a copy of the world file. An unknown
+    name or a negative rate is a ConfigError naming it."""
+    if not isinstance(rates, dict):
+        raise ConfigError(f"sensor_rates: expected a mapping {{sensor: Hz}}, got {rates!r}")
+    by_name = {str(sensor.get("name")): sensor for sensor in scene.sensors}
+    for name, rate in rates.items():
+        if str(name) not in by_name:
+            raise ConfigError(f"sensor_rates: no sensor {name!r} in the world file {world_file or '(none)'} "
+                              f"(sensors: {', '.join(by_name) or 'none'})")
+        try:
+            value = float(rate)
+        except (TypeError, ValueError):
+            value = -1.0
+        if not value >= 0.0:
+            raise ConfigError(f"sensor_rates: {name}: expected a rate >= 0 Hz, got {rate!r}")
+        sensor = by_name[str(name)]
+        sensor.pop("updateRate", None)  # Gazebo's alias would otherwise be a second, contradicting value
+        sensor["update_rate"] = value
 
 
 def main(argv=None) -> None:
@@ -590,7 +541,7 @@ def _join(world_name: str, spec: RobotSpec, stop) -> None:
                             fixed_base=-1 if spec.fixed_base is None else int(spec.fixed_base),
                             frame_prefix=spec.frame_prefix, joint_names=list(spec.joint_positions),
                             joint_positions=list(spec.joint_positions.values()))
-    req.initial_pose = _pose_msg(spec.position, pybullet.getQuaternionFromEuler(spec.rpy))
+    req.initial_pose = pose_msg(spec.position, pybullet.getQuaternionFromEuler(spec.rpy))
     res = spawn(req)
     if not res.success:
         rospy.logfatal("bullet_world: world %s refused robot %s: %s", world_name, spec.model_name, res.status_message)

@@ -232,6 +232,20 @@ class RobotWorld(World):
             if sensor.config.get("model") == name:
                 sensor.sensor = None  # a world-file sensor on it is mounted again if the robot comes back
 
+    def controller_of(self, model: str, kind: type, what: str, name: str = "") -> str:
+        """The name of robot ``model``'s running controller of class ``kind`` (``name``, or the only one): what
+        a ROS-free handle drives. WorldError naming the robot and what it has when there is none, or several
+        and no ``name``."""
+        entry = self.robots.get(model)
+        if entry is None:
+            raise WorldError(f"no robot {model!r} (robots: {', '.join(self.robots) or 'none'})")
+        found = [n for n, c in entry.controllers.controllers.items() if isinstance(c, kind)]
+        chosen = name or (found[0] if len(found) == 1 else "")
+        if chosen not in found:
+            raise WorldError(f"robot {model!r}: no {what} {name!r} among its running controllers "
+                             f"({', '.join(found) or 'none'})")
+        return chosen
+
     def robot_by_namespace(self, namespace: str) -> RobotEntry:
         for entry in self.robots.values():
             if entry.spec.namespace == namespace:

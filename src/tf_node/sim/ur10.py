@@ -1,5 +1,7 @@
-"""The UR10 world, ROS-free: the arm (urdf/ur10.urdf, from the UR10 DH parameters) on the floor at the world
-origin facing +x, a table, a red target sphere in the workspace cuboid, and a fixed camera that sees it.
+"""The UR10 world class that ``ur10_world.launch`` ran before the generic world: ``make sim-bench``'s baseline
+only (the studies run :mod:`.thesis_ur10`). ROS-free: the arm (urdf/ur10.urdf, from the UR10 DH parameters) on
+the floor at the world origin facing +x, a table, a red target sphere in the workspace cuboid, and a fixed
+camera that sees it.
 
     world = Ur10World(WorldConfig(world="ur10"))
     q = world.inverse_kinematics([0.7, 0.2, 0.5])                # radians, JOINT_NAMES order
@@ -17,7 +19,6 @@ with a 60 degree vertical field of view; every corner of the cuboid lies in the 
 """
 from __future__ import annotations
 
-import math
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -26,34 +27,9 @@ import pybullet
 from .config import CameraConfig, WorldConfig
 from .sensors.camera import PinholeOptics, look_at
 from .sensors.camera import quaternion_from_matrix as _quaternion_from_matrix
+from .thesis_ur10 import JOINT_NAMES, TIP as EE_LINK, dh_forward_kinematics
 from .trajectory import JointState, Trajectory, TrajectoryCommand, TrajectoryError, TrajectoryPoint
 from .world import World, WorldError, check_finite
-
-JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
-               "wrist_3_joint")
-"""The arm's joints, as ros-industrial's ur_description names them; every joint vector uses this order."""
-EE_LINK = "ee_link"
-"""End-effector link (x along the tool axis); tool0 has the same origin with z along the tool axis."""
-
-# UR10 DH parameters (Universal Robots), standard convention: T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i).
-DH_D = (0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922)
-DH_A = (0.0, -0.612, -0.5723, 0.0, 0.0, 0.0)
-DH_ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
-# base_link (ROS, x forward) -> base (the DH base frame): a rotation of pi about z.
-_BASE_LINK_T_BASE = np.diag([-1.0, -1.0, 1.0, 1.0])
-
-
-def dh_forward_kinematics(q: Sequence[float]) -> np.ndarray:
-    """4x4 transform base_link -> tool0 for joint positions ``q`` (JOINT_NAMES order), from the DH parameters."""
-    T = _BASE_LINK_T_BASE.copy()
-    for theta, d, a, alpha in zip(q, DH_D, DH_A, DH_ALPHA):
-        ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
-        T = T @ np.array([[ct, -st * ca, st * sa, a * ct],
-                          [st, ct * ca, -ct * sa, a * st],
-                          [0.0, sa, ca, d],
-                          [0.0, 0.0, 0.0, 1.0]])
-    return T
-
 
 class Camera:
     """A fixed camera: pose from eye / target / up, pybullet view and projection matrices, intrinsics, rendering.

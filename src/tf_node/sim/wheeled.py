@@ -34,14 +34,7 @@ class WheeledRobot:
     def __init__(self, world: RobotWorld, model: str, controller: str = "", ground_truth: str = ""):
         self.world = world
         self.model = model
-        entry = world.robots.get(model)
-        if entry is None:
-            raise WorldError(f"no robot {model!r} (robots: {', '.join(world.robots) or 'none'})")
-        drives = [name for name, c in entry.controllers.controllers.items() if isinstance(c, DiffDriveController)]
-        self.controller = controller or (drives[0] if len(drives) == 1 else "")
-        if self.controller not in drives:
-            raise WorldError(f"robot {model!r}: no diff drive {controller!r} among its running controllers "
-                             f"({', '.join(drives) or 'none'})")
+        self.controller = world.controller_of(model, DiffDriveController, "diff drive", controller)
         sensors = [s for s in world._sensors if s.sensor is not None and s.sensor.mount.model == model
                    and s.config.get("type") in ("p3d", "ground_truth")]
         found = [s for s in sensors if not ground_truth or s.config["name"] == ground_truth]

@@ -12,11 +12,9 @@ from typing import List, Sequence
 
 import numpy as np
 
-from tf_node.sim.ur10 import dh_forward_kinematics
+from tf_node.sim.thesis_ur10 import HOME, dh_forward_kinematics
 from tf_node.tasks.arm_reach import Arm, ReachParams, ReachTask
 
-HOME = (0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
-"""The arm's home pose (config/ur10_world.yaml's ur10.home_positions), JOINT_NAMES order."""
 ACTED_JOINTS = 3
 """The policy moves joints 0..2 (pan, lift, elbow); the wrists hold HOME."""
 OBSERVATION_SIZE = ACTED_JOINTS + 9

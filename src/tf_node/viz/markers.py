@@ -28,7 +28,8 @@ class MarkersConfig:
     period_s: float = 0.5
     """How often the whole MarkerArray is published (wall clock: a paused lockstep world stops /clock)."""
     frame: str = ""
-    """Frame of the markers; empty = ``odom`` (vdp) or ``world`` (reach), with ``frame_prefix``."""
+    """Frame of the markers; empty = ``odom`` with ``frame_prefix`` (vdp: the robot's odometry frame) or ``world``
+    (reach: the world's frame, which no robot's prefix changes, as in Gazebo)."""
     frame_prefix: str = ""
     """The world's tf prefix (``frame_prefix:=arm/`` of its launch file)."""
     mu: float = 1.0
@@ -47,7 +48,7 @@ class MarkersConfig:
     """reach: the net's ``model.kwargs.goal_step`` if the launch overrides the config's (< 0: the config's)."""
 
     def resolved_frame(self) -> str:
-        return self.frame or self.frame_prefix + ("odom" if self.study == "vdp" else "world")
+        return self.frame or (self.frame_prefix + "odom" if self.study == "vdp" else "world")
 
 
 def load_markers_config(values) -> MarkersConfig:

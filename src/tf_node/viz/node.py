@@ -83,7 +83,7 @@ class NetGoalEstimate:
         self.depth_msg = msg
 
     def _on_image(self, msg) -> None:
-        from tf_node.sim.ur10 import JOINT_NAMES
+        from tf_node.sim.thesis_ur10 import JOINT_NAMES
         from tf_node.studies.reach.dataset import net_inputs_from_msgs
 
         inputs = net_inputs_from_msgs(msg, self.joints, self.depth_msg, self.params, JOINT_NAMES)
@@ -102,7 +102,7 @@ class ReachMarkers:
     def __init__(self, world_frame: str, prefix: str, sphere_diameter: float):
         import tf2_ros
 
-        from tf_node.sim.ur10 import dh_forward_kinematics
+        from tf_node.sim.thesis_ur10 import dh_forward_kinematics
 
         self.fk = dh_forward_kinematics
         self.world, self.prefix, self.diameter = world_frame, prefix, sphere_diameter

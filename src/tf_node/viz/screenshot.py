@@ -85,7 +85,7 @@ def shoot(study: str, out_dir: str, seconds: float, work_dir: str) -> str:
 
             rospy.init_node("rviz_screenshot", anonymous=True, disable_signals=True)
             time.sleep(8)  # tf_node and rviz up
-            # spheres inside the workspace (config/ur10_world.yaml: x 0.45..0.95, y -0.5..0.5, z 0.2..0.7)
+            # spheres inside the workspace (thesis_ur10.WORKSPACE_LOW/HIGH: x 0.45..0.95, y -0.5..0.5, z 0.2..0.7)
             move_sphere([[0.6, 0.35, 0.45], [0.8, -0.3, 0.35], [0.55, -0.1, 0.6], [0.75, 0.2, 0.3]],
                         max(2.0, (seconds - 8) / 4))
         else:

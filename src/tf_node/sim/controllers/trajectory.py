@@ -126,6 +126,11 @@ class JointTrajectoryController(Controller):
     def running(self) -> bool:
         return bool(self._plan)
 
+    @property
+    def end_time(self) -> float:
+        """Sim time at which the plan's last trajectory ends (its last point's time); -inf when stopped."""
+        return self._plan[-1].trajectory.end_time if self._plan else -math.inf
+
     def take_events(self) -> List[str]:
         """The events since the last call (and forget them)."""
         events, self.events = self.events, []

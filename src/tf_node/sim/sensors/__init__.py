@@ -1,5 +1,5 @@
 """The simulator's sensors, ROS-free: ``camera``, ``depth_camera``, ``laser`` (``ray``, ``gpu_ray``), ``imu``,
-``contact`` (``bumper``), ``p3d`` (``ground_truth``), each a :class:`Sensor` on a :class:`Mount` (see base.py for the contract).
+``contact`` (``bumper``), ``p3d`` (``ground_truth``), ``pose``, each a :class:`Sensor` on a :class:`Mount` (see base.py for the contract).
 
     sensor = build_sensor("front_laser", "laser", Params("sensor 'front_laser'", {"samples": 360}), mount,
                           sensor_rng(seed, "front_laser"), gravity=(0, 0, -9.81), name_of=world.collision_name)
@@ -18,7 +18,7 @@ from .camera import CameraSensor, DepthCameraSensor, PinholeOptics
 from .contact import ContactSensor
 from .imu import ImuSensor
 from .laser import LaserSensor
-from .p3d import P3dSensor
+from .p3d import P3dSensor, PoseSensor
 
 
 def build_sensor(name: str, type_name: str, params: Union[Params, Mapping[str, Any], None], mount: Mount,
@@ -43,6 +43,5 @@ def build_sensor(name: str, type_name: str, params: Union[Params, Mapping[str, A
 
 
 __all__ = ["SENSOR_TYPES", "CameraSensor", "ContactSensor", "DepthCameraSensor", "ImuSensor", "LaserSensor", "Mount",
-           "P3dSensor",
-           "ParamError", "Params", "PinholeOptics", "Sensor", "SensorError", "build_sensor", "register",
+           "P3dSensor", "PoseSensor", "ParamError", "Params", "PinholeOptics", "Sensor", "SensorError", "build_sensor", "register",
            "sensor_rng"]

@@ -31,7 +31,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from ..outputs import Odometry, Output, Transform
+from ..outputs import Odometry, Output, Pose, Transform
 from .base import Mount, Params, Quaternion, Sensor, Vector3, register
 
 TWIST_FRAMES = ("world", "body")
@@ -149,4 +149,35 @@ class P3dSensor(Sensor):
         return readings
 
 
-__all__ = ["P3dSensor", "mean_twist", "rotation_matrix"]
+@register("pose")
+class PoseSensor(Sensor):
+    """The pose of its mount in the world as geometry_msgs/PoseStamped: what a user of Gazebo reads from
+    ``gazebo/model_states`` or ``get_model_state`` for one model, as a topic at a rate (the UR10 study's target
+    sphere, ``sphere_pose``). No Gazebo plugin has this name; ``topicName``, ``frameName`` (default ``world``)
+    and ``publish_tf`` (the pose also as the tf ``frameName`` -> the mount's frame: the link, or an object's
+    model name) are p3d's."""
+
+    default_rate = 50.0
+
+    def __init__(self, name: str, params: Params, mount: Mount, rng: np.random.Generator):
+        super().__init__(name, params, mount, rng)
+        self.rate_alias("updateRate")
+        self.frame_id = params.get("frameName", str, "world")
+        self.child_frame_id = mount.parent_frame
+        self.publish_tf = params.get("publish_tf", bool, False)
+
+    def static_transforms(self) -> List[Transform]:
+        return []  # it reads the mount's own frame
+
+    def sample(self, now: float) -> List[Output]:
+        position, orientation = self.mount.pose()
+        position, orientation = tuple(float(v) for v in position), tuple(float(v) for v in orientation)
+        readings: List[Output] = [Pose(topic=self.topic, stamp=now, frame_id=self.frame_id, position=position,
+                                       orientation=orientation)]
+        if self.publish_tf:
+            readings.append(Transform(topic="tf", stamp=now, frame_id=self.frame_id,
+                                      child_frame_id=self.child_frame_id, position=position, orientation=orientation))
+        return readings
+
+
+__all__ = ["P3dSensor", "PoseSensor", "mean_twist", "rotation_matrix"]

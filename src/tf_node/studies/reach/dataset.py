@@ -1,7 +1,7 @@
 """The reaching data set: recorder (against the bullet UR10 world), shards, reader, summary, export.
 
-Recording is ROS-free: it drives :class:`tf_node.sim.ur10.Ur10World` (the same simulation the bullet node
-wraps) directly, for speed. Per trajectory ``i`` (its own generator, seeded ``(seed, i)``, so a resumed run
+Recording is ROS-free: it drives :class:`.world.ReachWorld` (the thesis's UR10 of the generic world, the
+simulation ur10_world.launch runs) directly, for speed, or the node itself over ROS (:mod:`.ros_recorder`). Per trajectory ``i`` (its own generator, seeded ``(seed, i)``, so a resumed run
 records exactly what an uninterrupted one would):
 
 1. a sphere uniform in the workspace cuboid (0.5 x 1.0 x 0.5 m in front of the robot);
@@ -152,10 +152,10 @@ class RecorderConfig:
 
 
 def make_world():
-    from tf_node.sim.config import WorldConfig
-    from tf_node.sim.ur10 import Ur10World
+    """The study's world, ROS-free (:class:`.world.ReachWorld`)."""
+    from .world import ReachWorld  # here: reading a data set needs no simulator
 
-    return Ur10World(WorldConfig(world="ur10"))
+    return ReachWorld()
 
 
 def start_pose(world, planner: Planner, mode: str, rng: np.random.Generator, config: RecorderConfig) -> np.ndarray:
@@ -260,7 +260,7 @@ def record(out_dir: str, config: RecorderConfig, progress: bool = True, world=No
                 raise ValueError(f"{out_dir}: existing data set has {key}={old.get(key)!r}, config says {meta[key]!r}")
     world = world or make_world()
     planner = Planner(world, config.planner)
-    meta["camera"] = dataclasses.asdict(world.config.ur10.camera)
+    meta["camera"] = world.camera_meta
     with open(meta_path, "w") as f:
         json.dump(meta, f, indent=2)
     per = config.trajectories_per_shard

@@ -3,8 +3,8 @@
 Both loops go through the study's transfer functions (transfer_functions/ur10_reach.py): the world's camera
 images and joint states are packed into the same sensor_msgs the bullet node publishes (Image rgb8, Image
 32FC1 depth, JointState), the world-state TF turns them into the model input, and the action TF's
-JointTrajectory is executed by the world with ros_control semantics. This runs ROS-free against :class:`Ur10World` (the
-simulation the bullet node wraps): no roscore, no tf2; the end-effector position is the world's ``ee_link``
+JointTrajectory is executed by the world with ros_control semantics. This runs ROS-free against :class:`.world.ReachWorld` (the
+simulation ur10_world.launch runs): no roscore, no tf2; the end-effector position is the world's ``ee_link``
 position, the frame the node publishes on /tf.
 """
 from __future__ import annotations
@@ -112,7 +112,7 @@ def open_loop(checkpoint: str, test_npz: str, params: Dict, grid: Dict, sim_sphe
     # heat maps: arm at home, sphere on a grid at three heights
     tfs = load_transfer_functions()
     p = dict(params, loop="open")
-    home = np.asarray(world.config.ur10.home_positions)
+    home = np.asarray(world.home)
     low, high = world.workspace_bounds()
     xs = np.linspace(low[0], high[0], grid["nx"])
     ys = np.linspace(low[1], high[1], grid["ny"])
@@ -133,7 +133,7 @@ def open_loop(checkpoint: str, test_npz: str, params: Dict, grid: Dict, sim_sphe
     # reach in simulation: the action TF sends the arm to the predicted goal
     rng = np.random.default_rng([seed, 7])
     reach = []
-    steps = int(math.ceil((float(p.get("goal_seconds", 3.0)) + 1.0) / world.config.time_step))
+    steps = int(math.ceil((float(p.get("goal_seconds", 3.0)) + 1.0) / world.time_step))
     for _ in range(sim_spheres):
         sphere = rng.uniform(low, high)
         world.set_joint_positions(home)
@@ -173,7 +173,7 @@ def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout
     world = make_world()
     planner = Planner(world)
     low, high = world.workspace_bounds()
-    dt = world.config.time_step
+    dt = world.time_step
     per_act = max(1, int(round(float(p.get("step_seconds", 0.25)) / dt)))
     rng = np.random.default_rng([seed, 1000 + int(moving)])
     recorder = RecorderConfig(mode=start_mode)

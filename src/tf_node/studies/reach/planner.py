@@ -97,12 +97,12 @@ def dedup(q0: np.ndarray, times: np.ndarray, positions: np.ndarray, tol: float) 
 
 
 class Planner:
-    """IK (on a Ur10World, seeded from the home pose so one sphere position has one goal) + waypoints."""
+    """IK (on the study's world, seeded from the home pose so one sphere position has one goal) + waypoints."""
 
     def __init__(self, world, config: PlannerConfig = PlannerConfig()):
         self.world = world
         self.config = config
-        self.home = np.asarray(world.config.ur10.home_positions, dtype=np.float64)
+        self.home = np.asarray(world.home, dtype=np.float64)
 
     def goal_joints(self, xyz) -> Tuple[np.ndarray, float]:
         """(goal joint positions, IK position error in m)."""

@@ -1,6 +1,6 @@
 """The closed-loop reaching evaluation over ROS: the bullet node, tf_node and its TFs, the end effector by tf2.
 
-The ROS-free evaluation (:func:`.evaluate.closed_loop`) drives :class:`Ur10World` itself, for speed; this
+The ROS-free evaluation (:func:`.evaluate.closed_loop`) drives :class:`.world.ReachWorld` itself, for speed; this
 node measures the real system instead. It runs next to ``launch/reach_closed_loop.launch`` (the bullet UR10
 world in real time, tf_node acting only) and, per episode, draws the same sphere and start pose as the
 ROS-free evaluation of the same seed, teleports the arm (``set_model_configuration``) and the sphere
@@ -25,7 +25,7 @@ import tf2_ros
 from geometry_msgs.msg import Pose, Twist
 from trajectory_msgs.msg import JointTrajectory
 
-from tf_node.sim.ur10 import JOINT_NAMES
+from tf_node.sim.thesis_ur10 import JOINT_NAMES
 from tf_node.srv import SetModelConfiguration, SetModelState
 
 from .dataset import RecorderConfig, make_world, start_pose

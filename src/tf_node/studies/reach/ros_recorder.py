@@ -4,7 +4,7 @@
 render, read the joints. :class:`RosUr10` answers those over ROS — ``set_model_state``,
 ``set_model_configuration``, ``step_world`` and the ``camera/image_raw``, ``camera/depth/image_raw`` and
 ``joint_states`` the node publishes after the step — and everything else (IK, forward kinematics, limits, the
-workspace: the planner's own model of the arm, as MoveIt! has one) from a local :class:`Ur10World` that is never
+workspace: the planner's own model of the arm, as MoveIt! has one) from a local :class:`.world.ReachWorld` that is never
 stepped. ``make reach`` records this way (``recorder: ros``, about 17-20 trajectories/s here); ``recorder: direct``
 drives the simulation itself, about 3 times faster, and ``test/rostest/reach_recorder_ros.test`` checks that both give
 the same samples.
@@ -23,7 +23,7 @@ import rospy
 from geometry_msgs.msg import Pose, Twist
 from sensor_msgs.msg import Image, JointState
 
-from tf_node.sim.ur10 import JOINT_NAMES
+from tf_node.sim.thesis_ur10 import JOINT_NAMES, MODEL, SPHERE
 from tf_node.srv import SetModelConfiguration, SetModelState, StepWorld
 
 from .dataset import depth_from_msg, joints_from_msg, make_world, parse_recorder_args, record, rgb_from_msg
@@ -68,12 +68,12 @@ class RosUr10:
         pose = Pose()
         pose.position.x, pose.position.y, pose.position.z = (float(v) for v in xyz)
         pose.orientation.w = 1.0
-        reply = self._set_state(self._model.config.ur10.sphere_model, pose, Twist(), "world")
+        reply = self._set_state(SPHERE, pose, Twist(), "world")
         if not reply.success:
             raise RuntimeError(f"set_model_state: {reply.status_message}")
 
     def set_joint_positions(self, q: Sequence[float]) -> None:
-        reply = self._set_joints(self._model.config.robot_model, list(JOINT_NAMES), [float(v) for v in q])
+        reply = self._set_joints(MODEL, list(JOINT_NAMES), [float(v) for v in q])
         if not reply.success:
             raise RuntimeError(f"set_model_configuration: {reply.status_message}")
 
