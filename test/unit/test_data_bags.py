@@ -14,10 +14,10 @@ from geometry_msgs.msg import Vector3, Vector3Stamped
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64
 
-from tf_node.config import ConfigError, load_config
+from tf_node.config import TRANSFER_DIR, ConfigError, load_config
 from tf_node.data import bags
 from tf_node.studies.vdp.oscillator import field
-from tf_node.system import TRANSFER_DIR, System
+from tf_node.system import System
 from tf_node.testing.fakes import FakeAdapter
 
 VDP_TF = os.path.join(TRANSFER_DIR, "vdp_husky.py")

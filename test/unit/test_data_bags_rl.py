@@ -241,9 +241,9 @@ def test_the_ur10_recorded_action_inverts_its_action_tf():
     # rl_ur10_reach.py's @recorded_action reads back the joint steps its @action commanded from a state.
     from sensor_msgs.msg import JointState
 
+    from tf_node.config import TRANSFER_DIR
     from tf_node.core.episodes import Episode
     from tf_node.sim.ur10 import JOINT_NAMES
-    from tf_node.system import TRANSFER_DIR
     from tf_node.tasks.ur10_reach import Ur10ReachParams, Ur10ReachTask
     from tf_node.transfer.loader import load_file
 

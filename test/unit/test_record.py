@@ -1,8 +1,8 @@
 """What ``record:=true`` records: the topics a loaded TF set reads and writes, and tf_node's stats (no master)."""
 import pytest
 
+from tf_node.config import TRANSFER_DIR
 from tf_node.ros.record import rosbag_command, topics_to_record
-from tf_node.system import TRANSFER_DIR
 from tf_node.testing.fakes import FakeAdapter
 from tf_node.transfer.loader import TransferManager
 

@@ -10,11 +10,11 @@ import torch
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
+from tf_node.config import TRANSFER_DIR
 from tf_node.core.episodes import Episode
 from tf_node.envs.husky_goal import HuskyGoalEnv
 from tf_node.envs.ur10_reach import Ur10ReachEnv
 from tf_node.sim.node import command_from_msg
-from tf_node.system import TRANSFER_DIR
 from tf_node.testing.fakes import FakeAdapter
 from tf_node.transfer.loader import load_file
 from tf_node.transfer.services import WorldServices

@@ -12,8 +12,8 @@ import torch
 from geometry_msgs.msg import Vector3, Vector3Stamped
 from std_msgs.msg import Float64
 
-from tf_node.config import ConfigError, load_config
-from tf_node.system import TRANSFER_DIR, System
+from tf_node.config import TRANSFER_DIR, ConfigError, load_config
+from tf_node.system import System
 from tf_node.testing.fakes import FakeAdapter
 
 A = torch.tensor([[0.5, -0.3, 0.2], [0.1, 0.8, -0.4], [-0.6, 0.2, 0.3]])
@@ -397,7 +397,7 @@ def test_a_watched_edit_is_logged_once_when_broken_and_once_when_reloaded(tmp_pa
     # the fixed file's reload is said in the log, with the functions now running.
     import shutil
 
-    from tf_node.system import resolve_transfer_file
+    from tf_node.composition import resolve_transfer_file
     from tf_node.testing.fakes import FakeAdapter
 
     tf_file = tmp_path / "demo_linear.py"

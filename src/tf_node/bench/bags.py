@@ -32,8 +32,8 @@ from typing import Any, Callable, Dict, List
 import genpy
 import numpy as np
 
+from tf_node.config import TRANSFER_DIR
 from tf_node.data import bags
-from tf_node.system import TRANSFER_DIR
 from tf_node.studies.vdp.evaluate import write_summary
 
 JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",

@@ -18,9 +18,9 @@ from typing import Dict, List, Optional
 import numpy as np
 import torch
 
+from tf_node.config import TRANSFER_DIR
 from tf_node.models import build_model
 from tf_node.sim.trajectory import TrajectoryCommand, TrajectoryPoint
-from tf_node.system import TRANSFER_DIR
 
 from .dataset import RecorderConfig, make_world, start_pose
 from .planner import Planner

@@ -157,9 +157,9 @@ FIELD_STAGES = ("offline",) + ONLINE_STAGES
 
 def bag_summary(study: StudyConfig, trials: List[Dict[str, str]]) -> Dict[str, Any]:
     """The recording behind offline_bag, read as trial 0's node read it (its config, its cache entry)."""
+    from tf_node.composition import resolve_transfer_file
     from tf_node.config import load_config_file
     from tf_node.data import bags
-    from tf_node.system import resolve_transfer_file
 
     node = load_config_file(os.path.join(os.path.dirname(trials[0]["csv"]), "node.yaml"))
     files = [resolve_transfer_file(f, node) for f in node.transfer.files]
