@@ -37,7 +37,7 @@ from tf_node.core.socket_dir import ensure_short_socket_dir
 from tf_node.core.timing import TimingLog
 from tf_node.models import build_model, count_parameters
 from tf_node.transfer.errors import FlawedRecord
-from tf_node.transfer.loader import Adapter, TransferManager
+from tf_node.transfer.manager import Adapter, TransferManager
 
 DEFAULT_EXPLORATION = {"td3": 0.1, "ddpg": 0.1, "sac": 1.0}
 """Each actor's exploration scale when ``actors.exploration`` is empty (SB3's documented TD3 noise, 0.1)."""

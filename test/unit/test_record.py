@@ -4,7 +4,7 @@ import pytest
 from tf_node.config import TRANSFER_DIR
 from tf_node.ros.record import rosbag_command, topics_to_record
 from tf_node.testing.fakes import FakeAdapter
-from tf_node.transfer.loader import TransferManager
+from tf_node.transfer.manager import TransferManager
 
 
 class Hooks:

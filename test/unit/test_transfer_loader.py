@@ -18,7 +18,8 @@ from tf_node.core.replay import ReplayMemory
 from tf_node.models.mlp import MLP
 from tf_node.testing.fakes import FakeAdapter
 from tf_node.transfer import errors
-from tf_node.transfer.loader import TransferManager, load_file
+from tf_node.transfer.loader import load_file
+from tf_node.transfer.manager import TransferManager
 
 HEADER = """\
 import math
@@ -523,15 +524,15 @@ def test_falling_back_to_a_version_on_another_topic_wires_that_topic_again(tmp_p
 def test_finite_check_of_small_and_large_tensors(shape):
     # Up to 64 numbers in one dimension the check runs on Python floats, beyond on a dot product in numpy.
     from tf_node.core.actor import SampleRejected
-    from tf_node.transfer.loader import _check
+    from tf_node.transfer.checks import check
 
     n = math.prod(shape)
-    assert _check(torch.full(shape, 3e38), shape, "f.py:f", "input 0").shape == shape
+    assert check(torch.full(shape, 3e38), shape, "f.py:f", "input 0").shape == shape
     for bad in (math.nan, math.inf, -math.inf):
         tensor = torch.zeros(n)
         tensor[n - 1] = bad
         with pytest.raises(SampleRejected) as error:
-            _check(tensor.view(shape), shape, "f.py:f", "input 0")
+            check(tensor.view(shape), shape, "f.py:f", "input 0")
         assert error.value.reason == "not_finite" and "f.py:f input 0 holds NaN or inf" in str(error.value)
     with pytest.raises(SampleRejected, match="wrong_shape"):
-        _check(torch.zeros(n + 1), shape, "f.py:f", "input 0")
+        check(torch.zeros(n + 1), shape, "f.py:f", "input 0")

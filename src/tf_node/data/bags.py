@@ -5,9 +5,9 @@ or a list of bags. :func:`load_bags` turns them into the arrays an ``.npz`` data
 ``target``), by the rules of the online node, so that a recording trains the network the way the robot
 would have online:
 
-* the node's TF files are loaded by a :class:`~tf_node.transfer.loader.TransferManager`, as
-  :meth:`tf_node.system.System.start` loads them, through an adapter that only records the subscriptions:
-  the topics the TFs read, resolved in each actor's namespace by the node's own name resolution
+* the node's TF files are loaded by a :class:`~tf_node.transfer.manager.TransferManager`, as
+  :meth:`tf_node.composition.Composition.start` loads them, through an adapter that only records the
+  subscriptions: the topics the TFs read, resolved in each actor's namespace by the node's own name resolution
   (``bags.remap`` maps a recording's other names onto them);
 * the messages of those topics are read in the order they were recorded (record time, across every bag),
   deserialized into the classes the TFs declare, and handed to the same callbacks a subscriber would call:

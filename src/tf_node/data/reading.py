@@ -21,7 +21,7 @@ from tf_node.data.supervised import SupervisedCollector
 from tf_node.data.transitions import TransitionCollector
 from tf_node.transfer.errors import FlawedRecord
 from tf_node.transfer.inprocess import resolve_name
-from tf_node.transfer.loader import TransferManager
+from tf_node.transfer.manager import TransferManager
 
 PROGRESS_EVERY = 2048
 """Messages between two progress-bar updates (an update per message would cost more than a TF call)."""

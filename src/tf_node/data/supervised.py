@@ -6,7 +6,7 @@ from typing import Any, List
 
 from tf_node.core.actor import RejectCounter, SampleRejected, stamp_of
 from tf_node.core.pairing import Pairer
-from tf_node.transfer.loader import TransferManager
+from tf_node.transfer.manager import TransferManager
 
 
 class SupervisedCollector:

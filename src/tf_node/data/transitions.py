@@ -12,7 +12,7 @@ from tf_node.core.actor import RejectCounter, SampleRejected, stamp_of
 from tf_node.core.episodes import from_bounds, to_bounds
 from tf_node.core.world_clock import WorldClock
 from tf_node.data.conversion import Conversion
-from tf_node.transfer.loader import TransferManager
+from tf_node.transfer.manager import TransferManager
 
 STAMP_SLACK_S = 1e-6
 """A recorded episode start's stamp may have gone through ``rospy.Time.from_sec``, which truncates to the

@@ -1,4 +1,4 @@
-"""The rospy implementation of :class:`tf_node.transfer.loader.Adapter`."""
+"""The rospy implementation of :class:`tf_node.transfer.manager.Adapter`."""
 from __future__ import annotations
 
 import warnings

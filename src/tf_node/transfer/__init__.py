@@ -1,4 +1,6 @@
-"""The transfer-function framework: decorators for user files, and the loader that keeps them running.
+"""The transfer-function framework: decorators for user files, and what runs those files: one file
+loaded (``loader``), a node's files kept running and wired (``manager``), one actor's calls of them
+(``calls``) and the checks of what they return (``checks``).
 
 User files import only the decorators (and, for RL, the two ways an episode ends)::
 

@@ -1,5 +1,5 @@
 """The middleware adapter of a node with no middleware: ROS name resolution, and messages delivered in the
-caller's thread. It has the rospy adapter's interface (:class:`tf_node.transfer.loader.Adapter`).
+caller's thread. It has the rospy adapter's interface (:class:`tf_node.transfer.manager.Adapter`).
 
 What drives a :class:`~tf_node.system.System` in-process uses it: the reach study's training, the checkpoint
 benchmark, the bag conversion's name resolution, and the tests (as ``tf_node.testing.fakes.FakeAdapter``).
