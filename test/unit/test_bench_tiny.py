@@ -23,7 +23,7 @@ def test_percentiles_in_ms():
 
 def test_repeat_checks_take_the_median_of_each_figure_and_the_largest_max():
     # The key configuration's verdict over its measurements (make bench: the sweep's and 4 repeats).
-    from tf_node.bench.run import repeat_checks
+    from tf_node.bench.targets import repeat_checks
 
     def entry(median, p99, maximum, fraction):
         return {"actor_loop_ms": {"median": median, "p99": p99, "max": maximum}, "roundtrip_ratio": 1.1,
@@ -39,7 +39,7 @@ def test_repeat_checks_take_the_median_of_each_figure_and_the_largest_max():
 
 
 def test_closed_loop_config_turns_each_variant_flag_into_its_setting(tmp_path):
-    from tf_node.bench.run import closed_loop_config
+    from tf_node.bench.closed_loop import closed_loop_config
     from tf_node.config import load_config
 
     timing = str(tmp_path / "timing.npz")
@@ -56,7 +56,7 @@ def test_closed_loop_config_turns_each_variant_flag_into_its_setting(tmp_path):
 
 
 def test_long_steps_says_what_the_long_steps_did():
-    from tf_node.bench.run import long_steps
+    from tf_node.bench.closed_loop import long_steps
     from tf_node.core.timing import DETAIL
 
     rows = np.zeros((4, len(STAGES) + len(DETAIL)))

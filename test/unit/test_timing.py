@@ -6,7 +6,7 @@ import threading
 import numpy as np
 import pytest
 
-from tf_node.bench.run import long_steps
+from tf_node.bench.closed_loop import long_steps
 from tf_node.config import ConfigError, load_config
 from tf_node.core import actor as actor_module
 from tf_node.core.affinity import set_realtime

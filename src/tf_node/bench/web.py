@@ -1,7 +1,7 @@
 """The actor loop with and without the web page open and plotting (issue 17): ``make bench-web``.
 
 The benchmark's key configuration (3 x 50, one process learner, config/bench.yaml, the world node in
-another process; :func:`tf_node.bench.run.run_closed_loop`) is measured ``--repeats`` times without and
+another process; :func:`tf_node.bench.closed_loop.run_closed_loop`) is measured ``--repeats`` times without and
 ``--repeats`` times with the page, alternating (ABBA...) so that the machine's drift within the run falls on
 both. "With" means: the web node (scripts/tf_node_web) subscribed to the node's topics and headless chromium
 showing the page, its websocket connected and its charts redrawing with each stats message, for the whole
@@ -27,7 +27,7 @@ from typing import Any, Dict, Iterator, List, Optional
 
 import numpy as np
 
-from tf_node.bench.run import PACKAGE_DIR, run_closed_loop, summarize_config
+from tf_node.bench.closed_loop import PACKAGE_DIR, run_closed_loop, summarize_config
 from tf_node.ros.master import PrivateMaster, free_port
 
 WEB_NODE = os.path.join(PACKAGE_DIR, "scripts", "tf_node_web")
