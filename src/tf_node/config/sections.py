@@ -14,7 +14,7 @@ TRANSFER_DIR = os.path.join(PACKAGE_DIR, "transfer_functions")
 
 def transfer_file_candidates(path: str, config_dir: str) -> List[str]:
     """Where a TF file named in ``transfer.files`` may be, in order: absolute, relative to the config file's
-    directory, in the package's transfer_functions/. Here (not in system.py) so that the web node resolves
+    directory, in the package's transfer_functions/. Here (not in composition.py) so that the web node resolves
     the same files without importing torch."""
     if os.path.isabs(path):
         return [path]
