@@ -182,7 +182,8 @@ class RobotWorldNode:
         name = topic if topic.startswith("/") else f"{namespace.rstrip('/')}/{topic}"
         publisher = self._publishers.get(name)
         if publisher is None:
-            # 100: a recorder beside a fast lockstep loop lags by tens of messages (sim/node.py says why)
+            # 100: a recorder (rosbag record) beside a fast lockstep loop lags the controller by tens of messages
+            # under load, and rospy drops what overflows a connection's queue (10 lost 3 of 2,000 odometry messages)
             publisher = rospy.Publisher(name, msg_type, queue_size=100 if msg_type is not Image else 2,
                                         subscriber_listener=_LatestToNewcomers(self, name))
             self._publishers[name] = publisher
