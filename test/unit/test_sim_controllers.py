@@ -615,3 +615,50 @@ def test_a_failed_claim_frees_the_joints_and_a_good_one_runs_in_order():
     manager.stop()
     assert robot.owner("panda_joint1") == "" and not manager.running
     client.disconnect()
+
+
+def _linkage(mimic='<mimic joint="j1" multiplier="-2.0" offset="0.1"/>'):
+    """Two hinged arms; j2 mimics j1 (a linkage, a gripper's second finger)."""
+    inertial = ('<inertial><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" '
+                'izz="0.01"/></inertial>')
+    return f"""<robot name="linkage">
+      <link name="base">{inertial}</link><link name="arm1">{inertial}</link><link name="arm2">{inertial}</link>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="arm1"/><axis xyz="0 0 1"/>
+        <limit lower="-2" upper="2" effort="50" velocity="5"/></joint>
+      <joint name="j2" type="revolute"><parent link="base"/><child link="arm2"/><origin xyz="0.3 0 0"/>
+        <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="50" velocity="5"/>{mimic}</joint>
+    </robot>"""
+
+
+def test_a_mimic_joint_follows_its_master_unless_a_controller_claims_it():
+    drive = {"type": "position_controllers/JointPositionController", "joint": "j1"}
+    sim = Sim(_linkage(), {"drive": drive}, ["drive"])
+    try:
+        sim.command("drive", 0.3)
+        sim.step(300)
+        q1, q2 = sim.positions(["j1", "j2"])
+        assert q1 == pytest.approx(0.3, abs=1e-3)
+        assert q2 == pytest.approx(-2.0 * q1 + 0.1, abs=1e-3)
+    finally:
+        sim.close()
+    # claimed, it is its controller's: the user who commands both fingers keeps that
+    both = {"type": "position_controllers/JointGroupPositionController", "joints": ["j1", "j2"]}
+    sim = Sim(_linkage(), {"both": both}, ["both"])
+    try:
+        sim.command("both", [0.3, 0.2])
+        sim.step(300)
+        np.testing.assert_allclose(sim.positions(["j1", "j2"]), [0.3, 0.2], atol=1e-3)
+    finally:
+        sim.close()
+
+
+@pytest.mark.parametrize("mimic, match", [
+    ('<mimic joint="j9"/>', "joint 'j2' mimics 'j9': no such joint"),
+    ('<mimic/>', "joint 'j2': <mimic> needs a joint attribute"),
+    ('<mimic joint="j1" multiplier="two"/>', "multiplier='two' is not a number"),
+])
+def test_a_bad_mimic_names_the_joint(mimic, match):
+    from tf_node.sim.description import DescriptionError
+
+    with pytest.raises(DescriptionError, match=match):
+        load_description(_linkage(mimic))

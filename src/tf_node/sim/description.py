@@ -56,7 +56,10 @@ class JointSpec:
     friction: float = 0.0
     """Coulomb friction (N m) from ``<dynamics friction>``."""
     mimic: Optional[str] = None
-    """The joint this one mimics (``<mimic joint>``), if any."""
+    """The joint this one mimics (``<mimic joint>``), if any: its position follows
+    ``mimic_multiplier * master + mimic_offset`` (URDF's defaults 1 and 0)."""
+    mimic_multiplier: float = 1.0
+    mimic_offset: float = 0.0
     origin_xyz: tuple = (0.0, 0.0, 0.0)
     """``<origin xyz>``: the child frame in the parent link's frame at zero joint position, m."""
     origin_rpy: tuple = (0.0, 0.0, 0.0)
@@ -129,6 +132,12 @@ class RobotDescription:
                 raise DescriptionError(f"{source}: joint {joint.name!r} is defined twice")
             description.joints[joint.name] = joint
             children.add(joint.child)
+        for joint in description.joints.values():
+            master = description.joints.get(joint.mimic) if joint.mimic else None
+            if joint.mimic and (master is None or not master.movable or master.mimic):
+                reason = "no such joint" if master is None else "a fixed joint" if not master.movable else \
+                    f"itself a mimic of {master.mimic!r}"
+                raise DescriptionError(f"{source}: joint {joint.name!r} mimics {joint.mimic!r}: {reason}")
         roots = [link for link in description.links if link not in children]
         if not description.links:
             raise DescriptionError(f"{source}: the robot has no <link>")
@@ -270,7 +279,12 @@ def _joint_spec(element, source: str) -> JointSpec:
     joint.damping = _number(dynamics, "damping", 0.0, source, where)
     joint.friction = _number(dynamics, "friction", 0.0, source, where)
     mimic = element.find("mimic")
-    joint.mimic = mimic.get("joint") if mimic is not None else None
+    if mimic is not None:
+        joint.mimic = mimic.get("joint") or None
+        if joint.mimic is None:
+            raise DescriptionError(f"{source}: {where}: <mimic> needs a joint attribute")
+        joint.mimic_multiplier = _number(mimic, "multiplier", 1.0, source, f"{where} <mimic>")
+        joint.mimic_offset = _number(mimic, "offset", 0.0, source, f"{where} <mimic>")
     origin, axis = element.find("origin"), element.find("axis")
     if origin is not None:  # _check_origins has made sure they are three numbers
         joint.origin_xyz = tuple(float(v) for v in origin.get("xyz", "0 0 0").split())

@@ -197,6 +197,8 @@ class Robot:
         groups = self._groups if self._groups is not None else self._build_groups()
         cid = self._cid
         position, velocity, effort = groups
+        if self._mimic_indices:
+            self._follow_masters(cid)
         if position:
             targets, speeds = [], []
             for joint, (low, high, speed) in zip(position, self._position_limits):
@@ -222,9 +224,26 @@ class Robot:
             pybullet.setJointMotorControlArray(self.body, self._effort_indices, pybullet.TORQUE_CONTROL,
                                                forces=[j.applied_effort for j in effort], physicsClientId=cid)
 
+    def _follow_masters(self, cid: int) -> None:
+        """Mimic joints no controller claims hold ``multiplier * master + offset`` of their masters' measured
+        positions (URDF ``<mimic>``: a gripper's second finger, a linkage), with their own effort limits."""
+        masters = pybullet.getJointStates(self.body, self._mimic_master_indices, physicsClientId=cid)
+        targets = [k * state[0] + offset for (k, offset), state in zip(self._mimic_terms, masters)]
+        pybullet.setJointMotorControlArray(self.body, self._mimic_indices, pybullet.POSITION_CONTROL,
+                                           targetPositions=targets, positionGains=self._mimic_gains[0],
+                                           velocityGains=self._mimic_gains[1], forces=self._mimic_forces,
+                                           physicsClientId=cid)
+
     def _build_groups(self):
         """The joints of each interface, and their constant arrays (rebuilt after a claim or a release)."""
         joints = list(self._joints.values())
+        # a claimed mimic joint is its controller's (a user who commands both fingers keeps that)
+        mimic = [j for j in joints if j.spec.mimic and j.interface is None and j.spec.mimic in self._joints]
+        self._mimic_indices = [j.index for j in mimic]
+        self._mimic_master_indices = [self._joints[j.spec.mimic].index for j in mimic]
+        self._mimic_terms = [(j.spec.mimic_multiplier, j.spec.mimic_offset) for j in mimic]
+        self._mimic_gains = ([self.gains.position_gain] * len(mimic), [self.gains.velocity_gain] * len(mimic))
+        self._mimic_forces = [_finite_force(j.spec.effort) for j in mimic]
         position = [j for j in joints if j.interface == "position"]
         velocity = [j for j in joints if j.interface == "velocity"]
         effort = [j for j in joints if j.interface == "effort"]
