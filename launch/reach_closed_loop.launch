@@ -37,8 +37,7 @@
     <arg name="port" value="$(arg web_port)"/>
     <arg name="token" value="$(arg web_token)"/>
   </include>
-  <group if="$(arg rviz)">
-    <param name="robot_description" textfile="$(find tf_node)/src/tf_node/sim/urdf/ur10.urdf"/>
+  <group if="$(arg rviz)">  <!-- rviz's RobotModel reads the robot_description ur10_world.launch sets -->
     <node pkg="tf_node" type="tf_node_markers" name="tf_node_markers" clear_params="true">
       <param name="study" value="reach"/>
       <!-- closed loop: the net's goal estimate too (the open-loop net's output, reach/net_target, is its estimate) -->
