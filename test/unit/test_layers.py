@@ -28,7 +28,8 @@ FLOORS: List[Tuple[str, Tuple[str, ...]]] = [
     ("envs, remote", ("tf_node.envs", "tf_node.remote")),
     ("system", ("tf_node.system", "tf_node.composition")),
     # the rospy wrappers of the nodes: tf_node's (ros/) and the simulator's
-    ("nodes", ("tf_node.ros", "tf_node.sim.ros_messages", "tf_node.sim.robot_node", "tf_node.sim.spawn")),
+    ("nodes", ("tf_node.ros", "tf_node.sim.ros_messages", "tf_node.sim.node_params", "tf_node.sim.robot_node",
+               "tf_node.sim.spawn")),
     # what a user runs: the studies, the benchmarks, the page, the markers, the tests' own helpers, the TFs
     ("applications", ("tf_node.studies", "tf_node.bench", "tf_node.web", "tf_node.viz", "tf_node.demo",
                       "tf_node.testing", "transfer_functions")),

@@ -36,7 +36,7 @@ def test_a_pose_output_is_a_pose_stamped_in_its_frame():
 def test_sensor_rates_set_world_file_sensors_and_name_the_culprit():
     import pytest
 
-    from tf_node.sim.robot_node import apply_sensor_rates
+    from tf_node.sim.node_params import apply_sensor_rates
     from tf_node.sim.scene import WorldFile
     from tf_node.typed_config import ConfigError
 

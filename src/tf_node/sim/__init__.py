@@ -1,7 +1,7 @@
 """bullet_sim: the pybullet world that stands in for Gazebo, for any robot (docs/worlds.md).
 
-ROS-free except ``robot_node.py`` (the world node, scripts/bullet_world), ``ros_messages.py`` (its message
-conversions) and ``spawn.py`` (scripts/spawn_model). The rooms, by what they do:
+ROS-free except ``robot_node.py`` (the world node, scripts/bullet_world), ``node_params.py`` (what it reads of
+its parameters), ``ros_messages.py`` (its message conversions) and ``spawn.py`` (scripts/spawn_model). The rooms, by what they do:
 
 - the world: ``world`` (pybullet client, models, stepping, reset), ``robot_world`` (robots, controllers and
   sensors in one world), ``scene`` (the world YAML and the robots' specs), ``lockstep`` (when it advances);
