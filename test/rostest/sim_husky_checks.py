@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Checks of the Husky bullet world over ROS (see sim_husky.test): driving, bad input, services, pause and step,
+"""Checks of the Husky bullet world over ROS (see sim_husky.test): the rates of odom and joint_states (hztest's
+checks, measured first, side by side, on the untouched world), driving, bad input, services, pause and step,
 reset, and two lockstep worlds with the same seed giving identical states."""
 import math
 import sys
@@ -11,9 +12,11 @@ import rospy
 import rostest
 from geometry_msgs.msg import Pose, Twist
 from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Empty
 
 from tf_node.srv import DeleteModel, GetModelState, SetModelState, SpawnModel, StepWorld
+from tf_node.testing.topics import RateCheck
 
 PKG = "tf_node"
 
@@ -32,6 +35,12 @@ class HuskyChecks(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("sim_husky_checks")
+        # hztest's parameters as the two hztest elements had them; watched from here on, read by test_0_*
+        # (typed: odom is subscribed to below too, and rospy gives every subscriber the first one's type)
+        cls.rates = {"odom": RateCheck("odom", hz=50.0, hzerror=10.0, test_duration=3.0, wait_time=15.0,
+                                       data_class=Odometry),
+                     "joint_states": RateCheck("joint_states", hz=50.0, hzerror=10.0, test_duration=2.0,
+                                               wait_time=15.0, data_class=JointState)}
         for name in ("reset_world", "pause_physics", "unpause_physics", "get_model_state", "set_model_state",
                      "spawn_model", "delete_model", "step_world"):
             rospy.wait_for_service(name, timeout=20.0)
@@ -64,6 +73,12 @@ class HuskyChecks(unittest.TestCase):
     def pose(self):
         p = self.odom.pose.pose
         return p.position.x, p.position.y, yaw_of(p.orientation)
+
+    def test_0_odom_hz(self):
+        self.assertEqual(self.rates["odom"].failure(), "")
+
+    def test_0_joint_states_hz(self):
+        self.assertEqual(self.rates["joint_states"].failure(), "")
 
     def test_1_odom_frames_and_sim_time(self):
         self.assertIsNotNone(self.odom)
