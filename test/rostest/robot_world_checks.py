@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Checks of robot_world.test over ROS only (the controllers' and sensors' topics, the world's services, tf):
-the Panda's arm reaches a trajectory's points on time and its fingers a group command, the iiwa under effort
-control reaches its goal, the Husky's laser sees its obstacles at their known distances, its IMU at rest reads
-gravity, its bumper its wheels on the ground, the scene camera sees the red cube, every link of every robot is
-in tf."""
+the rates of the Husky's laser scan and the Panda's joint_states (hztest's checks, measured first, side by side,
+on the untouched world), the Panda's arm reaches a trajectory's points on time and its fingers a group command,
+the iiwa under effort control reaches its goal, the Husky's laser sees its obstacles at their known distances,
+its IMU at rest reads gravity, its bumper its wheels on the ground, the scene camera sees the red cube, every
+link of every robot is in tf."""
 import math
 import sys
 import threading
@@ -22,6 +23,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from tf_node.msg import ContactsState, JointTrajectoryControllerState
 from tf_node.sim.description import RobotDescription
 from tf_node.srv import GetLinkState
+from tf_node.testing.topics import RateCheck
 from tf_node.testing.waiting import wait_for
 
 PKG = "tf_node"
@@ -70,6 +72,12 @@ class RobotWorldChecks(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("robot_world_checks")
+        # hztest's parameters as the two hztest elements had them; watched from here on, read by test_0_*
+        # (typed: the checks below subscribe to the same topics, and rospy gives them all the first one's type)
+        cls.rates = {"scan": RateCheck("/husky/scan", hz=10.0, hzerror=3.0, test_duration=3.0, wait_time=40.0,
+                                       data_class=LaserScan),
+                     "panda_joint_states": RateCheck("/panda/joint_states", hz=50.0, hzerror=12.0, test_duration=3.0,
+                                                     wait_time=40.0, data_class=JointState)}
         rospy.wait_for_service("/sim/get_link_state", timeout=60.0)
         cls.link_state = rospy.ServiceProxy("/sim/get_link_state", GetLinkState)
         cls.panda = JointRecorder("/panda/joint_states")
@@ -82,6 +90,12 @@ class RobotWorldChecks(unittest.TestCase):
         for publisher in (cls.panda_arm, cls.panda_hand, cls.iiwa_arm):
             wait_for(lambda: publisher.get_num_connections() > 0, 60.0, f"a subscriber on {publisher.resolved_name}")
         wait_for(lambda: cls.panda.latest() and cls.iiwa.latest(), 60.0, "joint_states of the Panda and the iiwa")
+
+    def test_0_husky_scan_hz(self):
+        self.assertEqual(self.rates["scan"].failure(), "")
+
+    def test_0_panda_joint_states_hz(self):
+        self.assertEqual(self.rates["panda_joint_states"].failure(), "")
 
     def track(self, recorder, publisher, joints, points, tolerance, what):
         """Send a trajectory that starts 0.5 s of sim time from now; check each point at its time."""
