@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Checks of bag_replay.test: ``rosbag play --clock`` of a recording drives a running tf_node as its world."""
 import os
+import signal
 import subprocess
 import tempfile
 import threading
-import time
 import unittest
 
 import genpy
@@ -16,9 +16,11 @@ import rostest
 import torch
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+from std_srvs.srv import SetBool
 
 from tf_node.msg import NodeStatus
 from tf_node.srv import GetStatus
+from tf_node.studies.vdp.launcher import connected
 from tf_node.testing.waiting import wait_for
 
 MESSAGES = 250
@@ -60,15 +62,40 @@ class BagReplay(unittest.TestCase):
                 store.append(msg)
         return callback
 
-    def play(self, bag):
-        # -d: publish only after the subscribers have had time to connect (nothing of the recording is lost)
-        subprocess.run(["rosbag", "play", "--clock", "-q", "-d", "2", bag], check=True, timeout=60)
+    def play(self, bag, name):
+        """Play ``bag`` to its end as the node ``/name``: paused until every hop of the loop is connected
+        (nothing of the recording is lost, every action is seen here), then resumed through its service."""
+        player = f"/{name}"
+        # a session of its own: rosbag's script runs the player as its child; a signal to the group reaches both
+        process = subprocess.Popen(["rosbag", "play", "--clock", "-q", "--pause", "-d", "0", bag, f"__name:={name}"],
+                                   stdin=subprocess.DEVNULL, start_new_session=True)
+        try:
+            links = [(player, "/husky/odom", "/tf_node"), (player, "/husky/odom", "/tf_node_record"),
+                     (player, "/clock", "/tf_node"), (player, "/clock", "/tf_node_record"),
+                     ("/tf_node", "/husky/cmd_vel", rospy.get_name())]  # rostest names this node after its test
+            try:
+                wait_for(lambda: all(connected(*link) for link in links), 30, f"{player}'s loop connected")
+            except AssertionError as error:
+                raise AssertionError(f"{error}: not {[link for link in links if not connected(*link)]}") from None
+            rospy.wait_for_service(f"{player}/pause_playback", timeout=10)
+            resumed = rospy.ServiceProxy(f"{player}/pause_playback", SetBool)(False)
+            self.assertTrue(resumed.success, resumed.message)
+            self.assertEqual(process.wait(timeout=60), 0, f"rosbag play {bag}")
+        finally:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
 
     def test_1_a_played_recording_drives_the_node_as_the_world_did(self):
         wait_for(lambda: self._subscribed("/husky/odom", "/tf_node_record"), 60, "the recorder")
-        self.play(write_recording(os.path.join(self.folder, "first.bag"), 1000.0, seed=0))
-        wait_for(lambda: self.get_status().status.actor_steps >= MESSAGES, 10, "every state stepped")
-        time.sleep(0.5)
+        self.play(write_recording(os.path.join(self.folder, "first.bag"), 1000.0, seed=0), "play_first")
+        expected = {"actor_steps": MESSAGES, "replay_inserted": MESSAGES, "learner_updates": MESSAGES - 20 + 1,
+                    "commands": MESSAGES}
+        try:  # the node's last steps and updates, and its last actions on their way here
+            wait_for(lambda: all(n >= expected[k] for k, n in self._counts().items()), 10,
+                     "every state stepped, stored and learned from, every action here")
+        except AssertionError:
+            pass  # the equalities below name the count that fell short
         status = self.get_status().status
         self.assertEqual(status.actor_steps, MESSAGES)                # one control step per played state
         self.assertEqual(status.replay_inserted, MESSAGES)            # the supervisor reads the same message
@@ -92,7 +119,7 @@ class BagReplay(unittest.TestCase):
 
     def test_3_exit_after_updates_ends_the_run_with_a_checkpoint(self):
         before = self.get_status().status.learner_updates
-        self.play(write_recording(os.path.join(self.folder, "second.bag"), 2000.0, seed=1))
+        self.play(write_recording(os.path.join(self.folder, "second.bag"), 2000.0, seed=1), "play_second")
         wait_for(lambda: not self._service_up(), 15, "tf_node to exit")
         with self.lock:
             final = self.statuses[-1]
@@ -100,6 +127,13 @@ class BagReplay(unittest.TestCase):
         self.assertLess(final.learner_updates, before + MESSAGES)     # it stopped before the play ended
         state = torch.load(CHECKPOINT, weights_only=True)
         self.assertGreaterEqual(int(state["parameter_version"]), 400)
+
+    def _counts(self):
+        status = self.get_status().status
+        with self.lock:
+            commands = len(self.commands)
+        return {"actor_steps": status.actor_steps, "replay_inserted": status.replay_inserted,
+                "learner_updates": status.learner_updates, "commands": commands}
 
     def _subscribed(self, topic, node):
         _, subscribers, _ = rosgraph.Master("/bag_replay_checks").getSystemState()
