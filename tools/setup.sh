@@ -57,7 +57,27 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive "${APT[@]}" install -y -qq --no-install-recommends "${missing[@]}" >/dev/null 9>&-
 fi
 
-# 2. The venv, from Debian's interpreter so that rospy and friends are visible.
+# 2. The web page's JS: CodeMirror 6 and uPlot at the versions of package-lock.json (npm ci), CodeMirror
+#    bundled by esbuild into one ES module, all into src/tf_node/web/static/vendor/ (ignored): the page
+#    loads nothing from a CDN. Redone only when the lock file or the entry module changes.
+FRONT=$ROOT/src/tf_node/web/frontend
+VENDOR=$ROOT/src/tf_node/web/static/vendor
+FRONT_HASH=$(cat "$FRONT/package-lock.json" "$FRONT/editor.mjs" | sha256sum | cut -d' ' -f1)
+#    It needs nothing of steps 3 and 4, so it runs beside them (a fresh clone's set-up waits on pip and
+#    catkin_make, not on the CPU) and is waited for at the end.
+WEB_PID=
+if [ "$(cat "$VENDOR/.bundle.sha256" 2>/dev/null)" != "$FRONT_HASH" ]; then
+  echo "[setup] web: npm ci and bundling the page's editor and plots (beside the venv and catkin_make)"
+  ( cd "$FRONT" && npm ci --no-audit --no-fund --loglevel=error >/dev/null 9>&- \
+      && mkdir -p "$VENDOR" \
+      && node_modules/.bin/esbuild editor.mjs --bundle --format=esm --minify --log-level=warning \
+           --outfile="$VENDOR/editor.js" \
+      && cp node_modules/uplot/dist/uPlot.iife.min.js node_modules/uplot/dist/uPlot.min.css "$VENDOR/" \
+      && echo "$FRONT_HASH" > "$VENDOR/.bundle.sha256" ) 9>&- &
+  WEB_PID=$!
+fi
+
+# 3. The venv, from Debian's interpreter so that rospy and friends are visible.
 if [ ! -x "$VENV/bin/python" ]; then
   echo "[setup] venv: creating $VENV"
   /usr/bin/python3 -m venv --system-site-packages "$VENV"
@@ -71,7 +91,7 @@ if [ "$(cat "$VENV/.requirements.sha256" 2>/dev/null)" != "$REQ_HASH" ]; then
   echo "$REQ_HASH" > "$VENV/.requirements.sha256"
 fi
 
-# 3. The catkin workspace, with this repo's entries linked into its src/tf_node/. catkin_make is incremental;
+# 4. The catkin workspace, with this repo's entries linked into its src/tf_node/. catkin_make is incremental;
 #    it runs only when a build input is newer than the last build.
 mkdir -p "$WS/src"
 # The package in the workspace is a folder of links to the repo's entries, not one link to the repo: the repo
@@ -95,20 +115,7 @@ if [ ! -f "$STAMP" ] || [ -n "$(find package.xml CMakeLists.txt setup.py msg srv
     || { tail -40 "$WS/build.log" >&2; echo "[setup] catkin_make failed (log: $WS/build.log)" >&2; exit 1; }
   touch "$STAMP"
 fi
-# 4. The web page's JS: CodeMirror 6 and uPlot at the versions of package-lock.json (npm ci), CodeMirror
-#    bundled by esbuild into one ES module, all into src/tf_node/web/static/vendor/ (ignored): the page
-#    loads nothing from a CDN. Redone only when the lock file or the entry module changes.
-FRONT=$ROOT/src/tf_node/web/frontend
-VENDOR=$ROOT/src/tf_node/web/static/vendor
-FRONT_HASH=$(cat "$FRONT/package-lock.json" "$FRONT/editor.mjs" | sha256sum | cut -d' ' -f1)
-if [ "$(cat "$VENDOR/.bundle.sha256" 2>/dev/null)" != "$FRONT_HASH" ]; then
-  echo "[setup] web: npm ci and bundling the page's editor and plots"
-  ( cd "$FRONT" && npm ci --no-audit --no-fund --loglevel=error >/dev/null 9>&- \
-      && mkdir -p "$VENDOR" \
-      && node_modules/.bin/esbuild editor.mjs --bundle --format=esm --minify --log-level=warning \
-           --outfile="$VENDOR/editor.js" \
-      && cp node_modules/uplot/dist/uPlot.iife.min.js node_modules/uplot/dist/uPlot.min.css "$VENDOR/" ) \
-    || { echo "[setup] web: bundling failed" >&2; exit 1; }
-  echo "$FRONT_HASH" > "$VENDOR/.bundle.sha256"
+if [ -n "$WEB_PID" ]; then
+  wait "$WEB_PID" || { echo "[setup] web: bundling failed" >&2; exit 1; }
 fi
 echo "[setup] ready: source tools/env.sh"
