@@ -27,17 +27,26 @@ LAUNCH_ACTORS = 2
 """launch/rl.launch starts two worlds, world0 and world1."""
 
 
+def algorithm_section(h) -> Dict[str, Any]:
+    """tf_node's ``algorithm`` section for the study's hyperparameters ``h`` (a Hyper): only the keys the rule
+    reads (tf_node warns about the others)."""
+    algorithm = {"name": h.algorithm, "gamma": h.gamma, "tau": h.tau, "critic_hidden": list(h.hidden)}
+    if h.algorithm in ("td3", "ddpg"):
+        algorithm.update(policy_delay=h.policy_delay, target_noise=h.target_noise,
+                         target_noise_clip=h.target_noise_clip)
+    elif h.algorithm == "sac":
+        algorithm.update(initial_temperature=h.initial_temperature, learn_temperature=h.learn_temperature,
+                         target_entropy_per_dim=h.target_entropy_per_dim)
+    return algorithm
+
+
 def node_overrides(task: str, config: TaskConfig, seed: int, run_dir: str) -> Dict[str, Any]:
     h = config.hyper
     if config.actors != LAUNCH_ACTORS:
         raise ValueError(f"tasks.{task}.actors: launch/rl.launch starts {LAUNCH_ACTORS} worlds, got {config.actors}")
-    algorithm = {"name": h.algorithm, "gamma": h.gamma, "tau": h.tau, "critic_hidden": list(h.hidden)}
-    if h.algorithm in ("td3", "ddpg"):  # SAC does not read them (tf_node warns about keys a rule ignores)
-        algorithm.update(policy_delay=h.policy_delay, target_noise=h.target_noise,
-                         target_noise_clip=h.target_noise_clip)
     return {
         "seed": seed,
-        "algorithm": algorithm,
+        "algorithm": algorithm_section(h),
         "model": {"hidden": list(h.hidden)},
         "learners": {"mode": "process", "count": 1, "learning_rate": h.learning_rate, "batch_size": h.batch_size,
                      "updates_per_sample": h.updates_per_step, "max_update_lag": 10},

@@ -32,7 +32,9 @@ def build_agent(task: str, config: TaskConfig, seed: int, env):
         agent = TD3("MlpPolicy", env, action_noise=noise, policy_delay=h.policy_delay,
                     target_policy_noise=h.target_noise, target_noise_clip=h.target_noise_clip, **common)
     elif h.algorithm == "sac":
-        agent = SAC("MlpPolicy", env, ent_coef="auto", **common)
+        ent_coef = f"auto_{h.initial_temperature}" if h.learn_temperature else h.initial_temperature
+        agent = SAC("MlpPolicy", env, ent_coef=ent_coef,
+                    target_entropy=h.target_entropy_per_dim * env.action_space.shape[0], **common)
     else:
         raise ValueError(f"hyper.algorithm: td3 or sac, got {h.algorithm!r}")
     # SB3's default logger makes an empty /tmp/SB3-<time> folder at every learn() call (one per evaluation

@@ -45,6 +45,14 @@ class Hyper:
     samples from its own policy: SB3's SAC, and tf_node's actors at exploration 1.0, a multiplier of SAC's std)."""
     updates_per_step: float = 1.0
     """Gradient steps per environment step (train_freq=1, gradient_steps=1)."""
+    initial_temperature: float = 1.0
+    """SAC: the entropy temperature alpha at the start (tf_node's ``algorithm.initial_temperature``; SB3's
+    ``ent_coef='auto_X'``, or ``ent_coef=X`` when the temperature is not learned)."""
+    learn_temperature: bool = True
+    """SAC: learn alpha toward the target entropy (SB3's ``ent_coef='auto...'``); false keeps the initial one."""
+    target_entropy_per_dim: float = -1.0
+    """SAC: target entropy per action dimension (tf_node's ``algorithm.target_entropy_per_dim``; SB3's
+    ``target_entropy`` is this times the action's size)."""
 
 
 @dataclasses.dataclass
