@@ -1,5 +1,6 @@
 """The RL study's config (algorithms per task) and its aggregation, worked by hand: steps to 80 %, each seed's
 lowest point after it, the worst seed against the mean, summary.json's two layouts and the README's tables."""
+import dataclasses
 import json
 import os
 
@@ -8,7 +9,7 @@ import yaml
 
 from tf_node.studies.rl import report
 from tf_node.studies.rl.ours import node_overrides
-from tf_node.studies.rl.study import PACKAGE_DIR, TaskConfig, load_study
+from tf_node.studies.rl.study import PACKAGE_DIR, Hyper, TaskConfig, load_study
 from tf_node.typed_config import ConfigError
 
 
@@ -77,6 +78,30 @@ def test_tf_node_gets_the_algorithm_of_the_run():
     assert sac["algorithm"]["name"] == "sac" and "policy_delay" not in sac["algorithm"]
     assert sac["actors"]["exploration"] == [1.0, 1.0]
     assert sac["learners"]["batch_size"] == td3["learners"]["batch_size"] == 128
+
+
+
+def test_sac_temperature_keys_reach_both_frameworks_and_td3_reads_none():
+    hyper = Hyper(initial_temperature=0.02, learn_temperature=False, target_entropy_per_dim=-0.5)
+    task = TaskConfig(algorithms=["td3", "sac"], hyper=hyper)
+    sac = node_overrides("husky_goal", task.for_algorithm("sac"), 0, "/tmp/x")["algorithm"]
+    assert (sac["initial_temperature"], sac["learn_temperature"], sac["target_entropy_per_dim"]) == (0.02, False, -0.5)
+    td3 = node_overrides("husky_goal", task.for_algorithm("td3"), 0, "/tmp/x")["algorithm"]
+    assert not {"initial_temperature", "learn_temperature", "target_entropy_per_dim"} & set(td3)
+    pytest.importorskip("stable_baselines3")
+    import gymnasium
+    import numpy as np
+    from tf_node.studies.rl.sb3_run import build_agent
+
+    class Box(gymnasium.Env):  # the smallest env SB3's SAC accepts: 3 observations, 2 actions
+        observation_space = gymnasium.spaces.Box(-1.0, 1.0, (3,), np.float32)
+        action_space = gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    fixed = build_agent("husky_goal", task.for_algorithm("sac"), 0, Box())
+    assert fixed.ent_coef == 0.02 and fixed.log_ent_coef is None and fixed.target_entropy == -1.0
+    learned = dataclasses.replace(task, hyper=dataclasses.replace(hyper, learn_temperature=True))
+    agent = build_agent("husky_goal", learned.for_algorithm("sac"), 0, Box())
+    assert abs(float(agent.log_ent_coef.detach().exp()) - 0.02) < 1e-6 and agent.target_entropy == -1.0
 
 
 # -- aggregation ---------------------------------------------------------------------------------------------------

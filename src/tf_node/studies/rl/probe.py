@@ -86,6 +86,9 @@ def _ours(task: str, config: TaskConfig, seed: int, log) -> Dict[str, Any]:
             point = {"env_steps": step, **evaluate(eval_env, lambda o: to_bounds(act(o, False), low, high).numpy(),
                                                    config.eval_episodes)}
             point.update(_diagnostics_ours(algorithm, replay, generator))
+            if h.algorithm == "sac":  # the sampling policy too: does the deterministic one lose what it does?
+                sampled = evaluate(eval_env, lambda o: to_bounds(act(o, True), low, high).numpy(), config.eval_episodes)
+                point["sampled_success_rate"] = sampled["success_rate"]
             curve.append(point)
             log(point)
     env.close()
@@ -101,7 +104,8 @@ def _diagnostics_ours(algorithm, replay, generator) -> Dict[str, float]:
     with torch.no_grad():
         _, log_prob = algorithm.sample([columns[0]], generator)
         mean, log_std = gaussian_parameters(algorithm.policy(columns[0]))
-    return {"alpha": algorithm.temperature, "entropy": float(-log_prob.mean()),
+        q = algorithm.critics([columns[0]], columns[1]).mean()
+    return {"alpha": algorithm.temperature, "entropy": float(-log_prob.mean()), "q": float(q),
             "abs_mean": float(mean.abs().mean()), "std": float(log_std.exp().mean())}
 
 
@@ -159,7 +163,8 @@ def main(argv=None):
     def log(point):
         print(f"{tag}: {point['env_steps']:6d} steps {time.perf_counter() - started:6.0f} s  success "
               f"{point['success_rate']:.2f}  return {point['mean_return']:6.2f}"
-              + "".join(f"  {k} {point[k]:.3g}" for k in ("alpha", "entropy", "abs_mean", "std") if k in point),
+              + "".join(f"  {k} {point[k]:.3g}" for k in ("sampled_success_rate", "alpha", "entropy", "q", "abs_mean", "std")
+                      if k in point),
               flush=True)
 
     run = (_ours if args.framework == "ours" else _sb3)(args.task, config, args.seed, log)
