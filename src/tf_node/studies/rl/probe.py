@@ -126,7 +126,8 @@ def _sb3(task: str, config: TaskConfig, seed: int, log) -> Dict[str, Any]:
             with torch.no_grad():
                 mean, log_std, _ = agent.actor.get_action_dist_params(observations)
                 _, log_prob = agent.actor.action_log_prob(observations)
-            point.update(alpha=float(agent.log_ent_coef.detach().exp()), entropy=float(-log_prob.mean()),
+            point.update(alpha=(float(agent.log_ent_coef.detach().exp()) if agent.log_ent_coef is not None
+                                else float(agent.ent_coef_tensor)), entropy=float(-log_prob.mean()),
                          abs_mean=float(mean.abs().mean()), std=float(log_std.exp().mean()))
         curve.append(point)
         log(point)
