@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import time
 from typing import Any, Dict, Iterator, List, Optional
 
 import torch
@@ -29,6 +30,8 @@ import torch.distributed as dist
 from tf_node.config import ConfigError, LearnerGroupConfig
 
 VERDICT = "tf_node/verdict"
+VERDICT_READ = "tf_node/verdict_read"
+"""How many members other than rank 0 have read a refusal (rank 0 waits for all of them before it leaves)."""
 
 
 class GroupRefused(ConfigError):
@@ -63,8 +66,21 @@ def rendezvous(group: LearnerGroupConfig, store: Optional[dist.TCPStore] = None)
         store.set(VERDICT, verdict or "ok")
     verdict = store.get(VERDICT).decode()
     if verdict != "ok":
+        if group.rank == 0:
+            _wait_until_read(store, group)
+        else:
+            store.add(VERDICT_READ, 1)
         raise GroupRefused(f"refused at the rendezvous on {group.master_addr}:{group.master_port}: {verdict}")
     return store
+
+
+def _wait_until_read(store: dist.TCPStore, group: LearnerGroupConfig) -> None:
+    """Rank 0 hosts the store: leaving at once would close it under the members still reading the verdict
+    (under load they read it after rank 0 had gone, and failed with 'Failed to recv' instead of the reason).
+    It stays until each has said it read it, at most ``timeout_s``."""
+    deadline = time.monotonic() + group.timeout_s
+    while store.add(VERDICT_READ, 0) < group.world_size - 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
 
 
 class Group:
