@@ -220,4 +220,4 @@ def closed_loop(checkpoint: str, params: Dict, episodes: int, seed: int, timeout
             "median_seconds": float(np.median([r["seconds"] for r in ok])) if ok else None,
             "closest_cm_median": float(np.median([r["closest_cm"] for r in results])),
             "timeout_s": timeout_s, "tolerance_cm": tolerance_m * 100, "start": start_mode, "moving": moving,
-            "wall_seconds": round(time.monotonic() - started, 1)}
+            "commands_rejected": world.commands_rejected, "wall_seconds": round(time.monotonic() - started, 1)}

@@ -12,6 +12,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from tf_node.sim.arm import ArmRobot
+from tf_node.sim.controllers import CommandError
 from tf_node.sim.thesis_ur10 import CAMERA, SPHERE, thesis_ur10, workspace_bounds
 from tf_node.sim.trajectory import TrajectoryCommand
 
@@ -24,6 +25,9 @@ class ReachWorld:
         self.home = self.arm.home.copy()
         self.lower_limits, self.upper_limits = self.arm.lower_limits, self.arm.upper_limits
         self.time_step = self.arm.time_step
+        self.commands_rejected = 0
+        """Trajectories the controller refused (a net's waypoint beyond a joint limit): the node logs and
+        ignores them and the arm holds its trajectory; so does this world, and counts them."""
 
     @property
     def sim_time(self) -> float:
@@ -58,7 +62,10 @@ class ReachWorld:
         self.arm.set_joint_positions(q)
 
     def execute_trajectory(self, command: TrajectoryCommand) -> None:
-        self.arm.execute_trajectory(command)
+        try:
+            self.arm.execute_trajectory(command)
+        except CommandError:
+            self.commands_rejected += 1
 
     def step(self, steps: int = 1) -> None:
         self.arm.step(steps)
