@@ -11,9 +11,15 @@ IGNORES_SIGINT = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_I
 ENDS_ON_SIGINT = "import time; print('ready', flush=True); time.sleep(60)"
 
 
+def _default_sigint() -> None:
+    # A shell without job control starts background jobs with SIGINT ignored, and Python then keeps it ignored:
+    # `make test &` from a script made these children deaf to the SIGINT under test (they died by SIGKILL).
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(code: str) -> subprocess.Popen:
     process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
-                               start_new_session=True)
+                               start_new_session=True, preexec_fn=_default_sigint)
     assert process.stdout.readline().strip() == "ready"  # its handlers are set
     return process
 
