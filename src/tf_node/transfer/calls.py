@@ -103,14 +103,19 @@ class ActorFunctions:
                      for i, (v, shape) in enumerate(zip(values, shapes)))
 
     def to_target(self, msg: Any) -> Optional[torch.Tensor]:
-        if self.supervisor is None:
+        return self._output_of(self.supervisor, msg, "target")
+
+    def _output_of(self, slot: Optional[Slot], msg: Any, what: str) -> Optional[torch.Tensor]:
+        """``slot``'s TF on ``msg`` as a tensor of the model's output shape (None without the TF, or when it
+        returns None): the @supervisor's target and the @recorded_action's action take the same checks."""
+        if slot is None:
             return None
-        self._check_message(self.supervisor, msg)
-        result = self._call(self.supervisor, msg)
+        self._check_message(slot, msg)
+        result = self._call(slot, msg)
         if result is None:
             return None
-        label = self.supervisor.current.label
-        return check(as_tensor(result, label), self.manager.output_shape, label, "target")
+        label = slot.current.label
+        return check(as_tensor(result, label), self.manager.output_shape, label, what)
 
     def publish_actions(self, output: torch.Tensor, msg: Any) -> None:
         for slot, publisher in self.actions:
@@ -156,11 +161,4 @@ class ActorFunctions:
 
     def to_recorded_action(self, msg: Any) -> Optional[torch.Tensor]:
         """The ``@recorded_action`` TF's action for a recorded command, in the declared bounds (bags only)."""
-        if self.recorded_action is None:
-            return None
-        self._check_message(self.recorded_action, msg)
-        result = self._call(self.recorded_action, msg)
-        if result is None:
-            return None
-        label = self.recorded_action.current.label
-        return check(as_tensor(result, label), self.manager.output_shape, label, "recorded action")
+        return self._output_of(self.recorded_action, msg, "recorded action")
