@@ -55,6 +55,11 @@ class ArmRobot:
         self.upper_limits = np.array([s.upper if s.bounded else np.inf for s in specs])
         self.home = np.array([entry.spec.joint_positions.get(n, 0.0) for n in self.joint_names])
         """The joints' positions at spawn (spawn_model's ``-J``): where a reset puts them, the IK's default seed."""
+        c = world.client
+        infos = [c.getJointInfo(robot.body, i) for i in range(c.getNumJoints(robot.body))]
+        self._ik_joints = [info[1].decode() for info in infos if info[2] != pybullet.JOINT_FIXED]
+        """Every movable joint of the body in bullet's order, the order of calculateInverseKinematics' arrays
+        (the URDF's, so a reset's reload keeps it)."""
 
     @classmethod
     def from_files(cls, world: RobotWorld, model: str, urdf: str, parameter_files: Sequence[str], tip: str,
@@ -189,8 +194,7 @@ class ArmRobot:
         """pybullet's IK over every movable joint of the body (its order), the chain's joints picked out."""
         robot = self.robot
         c = self.world.client
-        movable = [i for i in range(c.getNumJoints(robot.body)) if c.getJointInfo(robot.body, i)[2] != pybullet.JOINT_FIXED]
-        names = [c.getJointInfo(robot.body, i)[1].decode() for i in movable]
+        names = self._ik_joints
         by_name: Dict[str, int] = {name: k for k, name in enumerate(names)}
         current = np.array(robot.joint_states(names)[0])
         rest = current.copy()
