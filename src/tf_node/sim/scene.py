@@ -255,6 +255,14 @@ def load_world_file(path: str) -> WorldFile:
     return scene
 
 
+def package_world_file(path: str) -> WorldFile:
+    """:func:`load_world_file` of ``path`` as given, or, when no such file is there and the path is relative, of
+    the package's (``config/worlds/husky_rl.yaml`` from any working directory)."""
+    if not os.path.isabs(path) and not os.path.exists(path):
+        path = os.path.join(PACKAGE_DIR, path)
+    return load_world_file(path)
+
+
 def _check_vector(value: List[float], n: int, where: str) -> None:
     if len(value) != n:
         raise ConfigError(f"{where}: expected {n} numbers, got {len(value)}")

@@ -13,7 +13,7 @@ import os
 from typing import Optional
 
 from .robot_world import RobotWorld
-from .scene import PACKAGE_DIR, RobotWorldConfig, load_world_file
+from .scene import PACKAGE_DIR, RobotWorldConfig, package_world_file
 from .wheeled import WheeledRobot
 
 FILES = tuple(os.path.join(PACKAGE_DIR, "config", "robots", name) for name in (
@@ -30,10 +30,8 @@ START_Z = 0.02
 def thesis_husky(world_file: Optional[str] = None, seed: int = 0, mode: str = "lockstep",
                  fast: bool = True) -> WheeledRobot:
     """The Husky in a new world from ``world_file`` (default :data:`WORLD`), a handle to drive it."""
-    path = world_file or WORLD
-    if not os.path.isabs(path) and not os.path.exists(path):
-        path = os.path.join(PACKAGE_DIR, path)
-    world = RobotWorld(RobotWorldConfig(scene=load_world_file(path), mode=mode, fast=fast, seed=seed))
+    world = RobotWorld(RobotWorldConfig(scene=package_world_file(world_file or WORLD), mode=mode, fast=fast,
+                                        seed=seed))
     try:
         return WheeledRobot.from_files(world, "husky", URDF, FILES, position=(0.0, 0.0, START_Z))
     except Exception:

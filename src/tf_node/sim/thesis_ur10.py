@@ -20,7 +20,7 @@ import numpy as np
 
 from .arm import ArmRobot
 from .robot_world import RobotWorld
-from .scene import PACKAGE_DIR, RobotWorldConfig, config_file, load_world_file
+from .scene import PACKAGE_DIR, RobotWorldConfig, config_file, package_world_file
 
 URDF = os.path.join(PACKAGE_DIR, "src", "tf_node", "sim", "urdf", "ur10.urdf")
 """The UR10 from its DH parameters, with ur_description's link and joint names."""
@@ -79,11 +79,8 @@ def workspace_bounds() -> Tuple[np.ndarray, np.ndarray]:
 def thesis_ur10(world_file: Optional[str] = None, seed: int = 0, mode: str = "lockstep",
                 fast: bool = True) -> ArmRobot:
     """The UR10 at home in a new world from ``world_file`` (default :data:`WORLD`), a handle to drive it."""
-    path = world_file or WORLD
-    if not os.path.isabs(path) and not os.path.exists(path):
-        path = os.path.join(PACKAGE_DIR, path)
-    world = RobotWorld(RobotWorldConfig(scene=load_world_file(path), mode=mode, fast=fast, seed=seed,
-                                        publish_clock=False))
+    world = RobotWorld(RobotWorldConfig(scene=package_world_file(world_file or WORLD), mode=mode, fast=fast,
+                                        seed=seed, publish_clock=False))
     try:
         return ArmRobot.from_files(world, MODEL, URDF, FILES, TIP, joint_positions=dict(zip(JOINT_NAMES, HOME)))
     except Exception:
