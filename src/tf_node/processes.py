@@ -48,3 +48,17 @@ def stop_group(process: subprocess.Popen, timeout: float) -> int:
     would not end even after SIGKILL)."""
     stop_groups([process], timeout)
     return process.returncode
+
+
+def stop_process(process: subprocess.Popen, timeout: float) -> int:
+    """SIGINT to one process (not its group: it shares ours, as a node a benchmark starts directly), up to
+    ``timeout`` seconds for it to end (a node's shutdown saves its checkpoint and timing log), then SIGKILL;
+    its exit status."""
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(KILL_WAIT_S)
+    return process.returncode
+

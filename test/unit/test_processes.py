@@ -5,7 +5,7 @@ import subprocess
 import sys
 import time
 
-from tf_node.processes import stop_group, stop_groups
+from tf_node.processes import stop_group, stop_groups, stop_process
 
 IGNORES_SIGINT = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); print('ready', flush=True); time.sleep(60)"
 ENDS_ON_SIGINT = "import time; print('ready', flush=True); time.sleep(60)"
@@ -74,3 +74,10 @@ def test_a_process_already_gone_is_left_alone():
     process.kill()
     process.wait()
     assert stop_group(process, 1.0) == -signal.SIGKILL
+
+
+def test_stop_process_ends_one_process_by_sigint_or_after_the_timeout_by_sigkill():
+    assert stop_process(start(ENDS_ON_SIGINT), 10.0) == -signal.SIGINT
+    started = time.monotonic()
+    assert stop_process(start(IGNORES_SIGINT), 0.5) == -signal.SIGKILL
+    assert 0.5 <= time.monotonic() - started < 5.0

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import subprocess
 import sys
 from typing import Any, Callable, ContextManager, Dict, List, Optional
@@ -21,6 +20,7 @@ import numpy as np
 import yaml
 
 from tf_node.bench import floors
+from tf_node.processes import stop_process
 from tf_node.ros.master import PrivateMaster
 from tf_node.typed_config import merge
 
@@ -103,11 +103,7 @@ def run_closed_loop(core: PrivateMaster, workdir: str, index: int, hidden: List[
             if client.poll() is None:
                 client.kill()
         extra.close()
-        node.send_signal(signal.SIGINT)
-        try:
-            node.wait(60)
-        except subprocess.TimeoutExpired:
-            node.kill()
+        stop_process(node, 60)
         log.close()
     bad = [c.returncode for c in clients if c.returncode]
     if bad or not os.path.exists(timing_path) or node.returncode != 0:

@@ -18,7 +18,6 @@ import json
 import os
 import platform
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -28,6 +27,7 @@ from typing import Any, Dict, Iterator, List, Optional
 import numpy as np
 
 from tf_node.bench.closed_loop import PACKAGE_DIR, run_closed_loop, summarize_config
+from tf_node.processes import stop_process
 from tf_node.ros.master import PrivateMaster, free_port
 
 WEB_NODE = os.path.join(PACKAGE_DIR, "scripts", "tf_node_web")
@@ -76,11 +76,7 @@ def page_open(core: PrivateMaster, workdir: str, node: str, record: Dict[str, An
     finally:
         if driver is not None:
             driver.quit()
-        web.send_signal(signal.SIGINT)
-        try:
-            web.wait(15)
-        except subprocess.TimeoutExpired:
-            web.kill()
+        stop_process(web, 15)
         log.close()
 
 
